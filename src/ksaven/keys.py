@@ -1,0 +1,48 @@
+"""Every TensorDict key ksaven reads or writes, spelled once.
+
+Other modules import these constants; nothing else spells a key. Shapes are per environment (the env's
+batch dimensions come first).
+
+Privileged keys (:data:`PRIVILEGED`) carry ground truth that only losses, metrics and reference agents may
+read; a learned policy must never take one as input.
+"""
+
+from __future__ import annotations
+
+# --- TorchRL's own keys (kept here so ksaven code never spells them either) ---
+ACTION = "action"
+REWARD = "reward"
+DONE = "done"
+TERMINATED = "terminated"
+TRUNCATED = "truncated"
+NEXT = "next"
+RESET = "_reset"
+
+# --- observations from sensors ---
+POSE = "pose"  # float32 [4]: x, y (metres), heading (radians), t (steps), in the episode-start frame
+CATEGORY = "category"  # float32 [21]: one-hot goal category (read by AudioObjectGoal only)
+EPISODE_ID = "episode_id"  # int64 [1]: which episode a slot runs (seeds its randomness; not a hint)
+RGB = "rgb"  # uint8 [3, 128, 128]
+DEPTH = "depth"  # float32 [1, 128, 128], metres / 10, clipped to [0, 1]
+AUDIO = "audio"  # float32 [2, 16000]: 1 s of binaural sound at 16 kHz
+
+# --- privileged ground truth (auxiliary losses, metrics, reference agents) ---
+GOAL_REL = "goal_rel"  # float32 [2]: goal object centre in the agent frame (forward, left), metres
+SOUND_ON = "sound_on"  # bool [1]: the goal is sounding during this observation
+DRR = "drr"  # float32 [1]: direct-to-reverberant ratio of the impulse response, 0 while silent
+AT_VIEWPOINT = "at_viewpoint"  # bool [1]: the agent stands on a viewpoint of the goal
+ORACLE_ACTION = "oracle_action"  # int64 []: next action of the shortest plan behind n*
+
+# --- episode metrics, written on the step that ends an episode (zeros otherwise) ---
+METRICS = "metrics"
+SUCCESS = "success"
+SPL = "spl"
+SNA = "sna"
+DISTANCE_TO_GOAL = "distance_to_goal"
+SWS = "sws"
+PATH_LENGTH = "path_length"
+NUM_ACTIONS = "num_actions"
+METRIC_NAMES = (SUCCESS, SPL, SNA, DISTANCE_TO_GOAL, SWS, PATH_LENGTH, NUM_ACTIONS)
+METRIC_KEYS = tuple((METRICS, name) for name in METRIC_NAMES)
+
+PRIVILEGED = (GOAL_REL, SOUND_ON, DRR, AT_VIEWPOINT, ORACLE_ACTION)

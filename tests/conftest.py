@@ -1,0 +1,39 @@
+"""Shared fixtures. Every test session gets its own cache root, so nothing is read from or written to
+the user's ~/.cache/ksaven, and worker processes (ParallelEnv) see the same root through the env var."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from ksaven.cache import CACHE_ENV
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _isolated_cache(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ksaven-cache")
+    old = os.environ.get(CACHE_ENV)
+    os.environ[CACHE_ENV] = str(root)
+    yield root
+    if old is None:
+        os.environ.pop(CACHE_ENV, None)
+    else:
+        os.environ[CACHE_ENV] = old
+
+
+@pytest.fixture(scope="session")
+def small_world():
+    """Ten houses (two unseen: 4 and 9), kept in memory."""
+    from ksaven.world import World
+
+    return World(num_houses=10, cache_dir=None)
+
+
+@pytest.fixture(scope="session")
+def test_episodes(small_world):
+    """Forty episodes of each test split of the small world."""
+    from ksaven import ontology
+    from ksaven.world import build_episode_set
+
+    return {s: build_episode_set(small_world, s, num_episodes=40) for s in ontology.TEST_SPLITS}

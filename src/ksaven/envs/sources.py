@@ -1,0 +1,65 @@
+"""Where a task's episodes come from: an endless seeded stream, or a fixed episode set.
+
+Both answer ``episode(k)`` for the k-th episode a task starts, deterministically, and carry the ``seed``
+and ``split`` that, with the episode id, seed each episode's own generator.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from ksaven.world.episodes import Episode, EpisodeSampler, EpisodeSet
+
+
+class EpisodeSource(Protocol):
+    seed: int
+    split: str
+
+    def episode(self, k: int) -> Episode: ...
+
+
+class SampledEpisodes:
+    """Episodes drawn on the fly: the k-th episode is ``sampler.episode(k)`` (training; the paper drew 367,155)."""
+
+    def __init__(self, sampler: EpisodeSampler):
+        self.sampler = sampler
+
+    @property
+    def seed(self) -> int:
+        return self.sampler.seed
+
+    @property
+    def split(self) -> str:
+        return self.sampler.split.name
+
+    def episode(self, k: int) -> Episode:
+        return self.sampler.episode(k)
+
+    def __repr__(self) -> str:
+        return f"SampledEpisodes(split={self.sampler.split.name!r}, seed={self.seed})"
+
+
+class FixedEpisodes:
+    """A fixed episode set, played in order and then from the start again."""
+
+    def __init__(self, episodes: EpisodeSet):
+        if len(episodes) == 0:
+            raise ValueError(f"episode set of split {episodes.split!r} is empty")
+        self.episodes = episodes
+
+    @property
+    def seed(self) -> int:
+        return self.episodes.seed
+
+    @property
+    def split(self) -> str:
+        return self.episodes.split
+
+    def episode(self, k: int) -> Episode:
+        return self.episodes[k % len(self.episodes)]
+
+    def __len__(self) -> int:
+        return len(self.episodes)
+
+    def __repr__(self) -> str:
+        return f"FixedEpisodes(split={self.episodes.split!r}, n={len(self.episodes)})"

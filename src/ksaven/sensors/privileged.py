@@ -1,0 +1,64 @@
+"""Privileged sensors: ground truth for auxiliary losses, metrics and reference agents, never for policies.
+
+* ``GoalSensor``: ``goal_rel`` float32 [2], the goal object's centre in the agent's frame (metres ahead,
+  metres to the left), and ``sound_on`` bool [1], whether the goal sounds during this observation.
+* ``OracleSensor``: ``at_viewpoint`` bool [1], whether the agent stands on a viewpoint of the goal, and
+  ``oracle_action`` int64 [], the next action of the plan behind n* (a shortest path to a nearest
+  viewpoint with the fewest turns, then Stop). The random-walk baseline reads ``at_viewpoint`` (its Stop
+  is executed for it there, as the paper describes); the oracle agent reads ``oracle_action``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ksaven import keys
+from ksaven.sensors.base import Field, Sensor
+from ksaven.sensors.state import POSE_LIMIT, to_frame
+from ksaven.world.navigation import NUM_ACTIONS, NUM_HEADINGS, plan_actions
+
+
+class GoalSensor(Sensor):
+    fields = (
+        Field(keys.GOAL_REL, (2,), np.float32, low=-POSE_LIMIT, high=POSE_LIMIT, privileged=True),
+        Field(keys.SOUND_ON, (1,), np.bool_, privileged=True),
+    )
+
+    def observe(self, task, rows):
+        r = np.asarray(rows)
+        goal = np.array([task.house(row).objects[task.episodes[row].goal_object].center[:2] for row in r]).reshape(-1, 2)
+        rel = to_frame(goal - task.positions[r, task.node[r]], task.heading[r])
+        return {keys.GOAL_REL: rel.astype(np.float32), keys.SOUND_ON: task.sound_on(r)[:, None]}
+
+
+class OracleSensor(Sensor):
+    fields = (
+        Field(keys.AT_VIEWPOINT, (1,), np.bool_, privileged=True),
+        Field(keys.ORACLE_ACTION, (), np.int64, categories=NUM_ACTIONS, privileged=True),
+    )
+
+    def __init__(self):
+        self._cost = np.zeros((0, 0, NUM_HEADINGS), dtype=np.int64)
+
+    def on_reset(self, task, rows):
+        n, capacity = task.num_envs, task.neighbors.shape[1]
+        if self._cost.shape[:2] != (n, capacity):
+            grown = np.full((n, capacity, NUM_HEADINGS), -1, dtype=np.int64)
+            grown[: self._cost.shape[0], : self._cost.shape[1]] = self._cost
+            self._cost = grown
+        for row in rows:
+            nav = task.house(row).nav
+            self._cost[row] = -1
+            self._cost[row, : nav.num_nodes] = nav.cost_to_go(np.asarray(task.episodes[row].view_points))
+
+    def observe(self, task, rows):
+        r = np.asarray(rows)
+        action = plan_actions(self._cost[r], task.neighbors[r], task.node[r], task.heading[r])
+        at = task.is_viewpoint[r, task.node[r]]
+        return {keys.AT_VIEWPOINT: at[:, None], keys.ORACLE_ACTION: action}
+
+    def state_dict(self):
+        return {"cost": self._cost.copy()}
+
+    def load_state_dict(self, state):
+        self._cost = np.array(state["cost"], copy=True)

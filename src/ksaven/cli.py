@@ -1,0 +1,210 @@
+"""``ksaven``: the command line.
+
+    ksaven quickstart                      build the default world and episode sets, evaluate random and oracle
+    ksaven houses build                    build (or check) the houses of a world
+    ksaven episodes build                  build the val and test episode sets
+    ksaven evaluate --agent random         evaluate an agent on the four test splits (or --split ...)
+    ksaven splits                          list the house, object, clip and episode splits
+
+Every command takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven), ``--seed`` and
+``--num-houses`` for the world.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+from ksaven import ontology
+from ksaven.cache import CACHE_ENV, cache_root
+
+
+def _world(args):
+    from ksaven.world import World
+
+    return World(seed=args.seed, num_houses=args.num_houses)
+
+
+def _splits(args) -> list[str]:
+    splits = args.split or list(ontology.TEST_SPLITS)
+    for s in splits:
+        ontology.episode_split(s)
+    return splits
+
+
+def cmd_houses_build(args) -> int:
+    world = _world(args)
+    start = time.perf_counter()
+    houses = world.build(force=args.force, progress=not args.quiet)
+    nodes = [h.nav.num_nodes for h in houses]
+    objects = sum(len(h.objects) for h in houses)
+    print(
+        f"{len(houses)} houses ({min(nodes)}-{max(nodes)} nodes, {objects} objects) in {world.directory} "
+        f"[{time.perf_counter() - start:.1f} s]"
+    )
+    return 0
+
+
+def cmd_episodes_build(args) -> int:
+    from ksaven.world import episode_set_path, load_or_build_episode_set
+
+    world = _world(args)
+    start = time.perf_counter()
+    world.build(progress=not args.quiet)
+    for split in args.split or list(ontology.FILE_SPLITS):
+        episodes = load_or_build_episode_set(
+            world,
+            split,
+            num_episodes=args.num_episodes,
+            object_split=args.object_split,
+            seed=args.episode_seed,
+            force=args.force,
+            progress=not args.quiet,
+        )
+        path = episode_set_path(world, split, args.object_split, args.episode_seed)
+        print(f"{split:>6}: {len(episodes)} episodes -> {path}")
+    print(f"[{time.perf_counter() - start:.1f} s]")
+    return 0
+
+
+def run_evaluation(args, agents: list[str]) -> dict:
+    """Evaluate reference agents on the requested splits; writes JSONL and tables under ``args.out``."""
+    from ksaven.evaluate import evaluate, format_table, make_agent, summarize
+    from ksaven.world import load_or_build_episode_set
+
+    world = _world(args)
+    world.build(progress=not args.quiet)
+    out = Path(args.out)
+    table: dict[str, dict] = {}
+    for split in _splits(args):
+        episodes = load_or_build_episode_set(
+            world, split, num_episodes=args.num_episodes, object_split=args.object_split, seed=args.episode_seed
+        )
+        for name in agents:
+            results = evaluate(
+                make_agent(name, seed=args.agent_seed),
+                episodes,
+                world=world,
+                num_envs=args.num_envs,
+                jsonl=out / name / f"{ontology.split_file_name(split)}.jsonl",
+                progress=not args.quiet,
+                description=f"{name} {split}",
+                tag={"agent": name, "agent_seed": args.agent_seed},
+            )
+            table.setdefault(name, {})[split] = summarize(results)
+    out.mkdir(parents=True, exist_ok=True)
+    for fmt, suffix in (("markdown", "md"), ("csv", "csv"), ("latex", "tex")):
+        (out / f"table.{suffix}").write_text(format_table(table, fmt) + "\n")
+    print(format_table(table, "markdown"))
+    print(f"\nper-episode results and tables: {out.resolve()}")
+    return table
+
+
+def cmd_evaluate(args) -> int:
+    run_evaluation(args, args.agent or ["random", "oracle"])
+    return 0
+
+
+def cmd_quickstart(args) -> int:
+    start = time.perf_counter()
+    print(
+        f"ksaven quickstart: {args.num_houses} houses (seed {args.seed}), {args.num_episodes} episodes per test "
+        f"split, random and oracle agents; cache {cache_root(args.cache)}"
+    )
+    args.split = None
+    run_evaluation(args, ["random", "oracle"])
+    print(f"[{time.perf_counter() - start:.0f} s]")
+    return 0
+
+
+def cmd_splits(args) -> int:
+    world_houses = args.num_houses
+    for name in ontology.HOUSE_SPLIT_NAMES[:2]:
+        houses = ontology.house_split(name, world_houses)
+        print(f"houses {name:>6} ({len(houses)}): {', '.join(map(str, houses))}")
+    for name in ontology.OBJECT_SPLIT_NAMES:
+        split = ontology.object_split(name)
+        print(f"objects {name:>9}: unheard = {', '.join(split.unheard)}")
+    for use, clips in ontology.CLIP_SPLITS.items():
+        print(f"clips {use:>5}: {clips[0]}..{clips[-1]} of each category")
+    for split in ontology.EPISODE_SPLITS.values():
+        print(f"episodes {split.name:>6}: {split.houses} houses, {split.objects} objects, {split.clips} clips")
+    return 0
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
+    parser.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    parser.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _episode_options(parser: argparse.ArgumentParser, num_episodes: int = 1000) -> None:
+    parser.add_argument("--num-episodes", type=int, default=num_episodes, help=f"episodes per split ({num_episodes})")
+    parser.add_argument("--object-split", default="default", help="default, seeded-1, seeded-2, ...")
+    parser.add_argument("--episode-seed", type=int, default=0, help="seed of the episode sets (0)")
+
+
+def _eval_options(parser: argparse.ArgumentParser, out: str) -> None:
+    parser.add_argument("--num-envs", type=int, default=32, help="episodes run at once (32)")
+    parser.add_argument("--agent-seed", type=int, default=0, help="seed of the random walk (0)")
+    parser.add_argument("--out", default=out, help=f"where results and tables go ({out})")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="ksaven", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("quickstart", help="build the default world and evaluate the reference agents")
+    _common(p)
+    _episode_options(p)
+    _eval_options(p, out=os.path.join("ksaven_runs", "quickstart"))
+    p.set_defaults(func=cmd_quickstart)
+
+    houses = sub.add_parser("houses", help="house worlds").add_subparsers(dest="what", required=True)
+    p = houses.add_parser("build", help="build (or load) every house of the world")
+    _common(p)
+    p.add_argument("--force", action="store_true", help="regenerate houses that are already cached")
+    p.set_defaults(func=cmd_houses_build)
+
+    episodes = sub.add_parser("episodes", help="episode sets").add_subparsers(dest="what", required=True)
+    p = episodes.add_parser("build", help="build the val and test episode sets")
+    _common(p)
+    _episode_options(p)
+    p.add_argument("--split", action="append", help="a split to build (repeatable; default val and the four tests)")
+    p.add_argument("--force", action="store_true", help="rebuild sets that are already cached")
+    p.set_defaults(func=cmd_episodes_build)
+
+    p = sub.add_parser("evaluate", help="evaluate agents on the test splits")
+    _common(p)
+    _episode_options(p)
+    _eval_options(p, out=os.path.join("ksaven_runs", "evaluate"))
+    p.add_argument("--agent", action="append", help="random or oracle (repeatable; default both)")
+    p.add_argument("--split", action="append", help="SH/HS, SH/US, UH/HS or UH/US (repeatable; default all four)")
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("splits", help="list every split")
+    p.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")
+    p.set_defaults(func=cmd_splits)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if getattr(args, "cache", None):
+        os.environ[CACHE_ENV] = str(Path(args.cache).expanduser().resolve())  # also seen by worker processes
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError, IndexError) as exc:
+        print(f"ksaven: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("ksaven: interrupted; finished episodes are saved, run the same command again to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,50 @@
+import os
+import subprocess
+import sys
+
+import pytest
+
+from ksaven import cli
+from ksaven.cache import CACHE_ENV
+
+
+@pytest.fixture
+def run(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv(CACHE_ENV, os.environ[CACHE_ENV])  # main() may set it; restore afterwards
+    monkeypatch.chdir(tmp_path)
+
+    def _run(*argv):
+        code = cli.main(["--help"] if not argv else list(argv))
+        out = capsys.readouterr()
+        return code, out.out, out.err
+
+    return _run
+
+
+def test_houses_episodes_and_evaluate(run, tmp_path):
+    cache = ["--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet"]
+    code, out, _ = run("houses", "build", *cache)
+    assert code == 0 and "10 houses" in out
+    code, out, _ = run("episodes", "build", *cache, "--num-episodes", "12")
+    assert code == 0 and out.count("12 episodes") == 5
+    code, out, _ = run("evaluate", *cache, "--num-episodes", "12", "--agent", "oracle", "--split", "UH/US", "--out", "res")
+    assert code == 0
+    assert "| oracle | 100.0 | 100.0 | 100.0 | 0.00 |" in out
+    assert (tmp_path / "res" / "oracle" / "uh_us.jsonl").read_text().count("\n") == 12
+    for suffix in ("md", "csv", "tex"):
+        assert (tmp_path / "res" / f"table.{suffix}").exists()
+
+
+def test_bad_values_are_named(run, tmp_path):
+    cache = ["--cache", str(tmp_path / "cache"), "--num-houses", "5", "--quiet"]
+    code, _, err = run("evaluate", *cache, "--agent", "greedy", "--num-episodes", "3", "--split", "SH/HS")
+    assert code == 2 and "unknown agent 'greedy'; expected one of ('random', 'oracle')" in err
+    code, _, err = run("evaluate", *cache, "--split", "SH/XX")
+    assert code == 2 and "unknown split 'SH/XX'" in err
+    code, _, err = run("episodes", "build", *cache, "--object-split", "mine")
+    assert code == 2 and "unknown object split 'mine'" in err
+
+
+def test_splits_command_runs_as_a_program():
+    out = subprocess.run([sys.executable, "-m", "ksaven.cli", "splits"], capture_output=True, text=True, check=True)
+    assert "houses unseen (17): 4, 6, 8" in out.stdout and "unheard = cushion, stool" in out.stdout

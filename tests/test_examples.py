@@ -1,0 +1,22 @@
+"""The Examples blocks in docstrings run, and say what they do."""
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = [
+    "ksaven.ontology",
+    "ksaven.world.house",
+    "ksaven.world.world",
+    "ksaven.world.episodes",
+    "ksaven.envs.nav_env",
+    "ksaven.evaluate.agents",
+    "ksaven.evaluate.evaluator",
+]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0

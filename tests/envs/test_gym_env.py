@@ -46,3 +46,10 @@ def test_bad_action_is_a_clear_error():
     env.reset()
     with pytest.raises(ValueError, match="action 7 is not in Discrete\\(4\\)"):
         env.step(7)
+
+
+def test_make_with_no_arguments_and_the_module_prefix():
+    env = gymnasium.make("ksaven:ksaven/SemanticAudioNav-v0")  # imports ksaven itself
+    obs, _ = env.reset(seed=1)
+    assert obs[keys.POSE].tolist() == [0.0, 0.0, 0.0, 0.0]
+    assert env.observation_space.contains(obs)

@@ -7,6 +7,7 @@ from torchrl.envs import ParallelEnv
 from torchrl.envs.utils import check_env_specs, step_mdp
 
 from ksaven import keys
+from ksaven.cache import CACHE_ENV
 from ksaven.envs import FixedEpisodes, SemanticAudioVisualNavEnv
 from ksaven.evaluate import OracleAgent, RandomWalkAgent
 from ksaven.sensors import OracleSensor, default_sensors
@@ -189,3 +190,13 @@ def test_seeding_restarts_the_training_stream():
     env.reset()
     assert first[1] == again[1] and env.task.episodes != first[1]
     torch.testing.assert_close(first[0], again[0])
+
+
+def test_the_env_with_no_arguments_builds_the_default_world_lazily(tmp_path, monkeypatch):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))  # an empty cache, as on a fresh install
+    env = SemanticAudioVisualNavEnv()
+    td = env.rollout(5)
+    assert td.batch_size[0] == 1 and 1 <= td.batch_size[1] <= 5
+    assert env.world.num_houses == 85 and env.world.directory.is_relative_to(tmp_path)
+    built = list((env.world.directory / "houses").glob("*.json.gz"))
+    assert 1 <= len(built) < 85  # only the houses the first episodes needed

@@ -59,12 +59,15 @@ def test_random_walk_stops_for_itself_on_a_viewpoint_and_otherwise_moves_as_the_
     assert HEADING_VECTORS.shape == (4, 2)
 
 
-def test_random_walk_on_the_default_world_is_near_the_papers_random_baseline():
-    """Over 1000 episodes per split of the default world, SR lies in [3%, 9%] (paper: 4.7/6.8/6.2/5.6)."""
+def test_reference_agents_on_the_default_world():
+    """On the 1000 episodes of each test split of the default world, the oracle is perfect and the random
+    walk's SR lies in [3%, 9%] (the paper's random baseline: 4.7 / 6.8 / 6.2 / 5.6)."""
     world = World()
     for split in ontology.TEST_SPLITS:
         episodes = load_or_build_episode_set(world, split)
         assert len(episodes) == 1000
+        oracle = summarize(evaluate(make_agent("oracle"), episodes, world=world, num_envs=32, progress=False))
+        assert (oracle["SR"], oracle["SPL"], oracle["SNA"]) == (100.0, 100.0, 100.0), split
         sr = summarize(evaluate(make_agent("random"), episodes, world=world, num_envs=32, progress=False))["SR"]
         assert 3.0 <= sr <= 9.0, (split, sr)
 

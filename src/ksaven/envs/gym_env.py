@@ -20,11 +20,10 @@ from gymnasium import spaces
 
 from ksaven import keys
 from ksaven.envs.nav_env import episode_source
-from ksaven.envs.sources import SampledEpisodes
 from ksaven.envs.task import NavTask
 from ksaven.sensors import Sensor, default_sensors
 from ksaven.sensors.base import Field
-from ksaven.world.episodes import MAX_STEPS, EpisodeSampler
+from ksaven.world.episodes import MAX_STEPS
 from ksaven.world.navigation import NUM_ACTIONS
 from ksaven.world.world import World
 
@@ -79,12 +78,7 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is not None:
-            if isinstance(self.task.source, SampledEpisodes):
-                sampler = self.task.source.sampler
-                self.task.source = SampledEpisodes(
-                    EpisodeSampler(self.world, sampler.split.name, object_split=sampler.object_split.name, seed=seed)
-                )
-            self.task.next_episode = 0
+            self.task.reseed(seed)
         self.task.reset()
         return self._observation(), {keys.EPISODE_ID: int(self.task.episode_ids[0])}
 

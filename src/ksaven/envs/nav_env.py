@@ -173,12 +173,7 @@ class SemanticAudioVisualNavEnv(EnvBase):
 
     def _set_seed(self, seed: int | None) -> None:
         """Re-seed the training-episode stream (and restart it); fixed episode sets restart from their first."""
-        if seed is not None and isinstance(self.task.source, SampledEpisodes):
-            sampler = self.task.source.sampler
-            self.task.source = SampledEpisodes(
-                EpisodeSampler(self.world, sampler.split.name, object_split=sampler.object_split.name, seed=int(seed))
-            )
-        self.task.next_episode = 0
+        self.task.reseed(self.task.source.seed if seed is None else seed)
 
     # ------------------------------------------------------------------ exact resume
     def snapshot(self) -> dict:

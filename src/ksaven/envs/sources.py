@@ -17,6 +17,10 @@ class EpisodeSource(Protocol):
 
     def episode(self, k: int) -> Episode: ...
 
+    def with_seed(self, seed: int) -> EpisodeSource:
+        """The same source drawing from ``seed`` (a fixed set ignores it)."""
+        ...
+
 
 class SampledEpisodes:
     """Episodes drawn on the fly: the k-th episode is ``sampler.episode(k)`` (training; the paper drew 367,155)."""
@@ -34,6 +38,10 @@ class SampledEpisodes:
 
     def episode(self, k: int) -> Episode:
         return self.sampler.episode(k)
+
+    def with_seed(self, seed: int) -> SampledEpisodes:
+        s = self.sampler
+        return SampledEpisodes(EpisodeSampler(s.world, s.split.name, s.object_split.name, seed=seed, houses=s.houses))
 
     def __repr__(self) -> str:
         return f"SampledEpisodes(split={self.sampler.split.name!r}, seed={self.seed})"
@@ -57,6 +65,9 @@ class FixedEpisodes:
 
     def episode(self, k: int) -> Episode:
         return self.episodes[k % len(self.episodes)]
+
+    def with_seed(self, seed: int) -> FixedEpisodes:
+        return self
 
     def __len__(self) -> int:
         return len(self.episodes)

@@ -151,6 +151,11 @@ class NavTask:
         self.n_star[row] = episode.num_action
         self.running[row] = True
 
+    def reseed(self, seed: int) -> None:
+        """Restart the episode stream, drawn from ``seed`` (a fixed set restarts from its first episode)."""
+        self.source = self.source.with_seed(int(seed))
+        self.next_episode = 0
+
     def reset(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Start the source's next episodes in ``rows`` (all rows when None); returns the observation buffers."""
         rows = np.arange(self.num_envs) if rows is None else np.asarray(rows, dtype=np.int64).reshape(-1)

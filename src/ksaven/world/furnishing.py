@@ -263,8 +263,8 @@ class _Placer:
         return False
 
 
-def furnish(plan: FloorPlan, rng: np.random.Generator, against_prior_share: float = 0.05) -> tuple[list[SceneObject], np.ndarray]:
-    """Draw and place a house's objects. Returns the objects and the blocked-cell mask bool [H, W]."""
+def furnish(plan: FloorPlan, rng: np.random.Generator, against_prior_share: float = 0.05) -> list[SceneObject]:
+    """Draw and place a house's objects."""
     if not 0.0 <= against_prior_share <= 1.0:
         raise ValueError(f"against_prior_share must lie in [0, 1], got {against_prior_share}")
     wanted: list[tuple[str, int, bool]] = []
@@ -286,4 +286,4 @@ def furnish(plan: FloorPlan, rng: np.random.Generator, against_prior_share: floa
     placer = _Placer(plan, rng)
     for obj, room_index, odd in sorted(wanted, key=order):
         placer.place(obj, room_index, odd)
-    return placer.objects, placer.blocked
+    return placer.objects

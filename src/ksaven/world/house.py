@@ -194,7 +194,7 @@ def generate_house(
     seed = (seed,) if isinstance(seed, int) else tuple(int(s) for s in seed)
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     plan: FloorPlan = generate_floorplan(rng, size_class)
-    objects, _ = furnish(plan, rng, against_prior_share=against_prior_share)
+    objects = furnish(plan, rng, against_prior_share=against_prior_share)
     return HouseWorld(
         house_id=house_id,
         room_map=plan.room_map,

@@ -105,3 +105,20 @@ def test_episode_splits():
     assert ontology.split_file_name("SH/US") == "sh_us"
     with pytest.raises(ValueError, match="unknown split 'SH/XX'"):
         ontology.episode_split("SH/XX")
+
+
+def test_the_tables_are_consistent_with_each_other():
+    """Both tables list the same object-region pairs; object-object pairs are exactly the pairs listed
+    together in some region's row; each region's neighbours are the regions sharing the largest share of
+    its objects. The builder in ksaven.kg relies on these three facts."""
+    t = ontology.knowledge_tables()
+    by_region = {(o, r) for r, objs in t.region_objects.items() for o in objs}
+    by_object = {(o, r) for o, regions in t.object_regions.items() for r in regions}
+    assert by_region == by_object and len(by_region) == 131
+    together = {frozenset((a, b)) for objs in t.region_objects.values() for a in objs for b in objs if a != b}
+    near = {frozenset((a, b)) for a, bs in t.object_objects.items() for b in bs}
+    assert together == near and len(near) == 127
+    held = {r: set(objs) for r, objs in t.region_objects.items()}
+    for a, likes in t.region_regions.items():
+        share = {b: len(held[a] & held[b]) / len(held[a]) for b in held if b != a}
+        assert set(likes) == {b for b, v in share.items() if v == max(share.values())}, a

@@ -27,8 +27,8 @@ HALLWAY = "hallway"
 
 #: Public-band rooms besides the living room, dining room and kitchen, with their relative frequencies.
 _PUBLIC_EXTRAS = {
-    "familyroom/lounge": 0.35, "office": 0.2, "rec/game": 0.1, "lounge": 0.1, "meetingroom/conferenceroom": 0.05,
-    "other room": 0.1, "junk": 0.1,
+    "familyroom/lounge": 0.3, "office": 0.2, "rec/game": 0.12, "lounge": 0.12, "meetingroom/conferenceroom": 0.08,
+    "other room": 0.1, "junk": 0.08,
 }  # fmt: skip
 
 #: Width ranges (cells, inclusive) of each region along its band.
@@ -171,8 +171,8 @@ def _private_band(rng: np.random.Generator, size: str, depth: int) -> list[_Colu
     optional = {
         "toilet": 0.35 if not large else 0.5, "closet": 0.3 if not large else 0.4,
         "laundryroom/mudroom": 0.2 if not large else 0.3, "office": 0.25 if not large else 0.3,
-        "stairs": 0.15 if not large else 0.4, "workout/gym/exercise": 0.0 if not large else 0.2,
-        "spa/sauna": 0.0 if not large else 0.1, "utilityroom/toolroom": 0.0 if not large else 0.2,
+        "stairs": 0.15 if not large else 0.4, "workout/gym/exercise": 0.05 if not large else 0.3,
+        "spa/sauna": 0.03 if not large else 0.25, "utilityroom/toolroom": 0.05 if not large else 0.2,
     }  # fmt: skip
     extras = [_Column("bathroom", _width(rng, "bathroom")) for _ in range(1 if not large else int(rng.integers(1, 3)))]
     extras += [_Column(region, _width(rng, region)) for region, p in optional.items() if _maybe(rng, p)]

@@ -2,22 +2,26 @@
 
 Count model. For a room of region ``r``, object ``o`` is present with probability
 
-* ``0.9 * 0.85 ** rank`` when ``o`` is in the region-objects row of ``r`` at position ``rank`` (the
-  rows list a region's most frequent objects first),
-* ``0.2`` when only the object-regions row of ``o`` names ``r``,
+* falling linearly from 0.9 to 0.5 along the region-objects row of ``r`` (the rows list a region's
+  most frequent objects first; the tables' object-regions rows name exactly the same pairs),
 * ``1`` for a region's fixtures (a bathroom's toilet and sink, a bedroom's bed, ...; each is in the
   region's row, the rule only makes it certain),
+* :data:`RARE` for objects homes seldom have even where they belong (a fireplace in a living room),
 * ``0`` otherwise.
 
+Every pair of the tables is thus clearly more frequent than the rarest object at its best, which is what
+lets ``ksaven.kg.builder`` recover the paper's graph from counts of these houses.
+
 A present object has ``1 + Poisson(extra)`` instances, ``extra`` growing with the room's area for the
-objects real homes hold many of (chairs, pictures, cushions). ``outdoor`` and ``stairs`` are in no table;
-they get a few plants, pictures and seats by hand (:data:`UNTABLED_REGIONS`). Then a share of the
+objects real homes hold many of (chairs, pictures, cushions). ``outdoor`` and ``stairs`` are in no table,
+so they hold none of the 21 objects unless placed there against the priors. Then a share of the
 instances (``against_prior_share``, default 5%) move to a room whose region the tables never pair
 with them: real scans have such oddities (the paper's appendix shows a bathtub in a living room).
 
 Placement. Every category has a shape (:data:`SHAPES`): sizes, height, and how it stands (against a wall,
 hung on one, in a corner, in the room's middle, next to a host such as a chair by a table, or on a host
-such as a cushion on a sofa). A candidate position is kept only if its box intersects no other box, keeps
+such as a cushion on a sofa; what finds no room in the middle or a corner stands against a wall, as a
+table in a narrow room does). A candidate position is kept only if its box intersects no other box, keeps
 door openings clear, leaves every room a free node and keeps the whole house connected. A node is
 *blocked* when an object's footprint covers its cell centre.
 """
@@ -39,11 +43,9 @@ FIXTURES = {
     "living room": ("sofa",), "dining room": ("table",), "closet": ("clothes",),
     "workout/gym/exercise": ("gym_equipment",), "office": ("table",),
 }  # fmt: skip
-#: Regions no table lists, with hand-set presence probabilities.
-UNTABLED_REGIONS = {
-    "outdoor": {"plant": 0.9, "chair": 0.4, "table": 0.3, "seating": 0.3},
-    "stairs": {"picture": 0.6, "plant": 0.3},
-}
+#: Objects present in few rooms even of the regions they belong to.
+RARE = {"fireplace": 0.3}
+ROW_TOP, ROW_BOTTOM = 0.9, 0.5  # presence of the first and the last object of a region's row
 #: Extra instances per 12 m^2 of room (Poisson mean) beyond the first.
 EXTRA_PER_12M2 = {"chair": 0.3, "picture": 0.2, "cushion": 0.3, "plant": 0.1, "cabinet": 0.2, "stool": 0.4, "towel": 0.2}
 DOOR_CLEARANCE = 0.6  # metres kept free in front of a door, on both sides
@@ -107,13 +109,9 @@ class SceneObject:
 
 def presence_probabilities(region: str) -> dict[str, float]:
     """The count model's presence probability of each object in a room of ``region`` (zeros left out)."""
-    if region in UNTABLED_REGIONS:
-        return dict(UNTABLED_REGIONS[region])
-    tables = ontology.knowledge_tables()
-    probs = {o: 0.9 * 0.85**rank for rank, o in enumerate(tables.region_objects.get(region, ()))}
-    for obj, regions in tables.object_regions.items():
-        if region in regions and obj not in probs:
-            probs[obj] = 0.2
+    row = ontology.knowledge_tables().region_objects.get(region, ())
+    step = (ROW_TOP - ROW_BOTTOM) / max(len(row) - 1, 1)
+    probs = {o: RARE.get(o, ROW_TOP - step * rank) for rank, o in enumerate(row)}
     for obj in FIXTURES.get(region, ()):
         probs[obj] = 1.0
     return probs
@@ -190,12 +188,11 @@ class _Placer:
             return None
         return cells
 
-    def _candidate(self, category: str, room: Room, shape: Shape) -> tuple[tuple, int | None] | None:
+    def _candidate(self, category: str, room: Room, shape: Shape, placement: str) -> tuple[tuple, int | None] | None:
         """One random box for ``category`` in ``room`` (and the index of its host), or None."""
         rng = self.rng
         w, d, h = self._uniform(shape.width), self._uniform(shape.depth), self._uniform(shape.height)
         z0 = self._uniform(shape.elevation) if shape.elevation[1] > 0 else 0.0
-        placement = shape.placement
         if placement in ("near", "on"):
             hosts = [i for i, o in enumerate(self.objects) if o.category in shape.hosts and self._in_room(o, room)]
             if not hosts:
@@ -246,10 +243,12 @@ class _Placer:
         return room.x0 <= x < room.x1 and room.y0 <= y < room.y1
 
     def place(self, category: str, room_index: int, against_prior: bool, tries: int = 24) -> bool:
+        """Place one instance; after half the tries, what stands in the middle or a corner tries the walls."""
         shape = SHAPES[category]
         room = self.plan.rooms[room_index]
-        for _ in range(tries):
-            candidate = self._candidate(category, room, shape)
+        for attempt in range(tries):
+            late = attempt >= tries // 2 and shape.placement in ("center", "corner")
+            candidate = self._candidate(category, room, shape, "wall" if late else shape.placement)
             if candidate is None:
                 continue
             box, host = candidate

@@ -34,7 +34,7 @@ from ksaven.world.navigation import NavGraph, open_boundaries
 #: Version of the house file layout; files of another version are refused with a clear error.
 FORMAT_VERSION = 1
 #: Version of the generator; part of the cache key, so changing the generator never serves stale houses.
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 FILE_KIND = "ksaven-house"
 
 

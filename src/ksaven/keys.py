@@ -26,6 +26,13 @@ RGB = "rgb"  # uint8 [3, 128, 128]
 DEPTH = "depth"  # float32 [1, 128, 128], metres / 10, clipped to [0, 1]
 AUDIO = "audio"  # float32 [2, 16000]: 1 s of binaural sound at 16 kHz
 
+# --- perception (classifier scores, beliefs and graph embeddings) ---
+VISION_SCORES = "vision_scores"  # float32 [45]: scores of the 21 objects then the 24 regions
+AUDIO_SCORES = "audio_scores"  # float32 [21]: scores of the 21 objects
+AUDIO_BELIEF = "audio_belief"  # float32 [21]: running average of audio_scores, held while silent
+VISION_GEN = "vision_gen"  # float32 [64]: GEN^v graph embedding of vision_scores
+AUDIO_GEN = "audio_gen"  # float32 [64]: GEN^b graph embedding of audio_belief
+
 # --- privileged ground truth (auxiliary losses, metrics, reference agents) ---
 GOAL_REL = "goal_rel"  # float32 [2]: goal object centre in the agent frame (forward, left), metres
 SOUND_ON = "sound_on"  # bool [1]: the goal is sounding during this observation

@@ -13,7 +13,12 @@ MODULES = [
     "ksaven.envs.nav_env",
     "ksaven.evaluate.agents",
     "ksaven.evaluate.evaluator",
-]
+    "ksaven.kg.graph",
+    "ksaven.kg.builder",
+    "ksaven.kg.triples",
+    "ksaven.modules.gen",
+    "ksaven.transforms.graph_embedding",
+]  # ksaven.kg.embeddings and ksaven.kg.plot run theirs in tests/kg
 
 
 @pytest.mark.parametrize("name", MODULES)

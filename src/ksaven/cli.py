@@ -4,6 +4,8 @@
     ksaven houses build                    build (or check) the houses of a world
     ksaven episodes build                  build the val and test episode sets
     ksaven evaluate --agent random         evaluate an agent on the four test splits (or --split ...)
+    ksaven kg build --houses seen          build the knowledge graph from co-occurrence counts
+    ksaven kg export | kg plot             the paper's graph as triples; its ISOMAP views as PNG
     ksaven splits                          list the house, object, clip and episode splits
 
 Every command takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven), ``--seed`` and
@@ -120,6 +122,49 @@ def cmd_quickstart(args) -> int:
     return 0
 
 
+def _houses_for(args):
+    world = _world(args)
+    return world.build(world.house_indices(args.houses), progress=not args.quiet)
+
+
+def cmd_kg_build(args) -> int:
+    from ksaven.kg import KnowledgeGraph
+    from ksaven.kg.builder import build_graph, counts_from_csv, counts_from_houses
+    from ksaven.kg.triples import graph_triples, write_triples
+
+    counts = counts_from_csv(args.csv, unit=args.unit) if args.csv else counts_from_houses(_houses_for(args), args.unit)
+    built = build_graph(counts)
+    out = Path(args.out)
+    triples = graph_triples(built.graph)
+    paths = [write_triples(triples, out / f"kg_built.{suffix}") for suffix in ("csv", "jsonl")]
+    print(built.report(reference=KnowledgeGraph.from_tables()))
+    print(f"triples: {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def cmd_kg_export(args) -> int:
+    from ksaven.kg import KnowledgeGraph
+    from ksaven.kg.triples import graph_triples, write_triples
+
+    triples = graph_triples(KnowledgeGraph.from_tables())
+    for suffix in ("csv", "jsonl"):
+        print(write_triples(triples, Path(args.out) / f"kg_paper.{suffix}"))
+    return 0
+
+
+def cmd_kg_plot(args) -> int:
+    from ksaven.kg import KnowledgeGraph
+    from ksaven.kg.embeddings import load_glove, load_node_embeddings
+    from ksaven.kg.plot import plot_all
+    from ksaven.kg.triples import graph_from_triples, read_triples
+
+    graph = KnowledgeGraph.from_tables() if args.triples is None else graph_from_triples(read_triples(args.triples))
+    embeddings = load_glove(args.glove) if args.glove else load_node_embeddings()
+    for path in plot_all(graph, embeddings, Path(args.out)):
+        print(path)
+    return 0
+
+
 def cmd_splits(args) -> int:
     world_houses = args.num_houses
     for name in ontology.HOUSE_SPLIT_NAMES[:2]:
@@ -185,6 +230,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--agent", action="append", help="random or oracle (repeatable; default both)")
     p.add_argument("--split", action="append", help="SH/HS, SH/US, UH/HS or UH/US (repeatable; default all four)")
     p.set_defaults(func=cmd_evaluate)
+
+    kg = sub.add_parser("kg", help="the knowledge graph").add_subparsers(dest="what", required=True)
+    p = kg.add_parser("build", help="build a graph from co-occurrence counts (ksaven houses or a CSV)")
+    _common(p)
+    p.add_argument("--houses", default="seen", help="seen, unseen or all houses of the world (seen)")
+    p.add_argument("--csv", default=None, help="an annotation CSV (scene_id, region_id, region, object) instead")
+    p.add_argument("--unit", default="rooms", help="count rooms holding an object (rooms) or instances")
+    p.add_argument("--out", default=os.path.join("ksaven_runs", "kg"), help="where the triples go (ksaven_runs/kg)")
+    p.set_defaults(func=cmd_kg_build)
+    p = kg.add_parser("export", help="write the paper's graph as triples (CSV and JSONL)")
+    p.add_argument("--out", default=os.path.join("ksaven_runs", "kg"), help="where the triples go (ksaven_runs/kg)")
+    p.set_defaults(func=cmd_kg_export)
+    p = kg.add_parser("plot", help="ISOMAP views of the node embeddings and adjacency, and the graph, as PNG")
+    p.add_argument("--triples", default=None, help="a triples file to plot (default: the paper's graph)")
+    p.add_argument("--glove", default=None, help="a GloVe-format text file (default: the shipped embeddings)")
+    p.add_argument("--out", default=os.path.join("ksaven_runs", "kg"), help="where the PNGs go (ksaven_runs/kg)")
+    p.set_defaults(func=cmd_kg_plot)
 
     p = sub.add_parser("splits", help="list every split")
     p.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")

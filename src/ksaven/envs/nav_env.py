@@ -127,24 +127,28 @@ class SemanticAudioVisualNavEnv(EnvBase):
         return tuple(f.key for f in self.task.fields if f.privileged)
 
     # ------------------------------------------------------------------ helpers
+    def _tensor(self, array: np.ndarray, column: bool = False) -> torch.Tensor:
+        """A copy of ``array`` as a tensor on the env's device ([N, 1] when ``column``)."""
+        t = torch.from_numpy(np.array(array, copy=True))  # from_numpy of a copy: twice as fast as torch.tensor
+        t = t.view(-1, 1) if column else t
+        return t if self.device is None or self.device.type == "cpu" else t.to(self.device)
+
     def _observations(self) -> dict:
-        return {k: torch.tensor(v, device=self.device) for k, v in self.task.obs.items()}
+        return {k: self._tensor(v) for k, v in self.task.obs.items()}
 
     def _output(self, obs: dict, metrics: dict, reward=None, terminated=None, truncated=None) -> TensorDict:
-        n = self.batch_size[0]
         if terminated is None:
-            terminated = truncated = np.zeros(n, dtype=bool)
+            terminated = truncated = np.zeros(self.batch_size[0], dtype=bool)
+        metrics_td = TensorDict({k: self._tensor(v, True) for k, v in metrics.items()}, self.batch_size, device=self.device)
         out = {
             **obs,
-            keys.METRICS: TensorDict(
-                {k: torch.tensor(v, device=self.device).view(n, 1) for k, v in metrics.items()}, batch_size=self.batch_size
-            ),
-            keys.TERMINATED: torch.tensor(terminated, device=self.device).view(n, 1),
-            keys.TRUNCATED: torch.tensor(truncated, device=self.device).view(n, 1),
-            keys.DONE: torch.tensor(terminated | truncated, device=self.device).view(n, 1),
+            keys.METRICS: metrics_td,
+            keys.TERMINATED: self._tensor(terminated, True),
+            keys.TRUNCATED: self._tensor(truncated, True),
+            keys.DONE: self._tensor(terminated | truncated, True),
         }
         if reward is not None:
-            out[keys.REWARD] = torch.tensor(reward, device=self.device).view(n, 1)
+            out[keys.REWARD] = self._tensor(reward, True)
         return TensorDict(out, batch_size=self.batch_size, device=self.device)
 
     def _zero_metrics(self) -> dict:
@@ -184,5 +188,5 @@ class SemanticAudioVisualNavEnv(EnvBase):
         """Return to a :meth:`snapshot`; returns the observation tensordict of that moment."""
         if state["source_seed"] != self.task.source.seed:
             self._set_seed(state["source_seed"])
-        obs = self.task.restore(state["task"])
-        return self._output({k: torch.tensor(v, device=self.device) for k, v in obs.items()}, self._zero_metrics())
+        self.task.restore(state["task"])
+        return self._output(self._observations(), self._zero_metrics())

@@ -24,11 +24,25 @@ class GoalSensor(Sensor):
         Field(keys.SOUND_ON, (1,), np.bool_, privileged=True),
     )
 
+    def __init__(self):
+        self._goal = np.zeros((0, 2))  # [N, 2]: each slot's goal object centre, set when its episode starts
+
+    def on_reset(self, task, rows):
+        if len(self._goal) != task.num_envs:
+            self._goal = np.zeros((task.num_envs, 2))
+        for row in rows:
+            self._goal[row] = task.house(row).objects[task.episodes[row].goal_object].center[:2]
+
     def observe(self, task, rows):
         r = np.asarray(rows)
-        goal = np.array([task.house(row).objects[task.episodes[row].goal_object].center[:2] for row in r]).reshape(-1, 2)
-        rel = to_frame(goal - task.positions[r, task.node[r]], task.heading[r])
+        rel = to_frame(self._goal[r] - task.positions[r, task.node[r]], task.heading[r])
         return {keys.GOAL_REL: rel.astype(np.float32), keys.SOUND_ON: task.sound_on(r)[:, None]}
+
+    def state_dict(self):
+        return {"goal": self._goal.copy()}
+
+    def load_state_dict(self, state):
+        self._goal = np.array(state["goal"], copy=True)
 
 
 class OracleSensor(Sensor):

@@ -45,10 +45,12 @@ class CategorySensor(Sensor):
     fields = (Field(keys.CATEGORY, (ontology.NUM_OBJECTS,), np.float32, low=0.0, high=1.0),)
 
     def observe(self, task, rows):
-        out = np.zeros((len(rows), ontology.NUM_OBJECTS), dtype=np.float32)
-        for i, row in enumerate(rows):
-            out[i, ontology.OBJECT_INDEX[task.episodes[row].object_category]] = 1.0
-        return {keys.CATEGORY: out}
+        return {keys.CATEGORY: task.obs[keys.CATEGORY][rows]}  # set once, when the episode starts
+
+    def on_reset(self, task, rows):
+        for row in rows:
+            task.obs[keys.CATEGORY][row] = 0.0
+            task.obs[keys.CATEGORY][row, ontology.OBJECT_INDEX[task.episodes[row].object_category]] = 1.0
 
 
 class EpisodeIdSensor(Sensor):

@@ -48,3 +48,20 @@ def test_bad_values_are_named(run, tmp_path):
 def test_splits_command_runs_as_a_program():
     out = subprocess.run([sys.executable, "-m", "ksaven.cli", "splits"], capture_output=True, text=True, check=True)
     assert "houses unseen (17): 4, 6, 8" in out.stdout and "unheard = cushion, stool" in out.stdout
+
+
+def test_kg_commands(run, tmp_path):
+    cache = ["--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet"]
+    code, out, _ = run("kg", "build", *cache, "--houses", "all", "--out", "kg")
+    assert code == 0 and "object threshold" in out and "against the reference graph: edge precision" in out
+    assert (tmp_path / "kg" / "kg_built.csv").exists() and (tmp_path / "kg" / "kg_built.jsonl").exists()
+    code, out, _ = run("kg", "export", "--out", "kg")
+    assert code == 0 and (tmp_path / "kg" / "kg_paper.jsonl").read_text().count("\n") == 346  # 344 + 2 UsedFor
+    code, out, _ = run("kg", "plot", "--out", "plots")
+    assert code == 0 and sorted(p.name for p in (tmp_path / "plots").glob("*.png")) == [
+        "kg_adjacency_isomap.png", "kg_embeddings_isomap.png", "kg_graph.png"
+    ]  # fmt: skip
+    code, _, err = run("kg", "build", *cache, "--houses", "kitchen")
+    assert code == 2 and "unknown house split 'kitchen'" in err
+    code, _, err = run("kg", "build", "--csv", str(tmp_path / "none.csv"))
+    assert code == 2 and "none.csv does not exist" in err

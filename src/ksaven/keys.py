@@ -26,6 +26,10 @@ RGB = "rgb"  # uint8 [3, 128, 128]
 DEPTH = "depth"  # float32 [1, 128, 128], metres / 10, clipped to [0, 1]
 AUDIO = "audio"  # float32 [2, 16000]: 1 s of binaural sound at 16 kHz
 
+# --- hearing ---
+SPECTROGRAM = "spectrogram"  # float32 [3, 65, 26]: log-mel left, log-mel right, GCC-PHAT
+SILENT = "silent"  # bool [1]: the audio is all zeros (read from the waveform; what beliefs hold on)
+
 # --- perception (classifier scores, beliefs and graph embeddings) ---
 VISION_SCORES = "vision_scores"  # float32 [45]: scores of the 21 objects then the 24 regions
 AUDIO_SCORES = "audio_scores"  # float32 [21]: scores of the 21 objects

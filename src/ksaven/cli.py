@@ -6,6 +6,7 @@
     ksaven evaluate --agent random         evaluate an agent on the four test splits (or --split ...)
     ksaven kg build --houses seen          build the knowledge graph from co-occurrence counts
     ksaven kg export | kg plot             the paper's graph as triples; its ISOMAP views as PNG
+    ksaven render sound-map --house 1 --object sink   heat maps of what the agent hears, for one source
     ksaven splits                          list the house, object, clip and episode splits
 
 Every command takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven), ``--seed`` and
@@ -165,6 +166,32 @@ def cmd_kg_plot(args) -> int:
     return 0
 
 
+def _house_index(world, house: str) -> int:
+    """A house given by index (``7``) or id (``house_007``)."""
+    index = int(house.removeprefix("house_")) if house.removeprefix("house_").isdigit() else None
+    if index is None:
+        raise ValueError(f"unknown house {house!r}; give an index (0..{world.num_houses - 1}) or an id like house_007")
+    return index
+
+
+def cmd_render_sound_map(args) -> int:
+    from ksaven.sensors.sound_maps import plot_sound_maps
+
+    world = _world(args)
+    house = world.house(_house_index(world, args.house))
+    if args.object.isdigit():
+        obj = int(args.object)
+        if not 0 <= obj < len(house.objects):
+            raise ValueError(f"object {obj} is out of range: {house.house_id} has {len(house.objects)} objects")
+    else:
+        matches = [i for i, o in enumerate(house.objects) if o.category == ontology.check_object(args.object)]
+        if not matches:
+            raise ValueError(f"{house.house_id} has no {args.object}; it has {sorted({o.category for o in house.objects})}")
+        obj = matches[0]
+    print(plot_sound_maps(house, obj, args.out, heading=args.heading))
+    return 0
+
+
 def cmd_splits(args) -> int:
     world_houses = args.num_houses
     for name in ontology.HOUSE_SPLIT_NAMES[:2]:
@@ -247,6 +274,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--glove", default=None, help="a GloVe-format text file (default: the shipped embeddings)")
     p.add_argument("--out", default=os.path.join("ksaven_runs", "kg"), help="where the PNGs go (ksaven_runs/kg)")
     p.set_defaults(func=cmd_kg_plot)
+
+    render = sub.add_parser("render", help="figures of a house").add_subparsers(dest="what", required=True)
+    p = render.add_parser("sound-map", help="received level and DRR over a house's grid for one sounding object")
+    _common(p)
+    p.add_argument("--house", required=True, help="house index or id (house_007)")
+    p.add_argument("--object", required=True, help="object index in the house, or a category (its first instance)")
+    p.add_argument("--heading", type=int, default=0, help="the listener's heading, 0-3 (0)")
+    p.add_argument("--out", default="sound_map.png", help="the PNG to write (sound_map.png)")
+    p.set_defaults(func=cmd_render_sound_map)
 
     p = sub.add_parser("splits", help="list every split")
     p.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")

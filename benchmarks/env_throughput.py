@@ -1,8 +1,9 @@
-"""Env steps per second of ``SemanticAudioVisualNavEnv`` for N = 1, 8, 32, on one core.
+"""Env steps per second of ``SemanticAudioVisualNavEnv`` for N = 1, 8, 32, on one core, per sensor set.
 
 Runs the TorchRL stepping loop collectors use (``step_and_maybe_reset``) with random actions and prints
-steps/s (env steps, i.e. N per batched step) with the default sensors (pose, category, episode id,
-privileged goal). Later sensors add rows here. Target: over 20,000 steps/s at N = 32 on one core.
+steps/s (env steps, i.e. N per batched step): with the pose, category, episode-id and privileged goal
+sensors (target: over 20,000 steps/s at N = 32), then with hearing added (the default env).
+``benchmarks/audio_throughput.py`` breaks the hearing cost down.
 
     python benchmarks/env_throughput.py [--steps 2000] [--houses 12]
 """
@@ -15,6 +16,8 @@ import time
 import torch
 
 from ksaven.envs import SemanticAudioVisualNavEnv
+from ksaven.runtime import tune_allocator
+from ksaven.sensors import AudioSensor, default_sensors
 from ksaven.world import World
 
 
@@ -39,14 +42,20 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000, help="batched steps per measurement")
     parser.add_argument("--houses", type=int, default=12, help="houses in the world used")
     args = parser.parse_args()
+    tune_allocator()
     torch.set_num_threads(1)
     world = World(num_houses=args.houses)
     world.build(progress=False)
     print(f"{'sensors':<32}{'N':>4}{'steps/s':>12}")
-    for n in (1, 8, 32):
-        env = SemanticAudioVisualNavEnv(num_envs=n, world=world)
-        rate = steps_per_second(env, args.steps if n > 1 else args.steps * 4)
-        print(f"{'pose, category, id, goal':<32}{n:>4}{rate:>12,.0f}")
+    sets = {
+        "pose, category, id, goal": lambda: [s for s in default_sensors() if not isinstance(s, AudioSensor)],
+        "+ audio (the default env)": default_sensors,
+    }
+    for name, sensors in sets.items():
+        for n in (1, 8, 32):
+            env = SemanticAudioVisualNavEnv(num_envs=n, world=world, sensors=sensors())
+            rate = steps_per_second(env, args.steps if n > 1 else args.steps * 4)
+            print(f"{name:<32}{n:>4}{rate:>12,.0f}")
 
 
 if __name__ == "__main__":

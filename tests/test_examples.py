@@ -18,7 +18,9 @@ MODULES = [
     "ksaven.kg.triples",
     "ksaven.modules.gen",
     "ksaven.transforms.graph_embedding",
-]  # ksaven.kg.embeddings and ksaven.kg.plot run theirs in tests/kg
+    "ksaven.sensors.acoustics",
+    "ksaven.sensors.audio",
+]  # kg.embeddings, kg.plot, sensors.sounds and the spectrogram modules run theirs in their own tests
 
 
 @pytest.mark.parametrize("name", MODULES)

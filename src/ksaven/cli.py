@@ -23,6 +23,7 @@ from pathlib import Path
 
 from ksaven import ontology
 from ksaven.cache import CACHE_ENV, cache_root
+from ksaven.runtime import tune_allocator
 
 
 def _world(args):
@@ -292,6 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    tune_allocator()
     if getattr(args, "cache", None):
         os.environ[CACHE_ENV] = str(Path(args.cache).expanduser().resolve())  # also seen by worker processes
     try:

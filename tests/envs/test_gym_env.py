@@ -11,6 +11,7 @@ from ksaven.world import World
 from ksaven.world.navigation import STOP
 
 
+@pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value is:UserWarning")  # audio is unbounded
 def test_passes_gymnasiums_env_checker():
     check_env(SemanticAudioNavGymEnv(world=World(num_houses=6)), skip_render_check=True)
 

@@ -41,7 +41,7 @@ def test_specs_shapes_and_privileged_keys():
     assert env.observation_spec.shape == env.batch_size == torch.Size([3])
     assert env.observation_spec[keys.POSE].shape == (3, 4)
     assert env.observation_spec[keys.METRICS, keys.SPL].shape == (3, 1)
-    assert set(env.privileged_keys) == {keys.GOAL_REL, keys.SOUND_ON, keys.AT_VIEWPOINT, keys.ORACLE_ACTION}
+    assert set(env.privileged_keys) == {keys.GOAL_REL, keys.SOUND_ON, keys.DRR, keys.AT_VIEWPOINT, keys.ORACLE_ACTION}
     assert set(env.privileged_keys) <= set(keys.PRIVILEGED)
 
 

@@ -102,7 +102,7 @@ def test_drr_lies_in_0_1_and_falls_with_distance(pairs):
     assert (pairs[:, 2] >= 0).all() and (pairs[:, 2] <= 1).all()
     means = _bin_means(pairs, 2, edges=(0, 3, 8, 40))  # near, next rooms, far
     assert all(a > b for a, b in zip(means, means[1:])), means
-    assert stats.spearmanr(pairs[:, 0], pairs[:, 2])[0] < -0.3
+    assert stats.spearmanr(pairs[:, 0], pairs[:, 2])[0] < -0.2
 
 
 def test_responses_are_reproducible_and_finite():

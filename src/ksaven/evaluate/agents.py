@@ -1,7 +1,8 @@
 """Reference agents: the paper's random walk and the oracle, as TorchRL policies on the env's tensordicts.
 
-Both read privileged keys and say so: they are yardsticks, not learners. Each lists the extra sensors
-it needs in ``sensors`` (the evaluator adds them to the env).
+Both read privileged keys and say so: they are yardsticks, not learners. Each lists the sensors it
+reads in ``sensors``; the evaluator builds its env with exactly those (neither listens or looks, so
+neither pays for audio or vision).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
 from ksaven import keys
-from ksaven.sensors import OracleSensor, Sensor
+from ksaven.sensors import EpisodeIdSensor, OracleSensor, PoseSensor, Sensor
 from ksaven.world.navigation import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 STOP_PROBABILITY = 0.01
@@ -51,7 +52,7 @@ class RandomWalkAgent(TensorDictModuleBase):
         ['at_viewpoint', 'episode_id', 'pose']
     """
 
-    sensors: tuple[type[Sensor], ...] = (OracleSensor,)
+    sensors: tuple[type[Sensor], ...] = (PoseSensor, EpisodeIdSensor, OracleSensor)
 
     def __init__(self, seed: int = 0):
         super().__init__()
@@ -82,7 +83,7 @@ class OracleAgent(TensorDictModuleBase):
     """Follows the plan behind n*: a shortest path to a nearest viewpoint with the fewest turns, then Stop.
     Reads the privileged ``oracle_action``; it scores SR = SPL = SNA = 1 on every episode."""
 
-    sensors: tuple[type[Sensor], ...] = (OracleSensor,)
+    sensors: tuple[type[Sensor], ...] = (PoseSensor, EpisodeIdSensor, OracleSensor)
 
     def __init__(self):
         super().__init__()

@@ -115,10 +115,9 @@ def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict) -> dict[
 
 
 def _agent_sensors(agent) -> list[Sensor]:
-    wanted = list(getattr(agent, "sensors", ()))
-    sensors = default_sensors()
-    have = {type(s) for s in sensors}
-    return sensors + [cls() for cls in wanted if cls not in have]
+    """The sensors an agent declares it reads (``agent.sensors``, classes), else the default ones."""
+    wanted = getattr(agent, "sensors", None)
+    return default_sensors() if wanted is None else [cls() for cls in wanted]
 
 
 def evaluate(
@@ -136,7 +135,8 @@ def evaluate(
     """Run ``agent`` on every episode of ``episodes``; returns their results in episode order.
 
     Args:
-        agent: writes ``"action"`` into the tensordict it is given (see the module docstring).
+        agent: writes ``"action"`` into the tensordict it is given (see the module docstring). If it has a
+            ``sensors`` attribute (sensor classes), the env observes exactly those; else the default ones.
         episodes: the episode set.
         world: the world the episodes were drawn from.
         num_envs: episodes run at once (batch size of the env).

@@ -1,20 +1,23 @@
 """Sensors: what the agent observes (and the privileged ground truth), plugged into the task by key.
 
-This issue's sensors are the pose, the goal category, the episode id and the privileged goal and oracle
-sensors; vision and audio plug in through the same :class:`~ksaven.sensors.base.Sensor` interface.
+Shipped: the pose, the goal category, the episode id, hearing (binaural audio from the procedural sound
+library through the house's acoustics), and the privileged goal and oracle sensors; vision plugs in
+through the same :class:`~ksaven.sensors.base.Sensor` interface.
 """
 
+from ksaven.sensors.audio import AudioSensor
 from ksaven.sensors.base import Field, Sensor
 from ksaven.sensors.privileged import GoalSensor, OracleSensor
 from ksaven.sensors.state import CategorySensor, EpisodeIdSensor, PoseSensor
 
 
 def default_sensors() -> list[Sensor]:
-    """The sensors of the default env: pose, category, episode id, and the privileged goal sensor."""
-    return [PoseSensor(), CategorySensor(), EpisodeIdSensor(), GoalSensor()]
+    """The sensors of the default env: pose, category, episode id, audio, and the privileged goal sensor."""
+    return [PoseSensor(), CategorySensor(), EpisodeIdSensor(), AudioSensor(), GoalSensor()]
 
 
 __all__ = [
+    "AudioSensor",
     "CategorySensor",
     "EpisodeIdSensor",
     "Field",

@@ -13,7 +13,7 @@ The model (a geometric-acoustics sketch, not a wave simulation):
 * **Early reflections.** First-order image sources of the apparent source (the source itself, or the last
   opening of the portal path) in the receiver's room's four walls, floor and ceiling, each keeping
   ``1 - α`` of the energy.
-* **Late reverberation.** A tail of decaying noise from the arrival of the first sound on, its energy
+* **Late reverberation.** A tail of decaying noise building up over 5 ms after the first sound, its energy
   falling 60 dB in the receiver's room's Sabine time ``RT60 = 0.161 V / (S α)``. Its level is the diffuse
   field of the source's room, ``4 (1 - α) / (S α)``, carried room by room along the portal path as steady
   energy flow through each opening: ``E_next = E · A_door / (A_next + A_door)``, with ``A = S α`` a room's
@@ -71,6 +71,7 @@ ILD_MAX_DB = 10.0  # level difference between the ears for a source straight to 
 DOOR_AREA = 2.0  # m^2 of an opening (1 m wide, 2 m high)
 WALL_LOSS_DB = 25.0  # per wall the straight path crosses
 DRR_WINDOW = 0.010  # seconds after the peak counted as direct sound
+TAIL_ONSET = 0.005  # seconds over which the reverberant tail builds up after the first arrival
 LEAD = 8  # samples before the earliest arrival, so the nearer ear's advance never falls before 0
 _OPEN_AIR = ("outdoor", "porch/terrace/deck", "balcony")
 
@@ -173,7 +174,7 @@ class AcousticModel:
             self._by_room.setdefault(a, []).append(i)
             self._by_room.setdefault(b, []).append(i)
         self.seed = int(seed)
-        self._noise: dict[int, np.ndarray] = {}
+        self._noise: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._sources: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._taps: dict[tuple[int, int], Taps] = {}
 
@@ -315,11 +316,16 @@ class AcousticModel:
         return out
 
     # ------------------------------------------------------------------ responses
-    def tail_noise(self, room: int) -> np.ndarray:
-        """float32 [2, RIR_LENGTH]: the room's two independent unit-variance noises (made on first use)."""
+    def unit_tail(self, room: int) -> tuple[np.ndarray, np.ndarray]:
+        """The room's reverberant tail from its onset, before scaling: float64 [2, RIR_LENGTH] (independent
+        noise per ear under the room's envelope), and the cumulative energy of one ear's envelope [RIR_LENGTH].
+        Made on first use."""
         if room not in self._noise:
             rng = np.random.default_rng(np.random.SeedSequence([self.seed, *self.house.seed, room]))
-            self._noise[room] = rng.standard_normal((2, RIR_LENGTH)).astype(np.float32)
+            n = np.arange(RIR_LENGTH)
+            decay = 6.9078 / (self.rooms[room].rt60 * SAMPLE_RATE)  # amplitude falls 60 dB in RT60
+            envelope = np.exp(-decay * n) * np.minimum(1.0, n / (TAIL_ONSET * SAMPLE_RATE))
+            self._noise[room] = (envelope * rng.standard_normal((2, RIR_LENGTH)), np.cumsum(envelope**2))
         return self._noise[room]
 
     def rir(self, obj: int, node: int, heading: int) -> np.ndarray:
@@ -331,7 +337,6 @@ class AcousticModel:
         if heading >= 2:
             return self.rir(obj, node, heading - 2)[::-1].copy()
         taps = self.taps(obj, node)
-        room = self.rooms[taps.room]
         lateral = np.sin(taps.angle - HEADING_ANGLES[heading])  # > 0: the sound comes from the left
         itd, ild = interaural(lateral)
         out = np.zeros((2, RIR_LENGTH), dtype=np.float64)
@@ -342,10 +347,8 @@ class AcousticModel:
         start = int(np.round(taps.delay.min() * SAMPLE_RATE)) + LEAD
         n = RIR_LENGTH - start
         if n > 0 and taps.tail_energy > 0:
-            decay = 6.9078 / (room.rt60 * SAMPLE_RATE)  # amplitude falls 60 dB in RT60
-            envelope = np.exp(-decay * np.arange(n))
-            scale = math.sqrt(taps.tail_energy / np.sum(envelope**2))
-            out[:, start:] += scale * envelope * self.tail_noise(taps.room)[:, :n]
+            tail, energy = self.unit_tail(taps.room)
+            out[:, start:] += math.sqrt(taps.tail_energy / energy[n - 1]) * tail[:, :n]
         return out.astype(np.float32)
 
 

@@ -1,5 +1,6 @@
 """TensorDict transforms that other navigation projects can reuse; none imports ``ksaven.envs``."""
 
 from ksaven.transforms.graph_embedding import GraphEmbedding
+from ksaven.transforms.spectrogram import BinauralSpectrogram
 
-__all__ = ["GraphEmbedding"]
+__all__ = ["BinauralSpectrogram", "GraphEmbedding"]

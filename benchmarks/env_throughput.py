@@ -2,7 +2,8 @@
 
 Runs the TorchRL stepping loop collectors use (``step_and_maybe_reset``) with random actions and prints
 steps/s (env steps, i.e. N per batched step): with the pose, category, episode-id and privileged goal
-sensors (target: over 20,000 steps/s at N = 32), then with hearing added (the default env).
+sensors (target: over 20,000 steps/s at N = 32), with cached vision added (target: over 10,000), then
+with hearing too (the default env).
 ``benchmarks/audio_throughput.py`` breaks the hearing cost down.
 
     python benchmarks/env_throughput.py [--steps 2000] [--houses 12]
@@ -17,7 +18,8 @@ import torch
 
 from ksaven.envs import SemanticAudioVisualNavEnv
 from ksaven.runtime import tune_allocator
-from ksaven.sensors import AudioSensor, default_sensors
+from ksaven.sensors import CategorySensor, EpisodeIdSensor, GoalSensor, PoseSensor, default_sensors
+from ksaven.sensors.vision import ViewCache, VisionSensor
 from ksaven.world import World
 
 
@@ -47,9 +49,13 @@ def main() -> None:
     world = World(num_houses=args.houses)
     world.build(progress=False)
     print(f"{'sensors':<32}{'N':>4}{'steps/s':>12}")
+    base = (PoseSensor, CategorySensor, EpisodeIdSensor, GoalSensor)
+    for i in range(args.houses):  # render views beforehand: this measures serving them, not rendering
+        ViewCache().views(world.house(i))
     sets = {
-        "pose, category, id, goal": lambda: [s for s in default_sensors() if not isinstance(s, AudioSensor)],
-        "+ audio (the default env)": default_sensors,
+        "pose, category, id, goal": lambda: [cls() for cls in base],
+        "+ vision (cached views)": lambda: [cls() for cls in base] + [VisionSensor()],
+        "+ vision + audio (default env)": default_sensors,
     }
     for name, sensors in sets.items():
         for n in (1, 8, 32):

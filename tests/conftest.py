@@ -37,3 +37,4 @@ def test_episodes(small_world):
     from ksaven.world import build_episode_set
 
     return {s: build_episode_set(small_world, s, num_episodes=40) for s in ontology.TEST_SPLITS}
+

@@ -6,7 +6,9 @@
     ksaven evaluate --agent random         evaluate an agent on the four test splits (or --split ...)
     ksaven kg build --houses seen          build the knowledge graph from co-occurrence counts
     ksaven kg export | kg plot             the paper's graph as triples; its ISOMAP views as PNG
-    ksaven render sound-map --house 1 --object sink   heat maps of what the agent hears, for one source
+    ksaven views build                     render every view of the world's houses into the cache
+    ksaven dataset vision                  the vision classifier's filtered image set
+    ksaven render map --house 1            a top-down map; render sound-map: what the agent hears where
     ksaven splits                          list the house, object, clip and episode splits
 
 Every command takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven), ``--seed`` and
@@ -193,6 +195,45 @@ def cmd_render_sound_map(args) -> int:
     return 0
 
 
+def cmd_render_map(args) -> int:
+    from ksaven.world.plotting import plot_top_down
+
+    world = _world(args)
+    house = world.house(_house_index(world, args.house))
+    print(plot_top_down(house, args.out))
+    return 0
+
+
+def cmd_views_build(args) -> int:
+    from tqdm.auto import tqdm
+
+    from ksaven.sensors.vision import ViewCache
+
+    world = _world(args)
+    cache = ViewCache()
+    start = time.perf_counter()
+    indices = world.house_indices(args.houses)
+    views = 0
+    for index in tqdm(indices, desc="views", unit="house", disable=args.quiet):
+        views += 4 * cache.views(world.house(index)).num_nodes
+    size = sum(f.stat().st_size for f in cache.root.rglob("*") if f.is_file())
+    print(f"{views} views of {len(indices)} houses in {cache.root} ({size / 2**30:.2f} GiB) "
+          f"[{time.perf_counter() - start:.0f} s]")  # fmt: skip
+    return 0
+
+
+def cmd_dataset_vision(args) -> int:
+    from ksaven.pretrain.vision_dataset import build_vision_dataset
+
+    dataset = build_vision_dataset(_world(args), args.protocol, progress=not args.quiet)
+    path = dataset.save(args.out)
+    meta = dataset.meta
+    print(f"{meta['kept']} of {meta['views']} views kept ({args.protocol} protocol) -> {path}")
+    for name, count in meta["removed"].items():
+        print(f"  removed, {name}: {count}")
+    return 0
+
+
 def cmd_splits(args) -> int:
     world_houses = args.num_houses
     for name in ontology.HOUSE_SPLIT_NAMES[:2]:
@@ -277,6 +318,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_kg_plot)
 
     render = sub.add_parser("render", help="figures of a house").add_subparsers(dest="what", required=True)
+    p = render.add_parser("map", help="a top-down map of a house: regions, walls, doors, objects")
+    _common(p)
+    p.add_argument("--house", required=True, help="house index or id (house_007)")
+    p.add_argument("--out", default="map.png", help="the PNG to write (map.png)")
+    p.set_defaults(func=cmd_render_map)
     p = render.add_parser("sound-map", help="received level and DRR over a house's grid for one sounding object")
     _common(p)
     p.add_argument("--house", required=True, help="house index or id (house_007)")
@@ -284,6 +330,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--heading", type=int, default=0, help="the listener's heading, 0-3 (0)")
     p.add_argument("--out", default="sound_map.png", help="the PNG to write (sound_map.png)")
     p.set_defaults(func=cmd_render_sound_map)
+
+    views = sub.add_parser("views", help="rendered views").add_subparsers(dest="what", required=True)
+    p = views.add_parser("build", help="render (or load) every view of the world's houses into the cache")
+    _common(p)
+    p.add_argument("--houses", default="all", help="seen, unseen or all (all)")
+    p.set_defaults(func=cmd_views_build)
+
+    dataset = sub.add_parser("dataset", help="pretraining data sets").add_subparsers(dest="what", required=True)
+    p = dataset.add_parser("vision", help="the vision classifier's filtered multi-label image set")
+    _common(p)
+    p.add_argument("--protocol", default="strict", help="strict (seen houses) or paper (all houses)")
+    p.add_argument("--out", default=os.path.join("ksaven_runs", "data", "vision.npz"), help="the .npz to write")
+    p.set_defaults(func=cmd_dataset_vision)
 
     p = sub.add_parser("splits", help="list every split")
     p.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")

@@ -239,6 +239,22 @@ def episode_split(name: str) -> EpisodeSplit:
     return EPISODE_SPLITS[name]
 
 
+#: Training protocols of the pretrained classifiers: ``strict`` uses seen houses only (and, for hearing,
+#: heard objects only), so the unseen and unheard splits measure generalisation; ``paper`` uses all houses
+#: and all 21 objects, as the paper did.
+PROTOCOLS: dict[str, dict[str, str]] = {
+    "strict": {"houses": "seen", "objects": "heard"},
+    "paper": {"houses": "all", "objects": "all"},
+}
+
+
+def protocol(name: str) -> dict[str, str]:
+    """The house and object splits the classifiers of protocol ``name`` train on."""
+    if name not in PROTOCOLS:
+        raise ValueError(f"unknown protocol {name!r}; expected one of {tuple(PROTOCOLS)}")
+    return PROTOCOLS[name]
+
+
 def split_objects(split: EpisodeSplit, objects: ObjectSplit) -> tuple[str, ...]:
     """The categories that may sound in ``split`` under the object split ``objects``."""
     return {"heard": objects.heard, "unheard": objects.unheard, "all": OBJECTS}[split.objects]

@@ -10,7 +10,7 @@ from ksaven import keys
 from ksaven.cache import CACHE_ENV
 from ksaven.envs import FixedEpisodes, SemanticAudioVisualNavEnv
 from ksaven.evaluate import OracleAgent, RandomWalkAgent
-from ksaven.sensors import OracleSensor, default_sensors
+from ksaven.sensors import AudioSensor, EpisodeIdSensor, GoalSensor, OracleSensor, PoseSensor, default_sensors
 from ksaven.world import World
 from ksaven.world.navigation import MOVE_FORWARD, STOP, TURN_LEFT
 
@@ -157,8 +157,10 @@ def test_an_episode_gives_the_same_result_in_any_batch_slot(test_episodes):
     episodes = test_episodes["SH/HS"]
     world = World(num_houses=10, cache_dir=None)
     agent = RandomWalkAgent(seed=3)
-    one = _play(SemanticAudioVisualNavEnv(1, world=world, episodes=FixedEpisodes(episodes), sensors=default_sensors() + [OracleSensor()]), agent, 12)
-    five = _play(SemanticAudioVisualNavEnv(5, world=world, episodes=FixedEpisodes(episodes), sensors=default_sensors() + [OracleSensor()]), agent, 12)
+    sensors = [PoseSensor(), EpisodeIdSensor(), AudioSensor(), GoalSensor(), OracleSensor()]  # no need to see
+    one = _play(SemanticAudioVisualNavEnv(1, world=world, episodes=FixedEpisodes(episodes), sensors=sensors), agent, 12)
+    sensors = [PoseSensor(), EpisodeIdSensor(), AudioSensor(), GoalSensor(), OracleSensor()]
+    five = _play(SemanticAudioVisualNavEnv(5, world=world, episodes=FixedEpisodes(episodes), sensors=sensors), agent, 12)
     assert len(one) == 12 and one == five
 
 

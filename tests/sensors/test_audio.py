@@ -5,7 +5,7 @@ from scipy.io import wavfile
 
 from ksaven import keys, ontology
 from ksaven.envs import FixedEpisodes, SemanticAudioVisualNavEnv
-from ksaven.sensors import AudioSensor, default_sensors
+from ksaven.sensors import AudioSensor, VisionSensor, default_sensors
 from ksaven.sensors.sounds import load_clip_folder
 from ksaven.transforms.functional import binaural_spectrogram
 from ksaven.world import World, build_episode_set
@@ -48,8 +48,9 @@ def test_the_sounds_are_learnable_across_houses_and_clips(world):
     assert (predicted == test_labels).mean() >= 0.5  # chance is 1/21
 
 
-def _env(world, episodes, num_envs=2, **kwargs):
-    return SemanticAudioVisualNavEnv(num_envs, world=world, episodes=FixedEpisodes(episodes), **kwargs)
+def _env(world, episodes, num_envs=2, sensors=None, **kwargs):
+    sensors = [s for s in default_sensors() if not isinstance(s, VisionSensor)] if sensors is None else sensors
+    return SemanticAudioVisualNavEnv(num_envs, world=world, episodes=FixedEpisodes(episodes), sensors=sensors, **kwargs)
 
 
 def test_audio_is_exactly_zero_after_the_sound_and_drr_with_it(world):
@@ -72,7 +73,7 @@ def test_audio_is_computed_afresh_not_replayed(world):
     episodes.episodes = [
         e for e in episodes if e.duration >= 10 and sensor.sounds.clip_seconds(e.object_category, e.clip) % 4
     ][:1]
-    env = _env(world, episodes, num_envs=1, sensors=[*default_sensors()[:3], sensor])
+    env = _env(world, episodes, num_envs=1, sensors=[*default_sensors()[:3], sensor])  # pose, category, id
     td = env.reset()
     first = td[keys.AUDIO].clone()
     for _ in range(4):  # four left turns: the same place and heading, four seconds later
@@ -119,6 +120,6 @@ def test_the_sensor_plays_a_users_wav_clips(tmp_path, world):
     episodes = build_episode_set(world, "val", num_episodes=2)
     for e in range(len(episodes.episodes)):  # user folders may hold one clip per category
         episodes.episodes[e] = type(episodes.episodes[e])(**{**episodes.episodes[e].__dict__, "clip": 0})
-    sensors = [s for s in default_sensors() if not isinstance(s, AudioSensor)] + [AudioSensor(sounds)]
+    sensors = [s for s in default_sensors() if not isinstance(s, (AudioSensor, VisionSensor))] + [AudioSensor(sounds)]
     td = _env(world, episodes, num_envs=2, sensors=sensors).reset()
     assert td[keys.AUDIO].shape == (2, 2, 16000) and td[keys.AUDIO].abs().amax() > 0

@@ -127,14 +127,15 @@ class SemanticAudioVisualNavEnv(EnvBase):
         return tuple(f.key for f in self.task.fields if f.privileged)
 
     # ------------------------------------------------------------------ helpers
-    def _tensor(self, array: np.ndarray, column: bool = False) -> torch.Tensor:
-        """A copy of ``array`` as a tensor on the env's device ([N, 1] when ``column``)."""
-        t = torch.from_numpy(np.array(array, copy=True))  # from_numpy of a copy: twice as fast as torch.tensor
+    def _tensor(self, array: np.ndarray, column: bool = False, copy: bool = True) -> torch.Tensor:
+        """``array`` as a tensor on the env's device ([N, 1] when ``column``), copied unless ``copy=False``."""
+        t = torch.from_numpy(np.array(array, copy=True) if copy else array)  # twice as fast as torch.tensor
         t = t.view(-1, 1) if column else t
         return t if self.device is None or self.device.type == "cpu" else t.to(self.device)
 
     def _observations(self) -> dict:
-        return {k: self._tensor(v) for k, v in self.task.obs.items()}
+        # the task never writes an array of ``obs`` once it has replaced it, so sharing them is safe
+        return {k: self._tensor(v, copy=False) for k, v in self.task.obs.items()}
 
     def _output(self, obs: dict, metrics: dict, reward=None, terminated=None, truncated=None) -> TensorDict:
         if terminated is None:

@@ -166,12 +166,21 @@ class NavTask:
         return self.obs
 
     def _observe(self, rows: np.ndarray, reset: bool = False) -> None:
+        """Refresh the observations of ``rows``. Arrays in ``obs`` are never written once replaced: a full
+        update adopts the sensors' fresh arrays, a partial one copies before writing, so front-ends may
+        hand ``obs`` arrays out without copying them."""
+        full = len(rows) == self.num_envs
         for sensor in self.sensors:
             if reset:
                 sensor.on_reset(self, rows)
             values = sensor.observe(self, rows)
             for f in sensor.fields:
-                self.obs[f.key][rows] = values[f.key]
+                if full:
+                    self.obs[f.key] = np.asarray(values[f.key], dtype=f.dtype).reshape(self.num_envs, *f.shape)
+                else:
+                    updated = self.obs[f.key].copy()
+                    updated[rows] = values[f.key]
+                    self.obs[f.key] = updated
 
     # ------------------------------------------------------------------ step
     def check_actions(self, actions) -> np.ndarray:
@@ -260,7 +269,7 @@ class NavTask:
                 self.rng[row].bit_generator.state = g
         self.next_episode = int(state["next_episode"])
         for key, value in state["obs"].items():
-            self.obs[key][...] = value
+            self.obs[key] = np.array(value, copy=True)
         for sensor, s in zip(self.sensors, state["sensors"]):
             sensor.load_state_dict(s)
         return self.obs

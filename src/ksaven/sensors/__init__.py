@@ -1,19 +1,21 @@
 """Sensors: what the agent observes (and the privileged ground truth), plugged into the task by key.
 
-Shipped: the pose, the goal category, the episode id, hearing (binaural audio from the procedural sound
-library through the house's acoustics), and the privileged goal and oracle sensors; vision plugs in
-through the same :class:`~ksaven.sensors.base.Sensor` interface.
+Shipped: the pose, the goal category, the episode id, vision (rgb and depth rendered with pybullet, cached
+per house), hearing (binaural audio from the procedural sound library through the house's acoustics),
+and the privileged goal and oracle sensors, all through the same :class:`~ksaven.sensors.base.Sensor`
+interface.
 """
 
 from ksaven.sensors.audio import AudioSensor
 from ksaven.sensors.base import Field, Sensor
 from ksaven.sensors.privileged import GoalSensor, OracleSensor
 from ksaven.sensors.state import CategorySensor, EpisodeIdSensor, PoseSensor
+from ksaven.sensors.vision import ViewCache, VisionSensor
 
 
 def default_sensors() -> list[Sensor]:
-    """The sensors of the default env: pose, category, episode id, audio, and the privileged goal sensor."""
-    return [PoseSensor(), CategorySensor(), EpisodeIdSensor(), AudioSensor(), GoalSensor()]
+    """The sensors of the default env: pose, category, episode id, vision, audio, and the privileged goal."""
+    return [PoseSensor(), CategorySensor(), EpisodeIdSensor(), VisionSensor(), AudioSensor(), GoalSensor()]
 
 
 __all__ = [
@@ -25,5 +27,7 @@ __all__ = [
     "OracleSensor",
     "PoseSensor",
     "Sensor",
+    "ViewCache",
+    "VisionSensor",
     "default_sensors",
 ]

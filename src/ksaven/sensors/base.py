@@ -53,7 +53,10 @@ class Sensor(abc.ABC):
 
     @abc.abstractmethod
     def observe(self, task, rows: np.ndarray) -> dict[str, np.ndarray]:
-        """Values of every field for the given rows: ``{key: array [len(rows), *shape]}``."""
+        """Values of every field for the given rows: ``{key: array [len(rows), *shape]}``.
+
+        The arrays must be new (not views of state the sensor keeps): the task adopts them as they are.
+        """
 
     def state_dict(self) -> dict:
         """Whatever the sensor needs to resume exactly (per-episode state), as plain data."""

@@ -44,13 +44,24 @@ class PoseSensor(Sensor):
 class CategorySensor(Sensor):
     fields = (Field(keys.CATEGORY, (ontology.NUM_OBJECTS,), np.float32, low=0.0, high=1.0),)
 
-    def observe(self, task, rows):
-        return {keys.CATEGORY: task.obs[keys.CATEGORY][rows]}  # set once, when the episode starts
+    def __init__(self):
+        self._one_hot = np.zeros((0, ontology.NUM_OBJECTS), dtype=np.float32)  # [N, 21], set per episode
 
     def on_reset(self, task, rows):
+        if len(self._one_hot) != task.num_envs:
+            self._one_hot = np.zeros((task.num_envs, ontology.NUM_OBJECTS), dtype=np.float32)
         for row in rows:
-            task.obs[keys.CATEGORY][row] = 0.0
-            task.obs[keys.CATEGORY][row, ontology.OBJECT_INDEX[task.episodes[row].object_category]] = 1.0
+            self._one_hot[row] = 0.0
+            self._one_hot[row, ontology.OBJECT_INDEX[task.episodes[row].object_category]] = 1.0
+
+    def observe(self, task, rows):
+        return {keys.CATEGORY: self._one_hot[np.asarray(rows)]}
+
+    def state_dict(self):
+        return {"one_hot": self._one_hot.copy()}
+
+    def load_state_dict(self, state):
+        self._one_hot = np.array(state["one_hot"], copy=True)
 
 
 class EpisodeIdSensor(Sensor):

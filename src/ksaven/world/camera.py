@@ -2,7 +2,7 @@
 
 The constants are SoundSpaces' (habitat's) defaults: a 128 x 128 pinhole camera with a 90 degree field
 of view, 1.25 m above the floor at the node centre, depth clipped at 10 m. The renderer
-(``ksaven.sensors.vision``) uses these same constants, so "the object is in view" means the same thing to
+(``ksaven.sensors.scene``) uses these same constants, so "the object is in view" means the same thing to
 the episode rules and to the images.
 
 :func:`visible_headings` is the geometric test behind viewpoints: a sample point of an object's box is

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import hashlib
+import json
 import os
 from pathlib import Path
 
@@ -65,6 +67,11 @@ class HouseWorld:
     generator_version: int = GENERATOR_VERSION
 
     # ----- derived -----
+    @functools.cached_property
+    def content_hash(self) -> str:
+        """sha256 of the house file's content (canonical JSON of :meth:`to_dict`): what caches key on."""
+        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
     @functools.cached_property
     def blocked(self) -> np.ndarray:
         """bool [H, W]: cells whose centre an object's footprint covers."""

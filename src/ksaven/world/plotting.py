@@ -54,3 +54,93 @@ def node_image(house: HouseWorld, values: np.ndarray) -> np.ndarray:
     cells = house.nav.cells
     image[cells[:, 1], cells[:, 0]] = values
     return image
+
+
+#: Short labels drawn on objects in top-down maps.
+GLYPHS = {
+    "chair": "ch", "table": "tbl", "picture": "pic", "cabinet": "cab", "cushion": "cu", "sofa": "sofa",
+    "bed": "bed", "chest_of_drawers": "dr", "plant": "pl", "sink": "sk", "toilet": "wc", "stool": "st",
+    "towel": "tw", "tv_monitor": "tv", "shower": "sh", "bathtub": "tub", "counter": "ctr", "fireplace": "fp",
+    "gym_equipment": "gym", "seating": "se", "clothes": "cl",
+}  # fmt: skip
+
+
+def region_color(region: str) -> tuple[float, float, float]:
+    """A light colour per region type, distinct for all 24 (hues a golden-ratio step apart)."""
+    import colorsys
+
+    from ksaven import ontology
+
+    i = ontology.REGION_INDEX[region]
+    return colorsys.hsv_to_rgb((i * 0.6180339887) % 1.0, 0.28 + 0.12 * (i % 3), 0.97 - 0.05 * (i % 2))
+
+
+def draw_top_down(ax, house: HouseWorld, *, objects: bool = True, names: bool = True, highlight: int | None = None) -> None:
+    """Rooms coloured by region type, walls (doors are the gaps), and objects as labelled footprints."""
+    from matplotlib.patches import Rectangle
+
+    for room in house.rooms:
+        ax.add_patch(Rectangle((room.x0, room.y0), room.x1 - room.x0, room.y1 - room.y0,
+                               color=region_color(room.region), zorder=0))  # fmt: skip
+    if objects:
+        for i, obj in enumerate(house.objects):
+            x0, y0, _, x1, y1, _ = obj.box
+            goal = i == highlight
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="crimson" if goal else "0.35",
+                                   edgecolor="black" if goal else "none", alpha=0.9, zorder=2))  # fmt: skip
+            ax.text((x0 + x1) / 2, (y0 + y1) / 2, GLYPHS[obj.category], ha="center", va="center", fontsize=4.5,
+                    color="white", zorder=2.5)  # fmt: skip
+    draw_walls(ax, house)
+    if names:
+        draw_room_names(ax, house)
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def draw_path(ax, house: HouseWorld, nodes, color: str, label: str, width: float = 1.8, style: str = "-") -> None:
+    """A walked path (node ids) as a line through node centres."""
+    points = house.nav.positions[np.asarray(list(nodes), dtype=np.int64)]
+    ax.plot(points[:, 0], points[:, 1], style, color=color, lw=width, label=label, zorder=6)
+
+
+def plot_top_down(
+    house: HouseWorld,
+    path,
+    *,
+    agent_path=None,
+    oracle_path=None,
+    goal: int | None = None,
+    start: int | None = None,
+    title: str | None = None,
+    dpi: int = 120,
+):
+    """Write a top-down map PNG of ``house``; optionally an agent path, the oracle's path (node ids), the
+    goal object (its viewpoints marked) and the start node. Returns the path written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from pathlib import Path
+
+    height, width = house.room_map.shape
+    fig, ax = plt.subplots(figsize=(width * 0.5 + 1.0, height * 0.5 + 1.0), constrained_layout=True)
+    draw_top_down(ax, house, highlight=goal)
+    if goal is not None:
+        vps = house.nav.positions[house.viewpoints(goal)]
+        ax.scatter(vps[:, 0], vps[:, 1], s=30, marker="o", facecolors="none", edgecolors="crimson", lw=1.2,
+                   label="viewpoints", zorder=5)  # fmt: skip
+    if oracle_path is not None:
+        draw_path(ax, house, oracle_path, "seagreen", "oracle", width=2.4, style="--")
+    if agent_path is not None:
+        draw_path(ax, house, agent_path, "royalblue", "agent")
+    if start is not None:
+        x, y = house.nav.positions[start]
+        ax.scatter([x], [y], s=60, marker="*", color="gold", edgecolors="black", zorder=7, label="start")
+    if any(v is not None for v in (agent_path, oracle_path, goal, start)):
+        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False)
+    ax.set_title(title or f"{house.house_id} ({house.nav.num_nodes} nodes, {len(house.objects)} objects)", fontsize=9)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path

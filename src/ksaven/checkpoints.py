@@ -1,0 +1,55 @@
+"""Checkpoint files: written atomically, read with ``weights_only=True``, refusing other kinds clearly.
+
+A checkpoint is a dict of tensors and plain data (numbers, strings, lists, dicts): weights, optimiser
+state, the epoch, the resolved config that produced it, what is needed to rebuild its model
+(``model_config``) and to resume exactly (random-generator states as tensors or plain lists). Nothing in it
+runs code when loaded.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import torch
+
+CHECKPOINT_FORMAT = "ksaven-checkpoint"
+CHECKPOINT_VERSION = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is missing, unreadable, of another kind, or for another model shape."""
+
+
+def save_checkpoint(path: str | os.PathLike, payload: dict, kind: str) -> Path:
+    """Write ``payload`` (plus format, version and ``kind``) to ``path`` through a temporary file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        torch.save({**payload, "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "kind": kind}, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_checkpoint(path: str | os.PathLike, kind: str | None = None) -> dict:
+    """Read a checkpoint (``weights_only=True``); ``kind`` checks what it holds."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"checkpoint {path} does not exist")
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises several types for corrupt or foreign files
+        raise CheckpointError(f"{path} is not a readable checkpoint ({type(exc).__name__}: {exc})") from exc
+    if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path} is not a ksaven checkpoint")
+    if data.get("version") != CHECKPOINT_VERSION:
+        raise CheckpointError(f"{path} is checkpoint version {data.get('version')}; this ksaven reads {CHECKPOINT_VERSION}")
+    if kind is not None and data.get("kind") != kind:
+        raise CheckpointError(f"{path} holds a {data.get('kind')!r} checkpoint, expected {kind!r}")
+    return data

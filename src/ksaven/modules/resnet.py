@@ -1,0 +1,129 @@
+"""ResNet-18 (BasicBlock, [2, 2, 2, 2]) with configurable input channels, width and stem, written once.
+
+The paper's classifiers are ResNet-18s pre-trained on ImageNet. No ImageNet weights can be downloaded
+here, so ksaven trains from scratch; a user who has weights (for instance torchvision's
+``resnet18-f37072fd.pth``, whose parameter names this module shares) passes them with ``weights=``:
+matching tensors are loaded, the first convolution is averaged over colour channels when the input has
+another number of channels, and what does not fit (the classifier head) is reported.
+
+``stem="image"`` is the ImageNet stem (7x7 stride 2, then max-pooling) for 128 x 128 views;
+``stem="small"`` is one 3x3 stride-1 convolution, for small inputs such as 65 x 26 spectrograms. The
+location predictor uses a narrow variant (``width=16``).
+
+Examples:
+    >>> import torch
+    >>> net = resnet18(in_channels=3, num_outputs=21, width=32, stem="small")
+    >>> net(torch.zeros(4, 3, 65, 26)).shape
+    torch.Size([4, 21])
+    >>> resnet18(in_channels=3, num_outputs=None, width=16)(torch.zeros(2, 3, 128, 128)).shape  # features
+    torch.Size([2, 128])
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import torch
+from torch import nn
+
+STEMS = ("image", "small")
+
+
+class BasicBlock(nn.Module):
+    """Two 3x3 convolutions with batch norm and a residual connection (a 1x1 projection when the shape changes)."""
+
+    def __init__(self, in_planes: int, planes: int, stride: int = 1):
+        super().__init__()
+        self.conv1 = nn.Conv2d(in_planes, planes, 3, stride=stride, padding=1, bias=False)
+        self.bn1 = nn.BatchNorm2d(planes)
+        self.conv2 = nn.Conv2d(planes, planes, 3, padding=1, bias=False)
+        self.bn2 = nn.BatchNorm2d(planes)
+        self.relu = nn.ReLU(inplace=True)
+        self.downsample = None
+        if stride != 1 or in_planes != planes:
+            self.downsample = nn.Sequential(nn.Conv2d(in_planes, planes, 1, stride=stride, bias=False), nn.BatchNorm2d(planes))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        identity = x if self.downsample is None else self.downsample(x)
+        out = self.relu(self.bn1(self.conv1(x)))
+        return self.relu(self.bn2(self.conv2(out)) + identity)
+
+
+class ResNet(nn.Module):
+    """Args:
+        in_channels: input channels (3 for RGB or a 3-channel spectrogram, 2 for log-mel only, 4 for RGB-D).
+        num_outputs: size of the final linear layer; ``None`` returns the pooled features [B, 8 * width].
+        width: channels of the first stage (64 in ResNet-18); stages have width, 2x, 4x, 8x.
+        layers: blocks per stage.
+        stem: ``image`` or ``small`` (see the module docstring).
+
+    Shapes: [B, in_channels, H, W] -> [B, num_outputs] (or [B, 8 * width]).
+    """
+
+    def __init__(self, in_channels: int, num_outputs: int | None, width: int = 64, layers=(2, 2, 2, 2), stem: str = "image"):
+        super().__init__()
+        if stem not in STEMS:
+            raise ValueError(f"unknown stem {stem!r}; expected one of {STEMS}")
+        if in_channels < 1 or width < 1:
+            raise ValueError(f"in_channels and width must be positive, got {in_channels} and {width}")
+        self.in_channels, self.width, self.stem_kind = in_channels, width, stem
+        if stem == "image":
+            self.conv1 = nn.Conv2d(in_channels, width, 7, stride=2, padding=3, bias=False)
+            self.maxpool = nn.MaxPool2d(3, stride=2, padding=1)
+        else:
+            self.conv1 = nn.Conv2d(in_channels, width, 3, stride=1, padding=1, bias=False)
+            self.maxpool = nn.Identity()
+        self.bn1 = nn.BatchNorm2d(width)
+        self.relu = nn.ReLU(inplace=True)
+        planes, stages = width, []
+        for i, blocks in enumerate(layers):
+            out = width * 2**i
+            stage = [BasicBlock(planes, out, stride=1 if i == 0 else 2)]
+            stage += [BasicBlock(out, out) for _ in range(blocks - 1)]
+            stages.append(nn.Sequential(*stage))
+            planes = out
+        self.layer1, self.layer2, self.layer3, self.layer4 = stages
+        self.avgpool = nn.AdaptiveAvgPool2d(1)
+        self.num_features = planes
+        self.fc = nn.Linear(planes, num_outputs) if num_outputs is not None else None
+        for m in self.modules():
+            if isinstance(m, nn.Conv2d):
+                nn.init.kaiming_normal_(m.weight, mode="fan_out", nonlinearity="relu")
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if x.shape[-3] != self.in_channels:
+            raise ValueError(f"expected {self.in_channels} input channels, got input of shape {tuple(x.shape)}")
+        x = self.maxpool(self.relu(self.bn1(self.conv1(x))))
+        x = self.layer4(self.layer3(self.layer2(self.layer1(x))))
+        x = torch.flatten(self.avgpool(x), 1)
+        return x if self.fc is None else self.fc(x)
+
+    def load_weights(self, path: str | os.PathLike) -> list[str]:
+        """Load matching tensors from a state-dict file; returns the names that were not loaded."""
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        state = state.get("state_dict", state) if isinstance(state, dict) else state
+        own = self.state_dict()
+        if "conv1.weight" in state and state["conv1.weight"].shape[1] != self.in_channels:
+            w = state["conv1.weight"]
+            state = {**state, "conv1.weight": w.mean(1, keepdim=True).expand(-1, self.in_channels, -1, -1).clone()}
+        fitting = {k: v for k, v in state.items() if k in own and own[k].shape == v.shape}
+        self.load_state_dict(fitting, strict=False)
+        skipped = sorted(set(own) - set(fitting))
+        if skipped:
+            warnings.warn(f"{path}: {len(skipped)} tensors not loaded (shapes differ or absent): {skipped[:6]}...", stacklevel=2)
+        return skipped
+
+
+def resnet18(
+    in_channels: int,
+    num_outputs: int | None,
+    width: int = 64,
+    stem: str = "image",
+    weights: str | os.PathLike | None = None,
+) -> ResNet:
+    """A ResNet-18; ``weights`` is an optional state-dict file to start from (see the module docstring)."""
+    net = ResNet(in_channels, num_outputs, width=width, layers=(2, 2, 2, 2), stem=stem)
+    if weights is not None:
+        net.load_weights(weights)
+    return net

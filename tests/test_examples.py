@@ -20,6 +20,8 @@ MODULES = [
     "ksaven.transforms.graph_embedding",
     "ksaven.sensors.acoustics",
     "ksaven.sensors.audio",
+    "ksaven.config",
+    "ksaven.modules.resnet",
 ]  # kg.embeddings, kg.plot, sensors.sounds and the spectrogram modules run theirs in their own tests
 
 

@@ -1,0 +1,59 @@
+"""Recipe configs: a dataclass per recipe, mirrored by a YAML file, overridden by ``key=value`` arguments.
+
+Only recipes read configs; package factories take plain values. :func:`load_config` merges, in order, the
+dataclass defaults, a YAML file and dotted command-line overrides (``train.epochs=2``), checking every key
+and type against the dataclass (OmegaConf structured configs), and returns the dataclass instance;
+:func:`config_dict` turns one back into plain data for checkpoints.
+
+Examples:
+    >>> import dataclasses
+    >>> @dataclasses.dataclass
+    ... class Run:
+    ...     epochs: int = 3
+    ...     name: str = "a"
+    >>> load_config(Run, overrides=["epochs=5"])
+    Run(epochs=5, name='a')
+    >>> config_dict(Run())
+    {'epochs': 3, 'name': 'a'}
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from typing import TypeVar
+
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+T = TypeVar("T")
+
+
+def load_config(schema: type[T], path: str | os.PathLike | None = None, overrides=()) -> T:
+    """``schema`` (a dataclass) filled from its defaults, then ``path`` (YAML), then ``overrides``."""
+    try:
+        config = OmegaConf.structured(schema)
+        if path is not None:
+            path = Path(path)
+            if not path.exists():
+                raise FileNotFoundError(f"config file {path} does not exist")
+            config = OmegaConf.merge(config, OmegaConf.load(path))
+        if overrides:
+            config = OmegaConf.merge(config, OmegaConf.from_dotlist(list(overrides)))
+        return OmegaConf.to_object(config)
+    except OmegaConfBaseException as exc:
+        raise ValueError(f"bad config for {schema.__name__}: {exc}".replace("\n", "; ")) from exc
+
+
+def config_dict(config) -> dict:
+    """A dataclass config as plain nested data (for checkpoints and logs)."""
+    return dataclasses.asdict(config)
+
+
+def dump_config(config, path: str | os.PathLike) -> Path:
+    """Write a config as YAML (what a checkpoint's run used, for reading)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(OmegaConf.to_yaml(OmegaConf.structured(config)))
+    return path

@@ -22,6 +22,7 @@ MODULES = [
     "ksaven.sensors.audio",
     "ksaven.config",
     "ksaven.modules.resnet",
+    "ksaven.transforms.belief",
 ]  # kg.embeddings, kg.plot, sensors.sounds and the spectrogram modules run theirs in their own tests
 
 

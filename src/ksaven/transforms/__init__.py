@@ -1,6 +1,8 @@
 """TensorDict transforms that other navigation projects can reuse; none imports ``ksaven.envs``."""
 
+from ksaven.transforms.belief import ScoreBelief
+from ksaven.transforms.classifier import ClassifierScores
 from ksaven.transforms.graph_embedding import GraphEmbedding
 from ksaven.transforms.spectrogram import BinauralSpectrogram
 
-__all__ = ["BinauralSpectrogram", "GraphEmbedding"]
+__all__ = ["BinauralSpectrogram", "ClassifierScores", "GraphEmbedding", "ScoreBelief"]

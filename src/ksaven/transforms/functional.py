@@ -388,3 +388,27 @@ def binaural_spectrogram(
     if len(sounding):  # silence is all zeros by definition: only sounding rows are computed
         spectrogram[sounding] = torch.cat([features(block) for block in rows[sounding].split(rows_per_block)])
     return spectrogram.reshape(*batch, *shape), silent
+
+
+def belief_update(previous: torch.Tensor, scores: torch.Tensor, silent: torch.Tensor, delta: float = 0.5) -> torch.Tensor:
+    """The paper's running belief: ``c_t = (1 - δ) ĉ_t + δ c_{t-1}``, and ``c_t = c_{t-1}`` while silent.
+
+    Args:
+        previous: c_{t-1}, probabilities [..., K] (a uniform prior before the first sound).
+        scores: ĉ_t, probabilities [..., K].
+        silent: bool [..., 1]: the sound is off, so the belief is held.
+        delta: the weight of the past.
+
+    Returns:
+        c_t [..., K].
+
+    Examples:
+        >>> prior = torch.full((2, 4), 0.25)
+        >>> scores = torch.tensor([[1.0, 0, 0, 0], [1.0, 0, 0, 0]])
+        >>> belief_update(prior, scores, torch.tensor([[False], [True]]))
+        tensor([[0.6250, 0.1250, 0.1250, 0.1250],
+                [0.2500, 0.2500, 0.2500, 0.2500]])
+    """
+    if not 0.0 <= delta <= 1.0:
+        raise ValueError(f"delta must lie in [0, 1], got {delta}")
+    return torch.where(silent, previous, (1.0 - delta) * scores + delta * previous)

@@ -1,0 +1,114 @@
+"""``ClassifierScores``: a frozen pretrained classifier (a checkpoint of ``ksaven.pretrain``) as a transform.
+
+``spectrogram [..., 3, 65, 26] -> audio_scores [..., 21]`` (softmax) for the audio classifier and
+``rgb uint8 [..., 3, 128, 128] -> vision_scores [..., 45]`` (sigmoid) for the vision classifier; the network
+is rebuilt from the checkpoint's ``model_config``, put in ``eval()`` with ``requires_grad_(False)`` and
+kept so. A checkpoint made for another input shape fails when the transform meets the env's specs.
+
+Views repeat (an agent sees one of a house's node x heading views), so scores can be cached: the key is a
+128-bit BLAKE2 digest of the input's bytes — it works for any env, whatever keys it has — and the cache
+keeps the ``cache_size`` most recently used entries (0 turns it off; 45 floats an entry).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections import OrderedDict
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Composite, Unbounded
+from torchrl.envs.transforms import Transform
+
+from ksaven.checkpoints import load_checkpoint
+from ksaven.modules.resnet import resnet18
+
+KINDS = ("audio_classifier", "vision_classifier")
+
+
+def load_classifier(checkpoint: str | os.PathLike) -> tuple[torch.nn.Module, dict]:
+    """The frozen network of a classifier checkpoint and its ``model_config``."""
+    data = load_checkpoint(checkpoint)
+    if data.get("kind") not in KINDS:
+        raise ValueError(f"{checkpoint} is a {data.get('kind')!r} checkpoint; expected one of {KINDS}")
+    cfg = data["model_config"]
+    net = resnet18(cfg["in_channels"], cfg["num_outputs"], width=cfg["width"], stem=cfg["stem"])
+    try:
+        net.load_state_dict(data["model"])
+    except RuntimeError as exc:
+        raise ValueError(f"{checkpoint}: its weights do not fit its model_config {cfg}: {exc}") from exc
+    return net.eval().requires_grad_(False), cfg
+
+
+class ClassifierScores(Transform):
+    """Write a frozen classifier's probabilities of ``in_key`` to ``out_key``.
+
+    Args:
+        checkpoint: a classifier checkpoint written by ``recipes/pretrain_audio.py`` or ``pretrain_vision.py``.
+        in_key: its input (a spectrogram or rgb).
+        out_key: where the probabilities go, float32 [..., num_outputs].
+        cache_size: scores kept for repeated inputs (0: no cache).
+    """
+
+    def __init__(self, checkpoint: str | os.PathLike, in_key: str, out_key: str, cache_size: int = 100_000):
+        super().__init__(in_keys=[in_key], out_keys=[out_key])
+        self.net, self.model_config = load_classifier(checkpoint)
+        cfg = self.model_config
+        self.channels = int(cfg.get("channels", cfg["in_channels"]))
+        self.sigmoid = cfg.get("output") == "sigmoid"
+        mean, std = cfg.get("mean"), cfg.get("std")
+        self.register_buffer("mean", torch.tensor(mean if mean is not None else 0.0).reshape(-1, 1, 1), persistent=False)
+        self.register_buffer("std", torch.tensor(std if std is not None else 1.0).reshape(-1, 1, 1), persistent=False)
+        self.cache_size = int(cache_size)
+        self._cache: OrderedDict[bytes, torch.Tensor] = OrderedDict()
+
+    def train(self, mode: bool = True) -> ClassifierScores:
+        super().train(mode)
+        self.net.eval()
+        return self
+
+    def _prepare(self, x: torch.Tensor) -> torch.Tensor:
+        if x.dtype == torch.uint8:
+            x = x.float() / 255.0
+        x = x[..., : self.net.in_channels, :, :] if x.shape[-3] != self.net.in_channels else x
+        return (x.float() - self.mean) / self.std
+
+    @torch.no_grad()
+    def _scores(self, x: torch.Tensor) -> torch.Tensor:
+        flat = x.reshape(-1, *x.shape[-3:])
+        out = self.net(self._prepare(flat))
+        out = torch.sigmoid(out) if self.sigmoid else torch.softmax(out, dim=-1)
+        return out.reshape(*x.shape[:-3], -1)
+
+    def _apply_transform(self, x: torch.Tensor) -> torch.Tensor:
+        if not self.cache_size:
+            return self._scores(x)
+        flat = x.reshape(-1, *x.shape[-3:]).contiguous().cpu()
+        keys = [hashlib.blake2b(row.numpy().tobytes(), digest_size=16).digest() for row in flat]
+        missing = [i for i, k in enumerate(keys) if k not in self._cache]
+        if missing:
+            fresh = self._scores(flat[missing])
+            for i, row in zip(missing, fresh):
+                self._cache[keys[i]] = row
+            while len(self._cache) > self.cache_size:
+                self._cache.popitem(last=False)
+        for k in keys:
+            self._cache.move_to_end(k)
+        return torch.stack([self._cache[k] for k in keys]).reshape(*x.shape[:-3], -1).to(x.device)
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        source = observation_spec[self.in_keys[0]]
+        channels = source.shape[-3]
+        if channels < self.net.in_channels:
+            raise ValueError(
+                f"{self.in_keys[0]!r} has {channels} channels ({list(source.shape)}) but the checkpoint's network "
+                f"takes {self.net.in_channels} ({self.model_config}); use a checkpoint trained on this input"
+            )
+        observation_spec[self.out_keys[0]] = Unbounded(
+            shape=(*source.shape[:-3], self.net.fc.out_features), dtype=torch.float32, device=source.device
+        )
+        return observation_spec

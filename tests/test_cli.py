@@ -65,3 +65,12 @@ def test_kg_commands(run, tmp_path):
     assert code == 2 and "unknown house split 'kitchen'" in err
     code, _, err = run("kg", "build", "--csv", str(tmp_path / "none.csv"))
     assert code == 2 and "none.csv does not exist" in err
+
+
+def test_pretrain_reads_overrides_and_names_bad_ones(run):
+    code, out, _ = run("pretrain", "audio", "--print-config", "train.epochs=3", "data.protocol=paper")
+    assert code == 0 and "'epochs': 3" in out and "'protocol': 'paper'" in out
+    code, _, err = run("pretrain", "vision", "--print-config", "model.depth=3")
+    assert code == 2 and "depth" in err
+    code, _, err = run("pretrain", "audio", "train.epochs")
+    assert code == 2 and "key=value" in err

@@ -23,6 +23,7 @@ MODULES = [
     "ksaven.config",
     "ksaven.modules.resnet",
     "ksaven.transforms.belief",
+    "ksaven.pretrain.metrics",
 ]  # kg.embeddings, kg.plot, sensors.sounds and the spectrogram modules run theirs in their own tests
 
 

@@ -8,8 +8,9 @@ from ksaven import keys
 
 SRC = Path(ksaven.__file__).parent
 KEY_VALUES = {v for k, v in vars(keys).items() if k.isupper() and isinstance(v, str)} - {keys.METRICS}
-#: Files whose strings may coincide with a key without being one: SoundSpaces' episode-file field names.
-NOT_KEYS = {("world/episodes.py", "episode_id")}
+#: Files whose strings may coincide with a key without being one: SoundSpaces' episode-file field names
+#: and the CLI's ``pretrain audio|vision`` sub-command names.
+NOT_KEYS = {("world/episodes.py", "episode_id"), ("cli.py", "audio")}
 
 
 def test_no_key_is_spelled_outside_keys_py():

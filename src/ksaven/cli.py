@@ -234,6 +234,24 @@ def cmd_dataset_vision(args) -> int:
     return 0
 
 
+def cmd_pretrain(args) -> int:
+    from ksaven.config import config_dict, load_config
+    from ksaven.pretrain import run_pretraining
+    from ksaven.pretrain.audio import AudioPretrainConfig
+    from ksaven.pretrain.vision import VisionPretrainConfig
+
+    schema = AudioPretrainConfig if args.what == "audio" else VisionPretrainConfig
+    bad = [o for o in args.overrides if "=" not in o]
+    if bad:
+        raise ValueError(f"overrides must look like key=value (for example train.epochs=2), got {bad}")
+    config = load_config(schema, args.config, args.overrides)
+    if args.print_config:
+        print(config_dict(config))
+        return 0
+    run_pretraining(config, resume=args.resume, progress=not args.quiet)
+    return 0
+
+
 def cmd_splits(args) -> int:
     world_houses = args.num_houses
     for name in ontology.HOUSE_SPLIT_NAMES[:2]:
@@ -343,6 +361,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--protocol", default="strict", help="strict (seen houses) or paper (all houses)")
     p.add_argument("--out", default=os.path.join("ksaven_runs", "data", "vision.npz"), help="the .npz to write")
     p.set_defaults(func=cmd_dataset_vision)
+
+    pretrain = sub.add_parser("pretrain", help="train the frozen classifiers").add_subparsers(dest="what", required=True)
+    for what in ("audio", "vision"):
+        p = pretrain.add_parser(what, help=f"the {what} classifier (the same as recipes/pretrain_{what}.py)")
+        p.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. train.epochs=2")
+        p.add_argument("--config", default=None, help="a YAML config (default: the small config)")
+        p.add_argument("--resume", action="store_true", help="continue from <out_dir>/last.pt")
+        p.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
+        p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
+        p.add_argument("--quiet", action="store_true", help="no progress bars")
+        p.set_defaults(func=cmd_pretrain)
 
     p = sub.add_parser("splits", help="list every split")
     p.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")

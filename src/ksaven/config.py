@@ -57,3 +57,27 @@ def dump_config(config, path: str | os.PathLike) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(OmegaConf.to_yaml(OmegaConf.structured(config)))
     return path
+
+
+def recipe_parser(description: str, default_config: str | os.PathLike | None = None):
+    """The command line every recipe shares: ``[--config FILE] [--resume] [--quiet] [key=value ...]``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. train.epochs=2")
+    parser.add_argument("--config", default=None if default_config is None else str(default_config),
+                        help=f"YAML config (default: {default_config or 'the dataclass defaults'})")  # fmt: skip
+    parser.add_argument("--resume", action="store_true", help="continue from <out_dir>/last.pt")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
+    return parser
+
+
+def parse_recipe(schema: type[T], argv=None, *, description: str = "", default_config=None):
+    """``(config, args)`` of a recipe command line (see :func:`recipe_parser`); bad overrides are errors."""
+    parser = recipe_parser(description, default_config)
+    args = parser.parse_args(argv)
+    bad = [o for o in args.overrides if "=" not in o]
+    if bad:
+        parser.error(f"overrides must look like key=value (for example train.epochs=2), got {bad}")
+    return load_config(schema, args.config, args.overrides), args

@@ -1,2 +1,25 @@
-"""Pretraining of the perception modules: the data sets now (vision); the classifiers and their loops come
-with the classifiers issue."""
+"""Pretraining of the perception modules: data sets, the supervised loop, the audio and vision classifiers.
+
+:func:`run_pretraining` is what ``recipes/pretrain_audio.py``, ``recipes/pretrain_vision.py`` and
+``ksaven pretrain audio|vision`` run: write the resolved config, train, print the report.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def run_pretraining(config, *, resume: bool = False, progress: bool = True) -> dict:
+    """Train the classifier a config is for (an ``AudioPretrainConfig`` or ``VisionPretrainConfig``)."""
+    from ksaven.config import dump_config
+    from ksaven.pretrain.audio import AudioPretrainConfig, train_audio_classifier
+    from ksaven.pretrain.vision import VisionPretrainConfig, train_vision_classifier
+
+    trainers = {AudioPretrainConfig: train_audio_classifier, VisionPretrainConfig: train_vision_classifier}
+    if type(config) not in trainers:
+        raise TypeError(f"no pretraining for a {type(config).__name__}; expected one of {[t.__name__ for t in trainers]}")
+    dump_config(config, Path(config.out_dir) / "config.yaml")
+    report = trainers[type(config)](config, resume=resume, progress=progress)
+    print((Path(config.out_dir) / "report.md").read_text())
+    print(f"checkpoint: {report['checkpoint']}")
+    return report

@@ -92,11 +92,16 @@ def build_vision_dataset(
     world: World,
     protocol: str = "strict",
     *,
+    houses: str | None = None,
     cache: ViewCache | None = None,
     progress: bool = True,
 ) -> VisionDataset:
-    """Views of the protocol's houses through the appendix's filters (see the module docstring)."""
-    houses = world.house_indices(ontology.protocol(protocol)["houses"])
+    """Views of the protocol's houses through the appendix's filters (see the module docstring).
+
+    ``houses`` (``seen``, ``unseen`` or ``all``) replaces the protocol's houses: ``unseen`` gives the test set.
+    """
+    split = ontology.protocol(protocol)["houses"] if houses is None else houses
+    houses = world.house_indices(split)
     cache = ViewCache() if cache is None else cache
     removed = dict.fromkeys(FILTERS, 0)
     rgb, targets, house_ids, nodes, headings = [], [], [], [], []
@@ -120,7 +125,7 @@ def build_vision_dataset(
                 house_ids.append(index)
                 nodes.append(node)
                 headings.append(heading)
-    meta = {"protocol": protocol, "world": world.describe(), "houses": list(houses), "views": total,
+    meta = {"protocol": protocol, "house_split": split, "world": world.describe(), "houses": list(houses), "views": total,
             "kept": len(targets), "removed": removed}  # fmt: skip
     shape = (0, 3, 128, 128)
     return VisionDataset(

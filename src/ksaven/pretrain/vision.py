@@ -1,0 +1,287 @@
+"""The vision classifier: RGB 128 x 128 -> 45 sigmoid scores (21 objects, then 24 regions), and its report.
+
+Data
+    The filtered vision data set (``ksaven.pretrain.vision_dataset``) of the protocol's houses (``strict``:
+    seen; ``paper``: all), built into ``<data_dir>/vision_<protocol>.npz`` when missing (rendering the views
+    it needs into the view cache), and the same for the unseen houses as the test set
+    (``<data_dir>/vision_unseen.npz``). Seeing an object is not hearing it: all 21 objects are targets under
+    either protocol. Validation (for early stopping) holds out ``val_share`` of the training houses, drawn
+    with ``split_seed``, so validation views come from houses the network did not train on. Images are
+    normalised by the per-channel mean and std of the training images (stored in the checkpoint, so
+    ``ClassifierScores`` applies the same).
+
+Training
+    Binary cross-entropy on the 45 logits, Adam, early stopping on the validation loss
+    (``ksaven.pretrain.loop.fit``); a label is predicted when its probability reaches ``threshold`` (0.5,
+    the paper's choice from its grid search).
+
+Report (``report.md``, ``report.json``, ``hamming.png``)
+    On the test set: exact-match ratio of the objects and of the regions (the paper: 0.48 and 0.68), the
+    Hamming loss of each class, and two baselines without an image: always the training set's most frequent
+    label set (for the EMR), and always negative (for the Hamming loss, which is then the class's positive
+    rate). Under ``paper`` the unseen houses are also training houses, as in the paper's random split.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from ksaven import ontology
+from ksaven.config import config_dict
+from ksaven.pretrain import metrics
+from ksaven.pretrain.loop import TrainConfig, fit
+from ksaven.pretrain.vision_dataset import VisionDataset
+
+NUM_LABELS = ontology.NUM_OBJECTS + ontology.NUM_REGIONS
+LABELS = (*ontology.OBJECTS, *ontology.REGIONS)
+
+
+@dataclasses.dataclass
+class VisionDataConfig:
+    protocol: str = "strict"  # strict: seen houses; paper: all houses
+    val_share: float = 0.1  # share of the training houses held out for validation
+    split_seed: int = 0  # draws the validation houses
+    augment: bool = True  # training views flipped left-right and shifted by up to `shift` pixels
+    shift: int = 8
+    world_seed: int = 0
+    num_houses: int = ontology.NUM_HOUSES
+
+
+@dataclasses.dataclass
+class VisionModelConfig:
+    width: int = 16  # first-stage channels of the ResNet-18 (64 in the paper's)
+    stem: str = "image"
+    threshold: float = 0.5  # a label is predicted at this probability (the paper's grid search: 0.5)
+    weights: str = ""  # an optional state-dict file to start from, e.g. torchvision's resnet18 weights
+
+
+@dataclasses.dataclass
+class VisionPretrainConfig:
+    """The ``pretrain_vision`` recipe (``recipes/configs/pretrain_vision.yaml`` mirrors these defaults)."""
+
+    out_dir: str = "ksaven_runs/pretrain_vision"
+    data_dir: str = "ksaven_runs/data"  # where vision_<protocol>.npz and vision_unseen.npz are (or go)
+    data: VisionDataConfig = dataclasses.field(default_factory=VisionDataConfig)
+    model: VisionModelConfig = dataclasses.field(default_factory=VisionModelConfig)
+    train: TrainConfig = dataclasses.field(default_factory=lambda: TrainConfig(epochs=8, patience=2, batch_size=64))
+
+
+class ViewSet(Dataset):
+    """``(rgb float32 [3, 128, 128] normalised, targets float32 [45])`` for the rows ``index`` of a data set.
+
+    ``augment`` flips a view left-right with probability 0.5 and shifts it by up to ``shift`` pixels
+    (edges replicated): neither changes which objects and regions are in view. Draws come from torch's
+    generator, so a seeded run (and its resume) draws the same.
+    """
+
+    def __init__(self, data: VisionDataset, index=None, mean=None, std=None, *, augment: bool = False, shift: int = 0):
+        self.data = data
+        self.augment, self.shift = bool(augment), int(shift)
+        self.index = np.arange(len(data)) if index is None else np.asarray(index)
+        self.mean = torch.tensor(mean if mean is not None else [0.0] * 3, dtype=torch.float32).reshape(3, 1, 1)
+        self.std = torch.tensor(std if std is not None else [1.0] * 3, dtype=torch.float32).reshape(3, 1, 1)
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def __getitem__(self, i: int):
+        row = int(self.index[i])
+        x = torch.from_numpy(np.asarray(self.data.rgb[row])).float().div_(255.0)
+        if self.augment:
+            x = augment_view(x, self.shift)
+        return (x - self.mean) / self.std, torch.from_numpy(self.data.targets[row].astype(np.float32))
+
+    def targets(self) -> torch.Tensor:
+        return torch.from_numpy(self.data.targets[self.index].astype(np.int64))
+
+
+def augment_view(x: torch.Tensor, shift: int) -> torch.Tensor:
+    """``x [3, H, W]`` flipped left-right with probability 0.5 and shifted by up to ``shift`` pixels each way."""
+    draws = torch.randint(0, 2 * shift + 1, (2,)) if shift else torch.zeros(2, dtype=torch.long)
+    if torch.rand(()) < 0.5:
+        x = x.flip(-1)
+    if shift:
+        h, w = x.shape[-2:]
+        padded = torch.nn.functional.pad(x[None], (shift, shift, shift, shift), mode="replicate")[0]
+        x = padded[:, draws[0] : draws[0] + h, draws[1] : draws[1] + w]
+    return x
+
+
+def channel_stats(rgb: np.ndarray, limit: int = 2048) -> tuple[list[float], list[float]]:
+    """Per-channel mean and std (in [0, 1] units) of up to ``limit`` images, evenly spaced."""
+    rows = np.linspace(0, len(rgb) - 1, num=min(limit, len(rgb))).astype(int)
+    x = rgb[rows].astype(np.float64) / 255.0
+    return x.mean(axis=(0, 2, 3)).tolist(), np.maximum(x.std(axis=(0, 2, 3)), 1e-3).tolist()
+
+
+def split_houses(houses: np.ndarray, share: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row indices ``(train, val)``: ``share`` of the distinct houses (at least one) go to validation."""
+    if not 0.0 < share < 1.0:
+        raise ValueError(f"data.val_share={share} must lie strictly between 0 and 1")
+    distinct = np.unique(houses)
+    if len(distinct) < 2:
+        raise ValueError(f"the training set has {len(distinct)} house(s); validation needs at least 2")
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0x7A1]))
+    count = min(len(distinct) - 1, max(1, round(share * len(distinct))))
+    val = rng.choice(distinct, size=count, replace=False)
+    held = np.isin(houses, val)
+    return np.nonzero(~held)[0], np.nonzero(held)[0]
+
+
+def emr_metrics(logits: torch.Tensor, targets: torch.Tensor, threshold: float = 0.5) -> dict[str, float]:
+    """Exact-match ratios of objects and regions of ``logits [N, 45]`` against ``targets [N, 45]``."""
+    predicted = torch.sigmoid(logits) >= threshold
+    k = ontology.NUM_OBJECTS
+    return {
+        "emr_objects": metrics.exact_match(predicted[:, :k], targets[:, :k]),
+        "emr_regions": metrics.exact_match(predicted[:, k:], targets[:, k:]),
+    }
+
+
+def vision_report(probabilities: torch.Tensor, targets: torch.Tensor, train_targets: torch.Tensor,
+                  threshold: float = 0.5) -> dict:  # fmt: skip
+    """EMR and per-class Hamming loss of the test predictions, beside the two baselines without images."""
+    k = ontology.NUM_OBJECTS
+    predicted = (probabilities >= threshold).to(torch.uint8)
+    frequent_objects = metrics.most_frequent_label_set(train_targets[:, :k])
+    frequent_regions = metrics.most_frequent_label_set(train_targets[:, k:])
+    hamming = metrics.hamming_loss(predicted, targets)
+    negative = metrics.hamming_loss(torch.zeros_like(targets), targets)
+    report = {
+        "test_images": len(targets),
+        "threshold": threshold,
+        "emr_objects": metrics.exact_match(predicted[:, :k], targets[:, :k]),
+        "emr_regions": metrics.exact_match(predicted[:, k:], targets[:, k:]),
+        "baseline_emr_objects": metrics.exact_match(frequent_objects.expand(len(targets), -1), targets[:, :k]),
+        "baseline_emr_regions": metrics.exact_match(frequent_regions.expand(len(targets), -1), targets[:, k:]),
+        "baseline_label_sets": {
+            "objects": [o for o, v in zip(ontology.OBJECTS, frequent_objects.tolist()) if v],
+            "regions": [r for r, v in zip(ontology.REGIONS, frequent_regions.tolist()) if v],
+        },
+        "hamming": dict(zip(LABELS, hamming.tolist())),
+        "hamming_all_negative": dict(zip(LABELS, negative.tolist())),
+        "mean_hamming_objects": hamming[:k].mean().item(),
+        "mean_hamming_regions": hamming[k:].mean().item(),
+    }
+    # a region no test image shows has an all-negative loss of 0, which nothing can go below: not checked
+    shown = [r for r in ontology.REGIONS if report["hamming_all_negative"][r] > 0]
+    report["regions_below_all_negative"] = [r for r in shown if report["hamming"][r] < report["hamming_all_negative"][r]]
+    report["regions_shown"] = shown
+    return report
+
+
+def plot_hamming(report: dict, path: str | os.PathLike) -> Path:
+    """Per-class Hamming loss beside the all-negative baseline, objects and regions, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(11, 7))
+    for ax, names, title in ((axes[0], ontology.OBJECTS, "objects"), (axes[1], ontology.REGIONS, "regions")):
+        x = np.arange(len(names))
+        ax.bar(x - 0.2, [report["hamming"][n] for n in names], 0.4, label="classifier")
+        ax.bar(x + 0.2, [report["hamming_all_negative"][n] for n in names], 0.4, label="always negative", alpha=0.6)
+        ax.set_xticks(x, names, rotation=60, ha="right", fontsize=8)
+        ax.set_ylabel("Hamming loss")
+        ax.set_title(f"{title}: EMR {report[f'emr_{title}']:.2f} (most frequent label set: {report[f'baseline_emr_{title}']:.2f})")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _markdown(report: dict, seconds: float, protocol: str) -> str:
+    lines = [
+        f"# Vision classifier ({protocol} protocol)",
+        "",
+        f"{report['test_images']} test views of unseen houses, threshold {report['threshold']}; time {seconds:.0f} s",
+        "",
+        "| | objects | regions |",
+        "|---|---|---|",
+        f"| EMR | **{report['emr_objects']:.3f}** | **{report['emr_regions']:.3f}** |",
+        f"| EMR, most frequent label set | {report['baseline_emr_objects']:.3f} | {report['baseline_emr_regions']:.3f} |",
+        "| EMR, paper | 0.48 | 0.68 |",
+        f"| mean Hamming loss | {report['mean_hamming_objects']:.4f} | {report['mean_hamming_regions']:.4f} |",
+        "| mean Hamming loss, paper | 0.0411 | 0.0176 |",
+        "",
+        "| class | Hamming loss | always negative |",
+        "|---|---|---|",
+    ]
+    lines += [f"| {n} | {report['hamming'][n]:.4f} | {report['hamming_all_negative'][n]:.4f} |" for n in LABELS]
+    return "\n".join(lines) + "\n"
+
+
+def load_or_build(world, protocol: str, houses: str | None, path: Path, progress: bool) -> VisionDataset:
+    """The data set at ``path``, built (and saved) first when it does not exist."""
+    if path.exists():
+        data = VisionDataset.load(path)
+        expected = houses or ontology.protocol(protocol)["houses"]
+        if data.meta.get("house_split", ontology.protocol(data.meta["protocol"])["houses"]) != expected or \
+                data.meta["world"] != world.describe():  # fmt: skip
+            raise ValueError(f"{path} holds views of {data.meta.get('house_split')} houses of {data.meta['world']}, "
+                             f"not {expected} houses of {world.describe()}; delete it or choose another data_dir")  # fmt: skip
+        return data
+    from ksaven.pretrain.vision_dataset import build_vision_dataset
+
+    data = build_vision_dataset(world, protocol, houses=houses, progress=progress)
+    data.save(path)
+    return data
+
+
+def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool = False, progress: bool = True) -> dict:
+    """Build the data sets if needed, train, and report (see the module docstring). Returns the report."""
+    from ksaven.checkpoints import load_checkpoint
+    from ksaven.modules.resnet import resnet18
+    from ksaven.world import World
+
+    start = time.perf_counter()
+    if not 0.0 < config.model.threshold < 1.0:
+        raise ValueError(f"model.threshold={config.model.threshold} must lie strictly between 0 and 1")
+    out, data_dir = Path(config.out_dir), Path(config.data_dir)
+    world = World(config.data.world_seed, config.data.num_houses)
+    train_data = load_or_build(world, config.data.protocol, None, data_dir / f"vision_{config.data.protocol}.npz", progress)
+    test_data = load_or_build(world, config.data.protocol, "unseen", data_dir / "vision_unseen.npz", progress)
+    train_rows, val_rows = split_houses(train_data.house, config.data.val_share, config.data.split_seed)
+    mean, std = channel_stats(train_data.rgb[train_rows])
+    train_set = ViewSet(train_data, train_rows, mean, std, augment=config.data.augment, shift=config.data.shift)
+    val_set = ViewSet(train_data, val_rows, mean, std)
+    test_set = ViewSet(test_data, None, mean, std)
+    model_config = {"in_channels": 3, "num_outputs": NUM_LABELS, "width": config.model.width, "stem": config.model.stem,
+                    "output": "sigmoid", "channels": 3, "mean": mean, "std": std,
+                    "threshold": config.model.threshold}  # fmt: skip
+    torch.manual_seed(config.train.seed)
+    net = resnet18(3, NUM_LABELS, width=config.model.width, stem=config.model.stem, weights=config.model.weights or None)
+    threshold = config.model.threshold
+    result = fit(
+        net, lambda o, t: torch.nn.functional.binary_cross_entropy_with_logits(o, t.float()), train_set, val_set,
+        config=config.train, directory=out, kind="vision_classifier", model_config=model_config,
+        run_config=config_dict(config), metrics_fn=lambda o, t: emr_metrics(o, t, threshold), resume=resume,
+        progress=progress,
+    )  # fmt: skip
+    net.load_state_dict(load_checkpoint(out / "best.pt", "vision_classifier")["model"])
+    net.eval()
+    probabilities = []
+    with torch.no_grad():
+        for x, _ in torch.utils.data.DataLoader(test_set, batch_size=256):
+            probabilities.append(torch.sigmoid(net(x)))
+    report = vision_report(torch.cat(probabilities), test_set.targets(), train_set.targets(), threshold)
+    seconds = time.perf_counter() - start
+    report.update(best_epoch=result.best_epoch, epochs_run=len(result.history), seconds=seconds,
+                  train_images=len(train_set), val_images=len(val_set), protocol=config.data.protocol,
+                  checkpoint=str(out / "best.pt"))  # fmt: skip
+    (out / "report.json").write_text(json.dumps(report, indent=1))
+    (out / "report.md").write_text(_markdown(report, seconds, config.data.protocol))
+    plot_hamming(report, out / "hamming.png")
+    return report

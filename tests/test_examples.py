@@ -24,6 +24,11 @@ MODULES = [
     "ksaven.modules.resnet",
     "ksaven.transforms.belief",
     "ksaven.pretrain.metrics",
+    "ksaven.modules.encoders",
+    "ksaven.modules.location",
+    "ksaven.modules.smt",
+    "ksaven.modules.variants",
+    "ksaven.modules.entries",
 ]  # kg.embeddings, kg.plot, sensors.sounds and the spectrogram modules run theirs in their own tests
 
 

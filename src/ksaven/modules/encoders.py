@@ -1,0 +1,128 @@
+"""The policy's observation encoders: vision f_e^v (RGB-D -> 128), audio f_e^b (spectrogram -> 64), and the
+previous-action embedding (16), as in SAVi and the paper's Table 3.
+
+``VisionEncoder`` centre-crops rgb [..., 3, 128, 128] (uint8 or float in [0, 1]) and depth [..., 1, 128, 128]
+to 64 x 64 (SAVi's input size; the crop keeps what lies ahead) and encodes the 4 channels with either
+``kind="cnn"`` — habitat's SimpleCNN (8x8/4, 4x4/2, 3x3/1 convolutions, 32-64-32 channels, then a linear
+layer), cheap enough for CPU runs — or ``kind="resnet"``, a ResNet-18 of ``width`` channels
+(``ksaven.modules.resnet``), SAVi's choice. ``AudioEncoder`` is the same SimpleCNN on the spectrogram
+[..., 3, 65, 26] (kernels sized for its height and width, as habitat's audio CNN does). ``ActionEmbedding``
+embeds the previous action, with a fifth index for "no action yet" at an episode's start.
+
+All take any leading batch dims and return ``[..., out]``.
+
+Examples:
+    >>> import torch
+    >>> VisionEncoder()(torch.zeros(2, 3, 3, 128, 128, dtype=torch.uint8), torch.zeros(2, 3, 1, 128, 128)).shape
+    torch.Size([2, 3, 128])
+    >>> AudioEncoder()(torch.zeros(5, 3, 65, 26)).shape
+    torch.Size([5, 64])
+    >>> ActionEmbedding()(torch.tensor([0, 3, START_ACTION])).shape
+    torch.Size([3, 16])
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from ksaven.modules.resnet import resnet18
+
+CROP = 64  # the side of the centre crop the vision encoder sees
+NUM_ACTIONS = 4
+START_ACTION = NUM_ACTIONS  # the "previous action" at an episode's first step
+ENCODERS = ("cnn", "resnet")
+
+
+def centre_crop(x: torch.Tensor, size: int = CROP) -> torch.Tensor:
+    """The central ``size`` x ``size`` window of ``x [..., H, W]``."""
+    h, w = x.shape[-2:]
+    if h < size or w < size:
+        raise ValueError(f"cannot crop {size} x {size} from an input of shape {list(x.shape)}")
+    top, left = (h - size) // 2, (w - size) // 2
+    return x[..., top : top + size, left : left + size]
+
+
+def _conv_out(size: int, kernel: int, stride: int) -> int:
+    return (size - kernel) // stride + 1
+
+
+class SimpleCNN(nn.Module):
+    """habitat's SimpleCNN: three convolutions (32, 64, 32 channels) with ReLU, flattened, a linear layer, ReLU.
+
+    Kernels and strides are (8, 4), (4, 2), (3, 1), shrunk where the input is too small for them.
+    """
+
+    def __init__(self, in_channels: int, height: int, width: int, out_features: int):
+        super().__init__()
+        layers, shape, channels = [], [height, width], in_channels
+        for out, kernel, stride in ((32, 8, 4), (64, 4, 2), (32, 3, 1)):
+            ks = [min(kernel, s) for s in shape]
+            st = [stride if s >= kernel else 1 for s in shape]
+            layers += [nn.Conv2d(channels, out, kernel_size=tuple(ks), stride=tuple(st)), nn.ReLU(inplace=True)]
+            shape = [_conv_out(s, k, t) for s, k, t in zip(shape, ks, st)]
+            channels = out
+        self.cnn = nn.Sequential(*layers, nn.Flatten(), nn.Linear(channels * shape[0] * shape[1], out_features), nn.ReLU(True))
+        self.in_shape = (in_channels, height, width)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if tuple(x.shape[-3:]) != self.in_shape:
+            raise ValueError(f"expected input [..., {', '.join(map(str, self.in_shape))}], got {list(x.shape)}")
+        batch = x.shape[:-3]
+        return self.cnn(x.reshape(-1, *self.in_shape)).reshape(*batch, -1)
+
+
+def _backbone(kind: str, in_channels: int, height: int, width_px: int, out: int, width: int) -> nn.Module:
+    if kind not in ENCODERS:
+        raise ValueError(f"unknown encoder kind {kind!r}; expected one of {ENCODERS}")
+    if kind == "cnn":
+        return SimpleCNN(in_channels, height, width_px, out)
+    net = resnet18(in_channels, out, width=width, stem="small")
+    return nn.Sequential(net, nn.ReLU())
+
+
+def _flat(module: nn.Module, x: torch.Tensor) -> torch.Tensor:
+    batch = x.shape[:-3]
+    return module(x.reshape(-1, *x.shape[-3:])).reshape(*batch, -1)
+
+
+class VisionEncoder(nn.Module):
+    """f_e^v: rgb + depth -> [..., out] (128). ``kind`` is ``cnn`` or ``resnet`` (of ``width`` channels)."""
+
+    def __init__(self, out_features: int = 128, kind: str = "cnn", width: int = 32):
+        super().__init__()
+        self.net = _backbone(kind, 4, CROP, CROP, out_features, width)
+        self.out_features = out_features
+
+    def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        rgb = rgb.float() / 255.0 if rgb.dtype == torch.uint8 else rgb.float()
+        x = torch.cat([centre_crop(rgb), centre_crop(depth.float())], dim=-3)
+        return _flat(self.net, x)
+
+
+class AudioEncoder(nn.Module):
+    """f_e^b: spectrogram [..., C, 65, 26] -> [..., out] (64)."""
+
+    def __init__(self, out_features: int = 64, kind: str = "cnn", width: int = 16, in_channels: int = 3,
+                 height: int = 65, width_px: int = 26):  # fmt: skip
+        super().__init__()
+        self.net = _backbone(kind, in_channels, height, width_px, out_features, width)
+        self.out_features = out_features
+
+    def forward(self, spectrogram: torch.Tensor) -> torch.Tensor:
+        return _flat(self.net, spectrogram.float())
+
+
+class ActionEmbedding(nn.Embedding):
+    """The previous action (0-3, or :data:`START_ACTION` at an episode's start) -> [..., 16]."""
+
+    def __init__(self, out_features: int = 16):
+        super().__init__(NUM_ACTIONS + 1, out_features)
+        self.out_features = out_features
+
+    def forward(self, action: torch.Tensor) -> torch.Tensor:
+        action = action.long()
+        if action.numel() and (action.min() < 0 or action.max() > START_ACTION):
+            raise ValueError(f"previous actions must lie in 0..{START_ACTION} ({START_ACTION} = none yet), got "
+                             f"{action.min().item()}..{action.max().item()}")  # fmt: skip
+        return super().forward(action)

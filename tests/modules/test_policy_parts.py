@@ -1,0 +1,103 @@
+"""The policy's parts: encoders, the location predictor and belief, the Scene Memory Transformer."""
+
+import pytest
+import torch
+
+from ksaven.modules.encoders import START_ACTION, ActionEmbedding, AudioEncoder, VisionEncoder, centre_crop
+from ksaven.modules.location import LocationPredictor, location_belief, reexpress
+from ksaven.modules.smt import SceneMemoryTransformer
+
+
+@pytest.mark.parametrize("kind", ["cnn", "resnet"])
+def test_encoders_shapes_batches_and_gradients(kind):
+    torch.manual_seed(0)
+    vision, audio = VisionEncoder(kind=kind, width=8), AudioEncoder(kind=kind, width=8)
+    rgb = torch.randint(0, 256, (2, 3, 3, 128, 128), dtype=torch.uint8)
+    depth = torch.rand(2, 3, 1, 128, 128)
+    out = vision(rgb, depth)
+    assert out.shape == (2, 3, 128)
+    # the batch dims are only flattened: row (1, 2) is encoded alone the same (eval: no batch-norm statistics)
+    vision.eval()
+    torch.testing.assert_close(vision(rgb, depth)[1, 2], vision(rgb[1, 2], depth[1, 2]))
+    spec = torch.randn(4, 3, 65, 26, requires_grad=True)
+    audio(spec).sum().backward()
+    assert audio(spec).shape == (4, 64) and spec.grad.abs().sum() > 0
+
+
+def test_vision_sees_the_centre_crop_only():
+    encoder = VisionEncoder().eval()
+    rgb = torch.zeros(1, 3, 128, 128, dtype=torch.uint8)
+    depth = torch.zeros(1, 1, 128, 128)
+    edited = rgb.clone()
+    edited[..., :32, :] = 255  # outside the central 64 x 64
+    torch.testing.assert_close(encoder(rgb, depth), encoder(edited, depth))
+    edited[..., 64, 64] = 255
+    assert not torch.equal(encoder(rgb, depth), encoder(edited, depth))
+    assert centre_crop(torch.arange(16.0).reshape(4, 4), 2).tolist() == [[5.0, 6.0], [9.0, 10.0]]
+    with pytest.raises(ValueError, match="cannot crop 64"):
+        centre_crop(torch.zeros(3, 32, 32))
+    with pytest.raises(ValueError, match=r"expected input \[..., 3, 65, 26\]"):
+        AudioEncoder()(torch.zeros(2, 2, 65, 26))
+
+
+def test_action_embedding_has_a_start_token_and_refuses_others():
+    emb = ActionEmbedding()
+    assert emb(torch.tensor([[0, START_ACTION]])).shape == (1, 2, 16)
+    with pytest.raises(ValueError, match="0..4"):
+        emb(torch.tensor([5]))
+
+
+def test_reexpress_agrees_with_the_world_frame():
+    torch.manual_seed(0)
+    before, now = torch.randn(64, 4), torch.randn(64, 4)
+    target = torch.randn(64, 2) * 5  # a fixed point in the episode-start frame
+
+    def seen_from(pose):
+        d = target - pose[:, :2]
+        c, s = torch.cos(pose[:, 2]), torch.sin(pose[:, 2])
+        return torch.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], -1)
+
+    torch.testing.assert_close(reexpress(seen_from(before), before, now), seen_from(now), atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(reexpress(seen_from(before), before, before), seen_from(before))
+
+
+def test_location_belief_mixes_holds_and_starts():
+    pose = torch.zeros(3, 4)
+    previous = torch.tensor([[2.0, 0.0], [2.0, 0.0], [2.0, 0.0]])
+    predicted = torch.tensor([[4.0, 2.0], [4.0, 2.0], [4.0, 2.0]])
+    silent = torch.tensor([[False], [True], [False]])
+    first = torch.tensor([[False], [False], [True]])
+    out = location_belief(previous, predicted, pose, pose, silent, 0.5, first)
+    assert out.tolist() == [[3.0, 1.0], [2.0, 0.0], [4.0, 2.0]]
+    delta = torch.tensor([[0.25], [0.25], [0.25]])  # the "+ δ_t" ablation: the predicted DRR weighs the new estimate
+    assert location_belief(previous, predicted, pose, pose, silent, delta)[0].tolist() == [2.5, 0.5]
+
+
+def test_location_predictor_outputs():
+    loc, drr = LocationPredictor(width=4)(torch.randn(2, 5, 3, 65, 26))
+    assert loc.shape == (2, 5, 2) and drr.shape == (2, 5, 1) and ((drr > 0) & (drr < 1)).all()
+
+
+def test_smt_ignores_masked_entries_and_survives_an_empty_memory():
+    torch.manual_seed(0)
+    smt = SceneMemoryTransformer(entry_dim=10, query_dim=6, d_model=16, heads=4).eval()
+    memory, query = torch.randn(3, 7, 10), torch.randn(3, 6)
+    mask = torch.zeros(3, 7, dtype=torch.bool)
+    mask[:, :3] = True
+    out = smt(memory, mask, query)
+    scrambled = memory.clone()
+    scrambled[:, 3:] = torch.randn(3, 4, 10) * 100  # what is masked does not matter
+    torch.testing.assert_close(smt(scrambled, mask, query), out)
+    changed = memory.clone()
+    changed[:, 0] += 1.0
+    assert not torch.allclose(smt(changed, mask, query), out)
+    # the order of entries does not matter (no positional encoding; pose is in the entry)
+    perm = torch.tensor([2, 0, 1, 3, 4, 5, 6])
+    torch.testing.assert_close(smt(memory[:, perm], mask[:, perm], query), out, atol=1e-5, rtol=1e-5)
+    empty = smt(memory, torch.zeros(3, 7, dtype=torch.bool), query)
+    assert torch.isfinite(empty).all()
+    assert smt(memory[None].expand(2, -1, -1, -1), mask[None].expand(2, -1, -1), query[None].expand(2, -1, -1)).shape == (2, 3, 16)
+    with pytest.raises(ValueError, match=r"memory \[..., S, 10\]"):
+        smt(torch.randn(3, 7, 9), mask, query)
+    with pytest.raises(ValueError, match="multiple of heads"):
+        SceneMemoryTransformer(10, 6, d_model=10, heads=4)

@@ -15,7 +15,7 @@ Examples:
     >>> variant("savi").entry_dim, variant("savi").query_dim
     (210, 23)
     >>> variant("ksaven-both-gens-drr-delta").delta
-    'drr'
+    'predicted-drr'
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ GEN_FEATURES = 64  # the pooled output of a GEN
 POSE_FEATURES = 2  # the agent's (x, y) in the episode-start frame
 ACTION_FEATURES = 16
 LOCATION_FEATURES = 2
+DELTA_FROM_DRR = "predicted-drr"  # ``delta`` of the "+ δ_t" ablation: the new estimate weighs the predicted DRR
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,7 +41,7 @@ class VariantSpec:
     gen_b: bool = False  # GEN^b on the audio belief, in the belief query
     beliefs: bool = False  # the audio belief and the location belief in the query (SAVi's goal descriptor)
     drr_head: bool = False  # the location predictor also predicts DRR (an auxiliary loss)
-    delta: float | str = 0.5  # weight of a new location estimate: a number, or "drr" (the predicted DRR)
+    delta: float | str = 0.5  # weight of a new location estimate: a number, or DELTA_FROM_DRR
     category: bool = False  # reads the goal category (AudioObjectGoal only)
     row: str = ""  # the paper's name for it
 
@@ -76,7 +77,7 @@ VARIANTS: dict[str, VariantSpec] = {
         VariantSpec("ksaven-gen-v", "smt", gen_v=True, beliefs=True, row="K-SAVEN only-GEN^v"),
         VariantSpec("ksaven-both-gens", "smt", gen_v=True, gen_b=True, beliefs=True, row="K-SAVEN both GENs"),
         VariantSpec("ksaven-both-gens-drr-delta", "smt", gen_v=True, gen_b=True, beliefs=True, drr_head=True,
-                    delta="drr", row="K-SAVEN both GENs + DRR + δ_t"),  # fmt: skip
+                    delta=DELTA_FROM_DRR, row="K-SAVEN both GENs + DRR + δ_t"),  # fmt: skip
         VariantSpec("ksaven", "smt", gen_v=True, gen_b=True, beliefs=True, drr_head=True, row="K-SAVEN (full)"),
     )
 }

@@ -6,6 +6,9 @@ data_dir: ksaven_runs/data   # vision_<protocol>.npz and vision_unseen.npz (buil
 data:
   protocol: strict      # strict: seen houses; paper: all houses
   val_share: 0.1        # training houses held out for early stopping
+  augment: true         # flips, shifts of up to `shift` pixels, colour jitter
+  shift: 8
+  jitter: 0.2
   split_seed: 0
   world_seed: 0
   num_houses: 85

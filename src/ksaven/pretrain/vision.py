@@ -49,8 +49,9 @@ class VisionDataConfig:
     protocol: str = "strict"  # strict: seen houses; paper: all houses
     val_share: float = 0.1  # share of the training houses held out for validation
     split_seed: int = 0  # draws the validation houses
-    augment: bool = True  # training views flipped left-right and shifted by up to `shift` pixels
+    augment: bool = True  # training views flipped left-right, shifted by up to `shift` pixels, colours jittered
     shift: int = 8
+    jitter: float = 0.2  # colour jitter: each channel scaled by up to ±jitter, brightness moved by up to ±jitter/2
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
 
@@ -77,14 +78,16 @@ class VisionPretrainConfig:
 class ViewSet(Dataset):
     """``(rgb float32 [3, 128, 128] normalised, targets float32 [45])`` for the rows ``index`` of a data set.
 
-    ``augment`` flips a view left-right with probability 0.5 and shifts it by up to ``shift`` pixels
-    (edges replicated): neither changes which objects and regions are in view. Draws come from torch's
-    generator, so a seeded run (and its resume) draws the same.
+    ``augment`` flips a view left-right with probability 0.5, shifts it by up to ``shift`` pixels (edges
+    replicated) and jitters its colours (:func:`augment_view`): none changes which objects and regions are
+    in view, and the colour jitter keeps the network from recognising a house by its paint rather than a
+    room by its contents. Draws come from torch's generator, so a seeded run (and its resume) draws the same.
     """
 
-    def __init__(self, data: VisionDataset, index=None, mean=None, std=None, *, augment: bool = False, shift: int = 0):
+    def __init__(self, data: VisionDataset, index=None, mean=None, std=None, *, augment: bool = False, shift: int = 0,
+                 jitter: float = 0.0):  # fmt: skip
         self.data = data
-        self.augment, self.shift = bool(augment), int(shift)
+        self.augment, self.shift, self.jitter = bool(augment), int(shift), float(jitter)
         self.index = np.arange(len(data)) if index is None else np.asarray(index)
         self.mean = torch.tensor(mean if mean is not None else [0.0] * 3, dtype=torch.float32).reshape(3, 1, 1)
         self.std = torch.tensor(std if std is not None else [1.0] * 3, dtype=torch.float32).reshape(3, 1, 1)
@@ -96,18 +99,23 @@ class ViewSet(Dataset):
         row = int(self.index[i])
         x = torch.from_numpy(np.asarray(self.data.rgb[row])).float().div_(255.0)
         if self.augment:
-            x = augment_view(x, self.shift)
+            x = augment_view(x, self.shift, self.jitter)
         return (x - self.mean) / self.std, torch.from_numpy(self.data.targets[row].astype(np.float32))
 
     def targets(self) -> torch.Tensor:
         return torch.from_numpy(self.data.targets[self.index].astype(np.int64))
 
 
-def augment_view(x: torch.Tensor, shift: int) -> torch.Tensor:
-    """``x [3, H, W]`` flipped left-right with probability 0.5 and shifted by up to ``shift`` pixels each way."""
+def augment_view(x: torch.Tensor, shift: int, jitter: float = 0.0) -> torch.Tensor:
+    """``x [3, H, W]`` in [0, 1] flipped left-right with probability 0.5, shifted by up to ``shift`` pixels each
+    way, and, if ``jitter``, each channel scaled by a factor in [1 - jitter, 1 + jitter] and all moved by up to
+    ``jitter / 2`` (then clipped to [0, 1])."""
     draws = torch.randint(0, 2 * shift + 1, (2,)) if shift else torch.zeros(2, dtype=torch.long)
     if torch.rand(()) < 0.5:
         x = x.flip(-1)
+    if jitter:
+        gains = 1 + jitter * (2 * torch.rand(3, 1, 1) - 1)
+        x = (x * gains + jitter * (torch.rand(()) - 0.5)).clamp_(0, 1)
     if shift:
         h, w = x.shape[-2:]
         padded = torch.nn.functional.pad(x[None], (shift, shift, shift, shift), mode="replicate")[0]
@@ -255,7 +263,8 @@ def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool = Fals
     test_data = load_or_build(world, config.data.protocol, "unseen", data_dir / "vision_unseen.npz", progress)
     train_rows, val_rows = split_houses(train_data.house, config.data.val_share, config.data.split_seed)
     mean, std = channel_stats(train_data.rgb[train_rows])
-    train_set = ViewSet(train_data, train_rows, mean, std, augment=config.data.augment, shift=config.data.shift)
+    train_set = ViewSet(train_data, train_rows, mean, std, augment=config.data.augment,
+                        shift=config.data.shift, jitter=config.data.jitter)  # fmt: skip
     val_set = ViewSet(train_data, val_rows, mean, std)
     test_set = ViewSet(test_data, None, mean, std)
     model_config = {"in_channels": 3, "num_outputs": NUM_LABELS, "width": config.model.width, "stem": config.model.stem,

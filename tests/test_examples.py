@@ -29,6 +29,8 @@ MODULES = [
     "ksaven.modules.smt",
     "ksaven.modules.variants",
     "ksaven.modules.entries",
+    "ksaven.modules.actor_critic",
+    "ksaven.train.policy",
 ]  # kg.embeddings, kg.plot, sensors.sounds and the spectrogram modules run theirs in their own tests
 
 

@@ -17,6 +17,10 @@ TERMINATED = "terminated"
 TRUNCATED = "truncated"
 NEXT = "next"
 RESET = "_reset"
+IS_INIT = "is_init"  # bool [1]: written by TorchRL's InitTracker, True on an episode's first step
+LOGITS = "logits"  # float32 [4]: the policy's action logits
+STATE_VALUE = "state_value"  # float32 [1]: the critic's value (ClipPPOLoss and GAE read this name)
+ACTION_LOG_PROB = "action_log_prob"  # float32 []: log-probability of the sampled action (ClipPPOLoss)
 
 # --- observations from sensors ---
 POSE = "pose"  # float32 [4]: x, y (metres), heading (radians), t (steps), in the episode-start frame
@@ -36,6 +40,11 @@ AUDIO_SCORES = "audio_scores"  # float32 [21]: scores of the 21 objects
 AUDIO_BELIEF = "audio_belief"  # float32 [21]: running average of audio_scores, held while silent
 VISION_GEN = "vision_gen"  # float32 [64]: GEN^v graph embedding of vision_scores
 AUDIO_GEN = "audio_gen"  # float32 [64]: GEN^b graph embedding of audio_belief
+
+# --- policy state, carried step to step by a primer (detached: no gradient through time) ---
+PREV_ACTION = "prev_action"  # int64 []: the action taken before this step (ignored on an episode's first step)
+LOCATION_BELIEF = "location_belief"  # float32 [2]: l_t, the sounding object's (ahead, left) belief, metres
+PREV_POSE = "prev_pose"  # float32 [4]: the pose the location belief was expressed in
 
 # --- privileged ground truth (auxiliary losses, metrics, reference agents) ---
 GOAL_REL = "goal_rel"  # float32 [2]: goal object centre in the agent frame (forward, left), metres

@@ -26,3 +26,21 @@ def test_bad_input_is_named():
         resnet18(3, 5, width=8)(torch.zeros(1, 2, 32, 32))
     with pytest.raises(ValueError, match="unknown stem 'tiny'"):
         resnet18(3, 5, stem="tiny")
+
+
+def test_group_norm_makes_each_sample_independent_of_its_batch():
+    import torch
+
+    from ksaven.modules.resnet import resnet18
+
+    torch.manual_seed(0)
+    x = torch.randn(6, 3, 65, 26)
+    for norm, independent in (("group", True), ("batch", False)):
+        net = resnet18(3, 5, width=8, stem="image", norm=norm).train()
+        alone = net(x[:1])
+        together = net(x)[:1]
+        assert torch.allclose(alone, together, atol=1e-5) == independent
+    import pytest
+
+    with pytest.raises(ValueError, match="unknown norm 'layer'"):
+        resnet18(3, 5, norm="layer")

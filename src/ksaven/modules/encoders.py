@@ -5,7 +5,8 @@ previous-action embedding (16), as in SAVi and the paper's Table 3.
 to 64 x 64 (SAVi's input size; the crop keeps what lies ahead) and encodes the 4 channels with either
 ``kind="cnn"`` — habitat's SimpleCNN (8x8/4, 4x4/2, 3x3/1 convolutions, 32-64-32 channels, then a linear
 layer), cheap enough for CPU runs — or ``kind="resnet"``, a ResNet-18 of ``width`` channels
-(``ksaven.modules.resnet``), SAVi's choice. ``AudioEncoder`` is the same SimpleCNN on the spectrogram
+(``ksaven.modules.resnet``, with group norm: inside a policy a sample must not depend on its batch), SAVi's
+choice. ``AudioEncoder`` is the same SimpleCNN on the spectrogram
 [..., 3, 65, 26] (kernels sized for its height and width, as habitat's audio CNN does). ``ActionEmbedding``
 embeds the previous action, with a fifth index for "no action yet" at an episode's start.
 
@@ -77,7 +78,7 @@ def _backbone(kind: str, in_channels: int, height: int, width_px: int, out: int,
         raise ValueError(f"unknown encoder kind {kind!r}; expected one of {ENCODERS}")
     if kind == "cnn":
         return SimpleCNN(in_channels, height, width_px, out)
-    net = resnet18(in_channels, out, width=width, stem="small")
+    net = resnet18(in_channels, out, width=width, stem="small", norm="group")
     return nn.Sequential(net, nn.ReLU())
 
 

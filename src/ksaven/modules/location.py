@@ -1,6 +1,7 @@
 """The location predictor f_loc^b and the location belief.
 
-``LocationPredictor``: a narrow ResNet-18 (``ksaven.modules.resnet``, width 16) on the spectrogram
+``LocationPredictor``: a narrow ResNet-18 (``ksaven.modules.resnet``, width 16, group norm so a sample's
+output does not depend on its batch) on the spectrogram
 [..., 3, 65, 26] -> ``location`` [..., 2], the sounding object's (ahead, left) offset in metres from the
 agent (the frame of the privileged ``goal_rel`` it is trained against), and ``drr`` [..., 1] in [0, 1]
 (a sigmoid), trained against the privileged direct-to-reverberant ratio.
@@ -65,7 +66,7 @@ class LocationPredictor(nn.Module):
 
     def __init__(self, width: int = 16, in_channels: int = 3):
         super().__init__()
-        self.net = resnet18(in_channels, 3, width=width, stem="image")
+        self.net = resnet18(in_channels, 3, width=width, stem="image", norm="group")
 
     def forward(self, spectrogram: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         batch = spectrogram.shape[:-3]

@@ -28,21 +28,28 @@ import torch
 from torch import nn
 
 STEMS = ("image", "small")
+NORMS = ("batch", "group")
+
+
+def _norm(kind: str, channels: int) -> nn.Module:
+    # group norm (8 channels a group, at most 32 groups) computes each sample alone: what an RL policy needs,
+    # since a batch-norm in training mode makes a sample's output depend on the rest of its batch
+    return nn.BatchNorm2d(channels) if kind == "batch" else nn.GroupNorm(max(1, min(32, channels // 8)), channels)
 
 
 class BasicBlock(nn.Module):
     """Two 3x3 convolutions with batch norm and a residual connection (a 1x1 projection when the shape changes)."""
 
-    def __init__(self, in_planes: int, planes: int, stride: int = 1):
+    def __init__(self, in_planes: int, planes: int, stride: int = 1, norm: str = "batch"):
         super().__init__()
         self.conv1 = nn.Conv2d(in_planes, planes, 3, stride=stride, padding=1, bias=False)
-        self.bn1 = nn.BatchNorm2d(planes)
+        self.bn1 = _norm(norm, planes)
         self.conv2 = nn.Conv2d(planes, planes, 3, padding=1, bias=False)
-        self.bn2 = nn.BatchNorm2d(planes)
+        self.bn2 = _norm(norm, planes)
         self.relu = nn.ReLU(inplace=True)
         self.downsample = None
         if stride != 1 or in_planes != planes:
-            self.downsample = nn.Sequential(nn.Conv2d(in_planes, planes, 1, stride=stride, bias=False), nn.BatchNorm2d(planes))
+            self.downsample = nn.Sequential(nn.Conv2d(in_planes, planes, 1, stride=stride, bias=False), _norm(norm, planes))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         identity = x if self.downsample is None else self.downsample(x)
@@ -57,14 +64,19 @@ class ResNet(nn.Module):
         width: channels of the first stage (64 in ResNet-18); stages have width, 2x, 4x, 8x.
         layers: blocks per stage.
         stem: ``image`` or ``small`` (see the module docstring).
+        norm: ``batch`` (ResNet's batch norm, for the supervised classifiers) or ``group`` (per-sample group
+            norm, for networks inside an RL policy, whose outputs must not depend on the batch).
 
     Shapes: [B, in_channels, H, W] -> [B, num_outputs] (or [B, 8 * width]).
     """
 
-    def __init__(self, in_channels: int, num_outputs: int | None, width: int = 64, layers=(2, 2, 2, 2), stem: str = "image"):
+    def __init__(self, in_channels: int, num_outputs: int | None, width: int = 64, layers=(2, 2, 2, 2), stem: str = "image",
+                 norm: str = "batch"):  # fmt: skip
         super().__init__()
         if stem not in STEMS:
             raise ValueError(f"unknown stem {stem!r}; expected one of {STEMS}")
+        if norm not in NORMS:
+            raise ValueError(f"unknown norm {norm!r}; expected one of {NORMS}")
         if in_channels < 1 or width < 1:
             raise ValueError(f"in_channels and width must be positive, got {in_channels} and {width}")
         self.in_channels, self.width, self.stem_kind = in_channels, width, stem
@@ -74,13 +86,13 @@ class ResNet(nn.Module):
         else:
             self.conv1 = nn.Conv2d(in_channels, width, 3, stride=1, padding=1, bias=False)
             self.maxpool = nn.Identity()
-        self.bn1 = nn.BatchNorm2d(width)
+        self.bn1 = _norm(norm, width)
         self.relu = nn.ReLU(inplace=True)
         planes, stages = width, []
         for i, blocks in enumerate(layers):
             out = width * 2**i
-            stage = [BasicBlock(planes, out, stride=1 if i == 0 else 2)]
-            stage += [BasicBlock(out, out) for _ in range(blocks - 1)]
+            stage = [BasicBlock(planes, out, stride=1 if i == 0 else 2, norm=norm)]
+            stage += [BasicBlock(out, out, norm=norm) for _ in range(blocks - 1)]
             stages.append(nn.Sequential(*stage))
             planes = out
         self.layer1, self.layer2, self.layer3, self.layer4 = stages
@@ -121,9 +133,10 @@ def resnet18(
     width: int = 64,
     stem: str = "image",
     weights: str | os.PathLike | None = None,
+    norm: str = "batch",
 ) -> ResNet:
     """A ResNet-18; ``weights`` is an optional state-dict file to start from (see the module docstring)."""
-    net = ResNet(in_channels, num_outputs, width=width, layers=(2, 2, 2, 2), stem=stem)
+    net = ResNet(in_channels, num_outputs, width=width, layers=(2, 2, 2, 2), stem=stem, norm=norm)
     if weights is not None:
         net.load_weights(weights)
     return net

@@ -1,0 +1,119 @@
+"""The SMT actor-critic of SAVi and K-SAVEN: observations and beliefs -> action logits, value, new beliefs.
+
+One step (``SMTActorCritic.forward``), for a variant with an SMT policy (``ksaven.modules.variants``):
+
+1. the location predictor reads the spectrogram: l̂_t (ahead, left) and the DRR;
+2. the location belief l_t = δ l̂_t + (1 - δ) f_p(l_{t-1}) (held while ``silent``; l̂_t at an episode's first
+   step), δ = 0.5 or the predicted DRR (``ksaven.modules.location``);
+3. the memory entry e_t and the belief query are assembled (``ksaven.modules.entries``);
+4. the Scene Memory Transformer attends from the query over the memory — in stage 1 the memory is e_t alone
+   (S = 1); in stage 2 a memory of past entries is passed in with its mask;
+5. linear heads give 4 action logits and the value.
+
+The beliefs are returned detached: they are state carried from step to step (a TorchRL primer), never a path
+for gradients through time, so PPO minibatches of shuffled frames recompute exactly what the collector ran.
+The location predictor is trained by its own losses (MSE against the privileged ``goal_rel`` and ``drr``,
+``ksaven.train``), not through the policy's state.
+
+Examples:
+    >>> import torch
+    >>> from ksaven.modules.variants import variant
+    >>> net = SMTActorCritic(variant("savi"), d_model=32, heads=4)
+    >>> out = net(rgb=torch.zeros(2, 3, 128, 128, dtype=torch.uint8), depth=torch.zeros(2, 1, 128, 128),
+    ...           spectrogram=torch.zeros(2, 3, 65, 26), silent=torch.ones(2, 1, dtype=torch.bool),
+    ...           pose=torch.zeros(2, 4), audio_belief=torch.full((2, 21), 1 / 21),
+    ...           prev_action=torch.zeros(2, dtype=torch.long), prev_location=torch.zeros(2, 2),
+    ...           prev_pose=torch.zeros(2, 4), is_init=torch.ones(2, 1, dtype=torch.bool))
+    >>> out.logits.shape, out.value.shape, out.location.shape
+    (torch.Size([2, 4]), torch.Size([2, 1]), torch.Size([2, 2]))
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import torch
+from torch import nn
+
+from ksaven.modules.encoders import NUM_ACTIONS, START_ACTION
+from ksaven.modules.entries import BeliefQueryEncoder, MemoryEntryEncoder
+from ksaven.modules.gen import GraphEncoderNetwork
+from ksaven.modules.location import LocationPredictor, location_belief
+from ksaven.modules.smt import SceneMemoryTransformer
+from ksaven.modules.variants import DELTA_FROM_DRR, VariantSpec
+
+
+class StepOutput(NamedTuple):
+    logits: torch.Tensor  # [..., 4]
+    value: torch.Tensor  # [..., 1]
+    location: torch.Tensor  # [..., 2], the new location belief (detached)
+    entry: torch.Tensor  # [..., E], the new memory entry
+    location_hat: torch.Tensor  # [..., 2], this step's predicted location (no gradient)
+    drr_hat: torch.Tensor  # [..., 1], this step's predicted DRR (no gradient)
+
+
+class SMTActorCritic(nn.Module):
+    """Args:
+    spec: an SMT variant (``savi``, ``ksaven-*``, ``ksaven``).
+    gen_v, gen_b: the GENs the variant has (``ksaven.modules.gen``).
+    d_model, heads, encoder_layers, decoder_layers: the SMT (SAVi's: 256, 8, 1, 1).
+    vision_kind, audio_kind: ``cnn`` (CPU-sized) or ``resnet`` encoders.
+    location_width: width of the location predictor's ResNet-18.
+    """
+
+    def __init__(
+        self,
+        spec: VariantSpec,
+        gen_v: GraphEncoderNetwork | None = None,
+        gen_b: GraphEncoderNetwork | None = None,
+        *,
+        d_model: int = 256,
+        heads: int = 8,
+        encoder_layers: int = 1,
+        decoder_layers: int = 1,
+        vision_kind: str = "cnn",
+        audio_kind: str = "cnn",
+        location_width: int = 16,
+    ):
+        super().__init__()
+        if spec.policy != "smt":
+            raise ValueError(f"variant {spec.name!r} has no SMT policy (its policy is {spec.policy!r})")
+        self.spec = spec
+        self.entry = MemoryEntryEncoder(spec, gen_v, vision_kind=vision_kind, audio_kind=audio_kind)
+        self.query = BeliefQueryEncoder(spec, gen_b)
+        self.locator = LocationPredictor(width=location_width)
+        self.smt = SceneMemoryTransformer(spec.entry_dim, spec.query_dim, d_model, heads, encoder_layers, decoder_layers)
+        self.actor = nn.Linear(d_model, NUM_ACTIONS)
+        self.critic = nn.Linear(d_model, 1)
+
+    def forward(
+        self,
+        rgb,
+        depth,
+        spectrogram,
+        silent,
+        pose,
+        audio_belief,
+        prev_action,
+        prev_location,
+        prev_pose,
+        is_init,
+        vision_scores=None,
+        category=None,
+        memory=None,
+        memory_mask=None,
+    ) -> StepOutput:
+        """One step for a batch of any shape (see the module docstring); returns a :class:`StepOutput`."""
+        is_init, silent = is_init.bool(), silent.bool()
+        with torch.no_grad():  # the belief is state: the predictor learns from its own losses
+            location_hat, drr_hat = self.locator(spectrogram)
+            delta = drr_hat if self.spec.delta == DELTA_FROM_DRR else float(self.spec.delta)
+            location = location_belief(prev_location, location_hat, prev_pose, pose, silent, delta, first=is_init)
+        prev_action = torch.where(is_init.squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())
+        entry = self.entry(rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action,
+                           vision_scores=vision_scores, category=category)  # fmt: skip
+        if memory is None:  # stage 1: the memory is the current entry
+            memory, memory_mask = entry.unsqueeze(-2), torch.ones(*entry.shape[:-1], 1, dtype=torch.bool, device=entry.device)
+        query = self.query(audio_belief=audio_belief, location=location)
+        state = self.smt(memory, memory_mask, query)
+        return StepOutput(self.actor(state), self.critic(state), location.detach(), entry, location_hat, drr_hat)

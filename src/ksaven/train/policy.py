@@ -1,0 +1,109 @@
+"""The actor-critic as TorchRL modules: a ``ProbabilisticActor`` and a critic sharing one network, and the
+primers that carry the policy's state (previous action, location belief, the pose it is expressed in).
+
+``make_actor_critic(net)`` returns ``ActorCritic(policy, actor, critic)``: the actor reads the observation and state keys, writes
+``logits``, samples ``action`` with its ``action_log_prob`` (a categorical over the four actions), and writes
+the state of the next step under ``"next"`` (``prev_action`` = this action, ``location_belief``, ``prev_pose``);
+the critic writes ``state_value``; ``policy`` is the actor followed by the copy of the action into the next
+step's state, what a collector runs. All run the same ``SMTActorCritic``, so ``ClipPPOLoss(actor, critic)``
+trains one network.
+``policy_primers(num_envs)`` gives the ``TensorDictPrimer`` (zeros at a reset) and ``InitTracker`` to append to
+the env, so the state keys exist from the first reset and the policy knows an episode's first step.
+
+Examples:
+    >>> import torch
+    >>> from ksaven.modules.actor_critic import SMTActorCritic, StepOutput
+    >>> from ksaven.modules.variants import variant
+    >>> modules = make_actor_critic(SMTActorCritic(variant("savi"), d_model=32, heads=4))
+    >>> sorted(k for k in modules.policy.in_keys if isinstance(k, str))[:3]
+    ['audio_belief', 'depth', 'is_init']
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import torch
+from tensordict.nn import TensorDictModule, TensorDictSequential
+from torch import nn
+from torchrl.data import Composite, Unbounded
+from torchrl.envs import Compose, InitTracker, TensorDictPrimer
+from torchrl.modules import ProbabilisticActor
+
+from ksaven import keys
+from ksaven.modules.actor_critic import SMTActorCritic, StepOutput
+
+#: What ``SMTActorCritic.forward`` reads, in its argument order; the optional inputs follow when the variant has them.
+INPUT_KEYS = (keys.RGB, keys.DEPTH, keys.SPECTROGRAM, keys.SILENT, keys.POSE, keys.AUDIO_BELIEF, keys.PREV_ACTION,
+              keys.LOCATION_BELIEF, keys.PREV_POSE, keys.IS_INIT)  # fmt: skip
+
+
+class _Core(nn.Module):
+    """TensorDictModule passes its in_keys positionally: this fills the optional arguments the variant lacks
+    with None and picks the outputs a module writes."""
+
+    def __init__(self, net: SMTActorCritic, outputs):
+        super().__init__()
+        self.net, self.outputs = net, outputs  # outputs: StepOutput -> the tuple this module writes
+
+    def forward(self, *values):
+        rest = iter(values[len(INPUT_KEYS) :])
+        vision_scores = next(rest) if self.net.spec.gen_v else None
+        category = next(rest) if self.net.spec.category else None
+        out = self.net(*values[: len(INPUT_KEYS)], vision_scores, category)
+        return self.outputs(out)
+
+
+def _actor_outputs(out: StepOutput):
+    return out.logits, out.location
+
+
+def _critic_outputs(out: StepOutput):
+    return (out.value,)
+
+
+def input_keys(net: SMTActorCritic) -> list[str]:
+    """The TensorDict keys ``net`` reads, for its variant (``vision_scores`` for GEN^v, ``category`` for
+    AudioObjectGoal)."""
+    return [*INPUT_KEYS, *([keys.VISION_SCORES] if net.spec.gen_v else []), *([keys.CATEGORY] if net.spec.category else [])]
+
+
+class ActorCritic(NamedTuple):
+    policy: TensorDictSequential  # what a collector runs: the actor, then the action copied into the next state
+    actor: ProbabilisticActor  # what ClipPPOLoss re-evaluates
+    critic: TensorDictModule  # writes state_value
+
+
+def make_actor_critic(net: SMTActorCritic) -> ActorCritic:
+    """TorchRL actor and critic over ``net`` (see the module docstring)."""
+    in_keys = input_keys(net)
+    core = TensorDictModule(_Core(net, _actor_outputs), in_keys=in_keys,
+                            out_keys=[keys.LOGITS, (keys.NEXT, keys.LOCATION_BELIEF)])  # fmt: skip
+    critic = TensorDictModule(_Core(net, _critic_outputs), in_keys=in_keys, out_keys=[keys.STATE_VALUE])
+    carry_pose = TensorDictModule(lambda pose: pose.clone(), in_keys=[keys.POSE], out_keys=[(keys.NEXT, keys.PREV_POSE)])
+    actor = ProbabilisticActor(
+        TensorDictSequential(core, carry_pose),
+        in_keys=[keys.LOGITS],
+        out_keys=[keys.ACTION],
+        distribution_class=torch.distributions.Categorical,
+        return_log_prob=True,
+    )
+    carry_action = TensorDictModule(lambda a: a.clone(), in_keys=[keys.ACTION], out_keys=[(keys.NEXT, keys.PREV_ACTION)])
+    return ActorCritic(TensorDictSequential(actor, carry_action), actor, critic)
+
+
+def policy_primers(num_envs: int) -> Compose:
+    """``InitTracker`` + ``TensorDictPrimer`` for the policy state keys of an env of batch ``[num_envs]``."""
+    n = (num_envs,)
+    primer = TensorDictPrimer(
+        Composite(
+            {
+                keys.PREV_ACTION: Unbounded(shape=n, dtype=torch.int64),
+                keys.LOCATION_BELIEF: Unbounded(shape=(*n, 2)),
+                keys.PREV_POSE: Unbounded(shape=(*n, 4)),
+            },
+            shape=n,
+        ),
+        reset_key=keys.RESET,
+    )
+    return Compose(InitTracker(keys.IS_INIT), primer)

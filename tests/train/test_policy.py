@@ -1,0 +1,102 @@
+"""The SMT actor-critic inside the env pipeline, collected with TorchRL and re-evaluated as PPO does."""
+
+import pytest
+import torch
+from torchrl.envs import Compose, TransformedEnv
+from torchrl.envs.utils import check_env_specs
+
+from ksaven import keys
+from ksaven.checkpoints import save_checkpoint
+from ksaven.envs import SemanticAudioVisualNavEnv
+from ksaven.kg import KnowledgeGraph
+from ksaven.kg.embeddings import load_node_embeddings
+from ksaven.modules.actor_critic import SMTActorCritic
+from ksaven.modules.gen import GraphEncoderNetwork
+from ksaven.modules.resnet import resnet18
+from ksaven.modules.variants import variant
+from ksaven.sensors import default_sensors
+from ksaven.train.policy import make_actor_critic, policy_primers
+from ksaven.transforms import BinauralSpectrogram, ClassifierScores, ScoreBelief
+from ksaven.world import World
+
+
+def fake_checkpoint(path, kind, outputs, stem):
+    torch.manual_seed(0)
+    net = resnet18(3, outputs, width=4, stem=stem)
+    config = {"in_channels": 3, "num_outputs": outputs, "width": 4, "stem": stem,
+              "output": "softmax" if outputs == 21 else "sigmoid"}  # fmt: skip
+    return save_checkpoint(path, {"model": net.state_dict(), "model_config": config}, kind=kind)
+
+
+@pytest.fixture(scope="module")
+def env(tmp_path_factory):
+    root = tmp_path_factory.mktemp("policy")
+    audio = fake_checkpoint(root / "audio.pt", "audio_classifier", 21, "small")
+    vision = fake_checkpoint(root / "vision.pt", "vision_classifier", 45, "image")
+    base = SemanticAudioVisualNavEnv(3, world=World(num_houses=6), sensors=default_sensors(), max_steps=12)
+    return TransformedEnv(base, Compose(
+        BinauralSpectrogram(),
+        ClassifierScores(audio, keys.SPECTROGRAM, keys.AUDIO_SCORES),
+        ScoreBelief(),
+        ClassifierScores(vision, keys.RGB, keys.VISION_SCORES),
+        policy_primers(3),
+    ))  # fmt: skip
+
+
+def ksaven_net():
+    graph, emb = KnowledgeGraph.from_tables(), load_node_embeddings()
+    torch.manual_seed(0)
+    return SMTActorCritic(
+        variant("ksaven"), GraphEncoderNetwork.from_graph(graph, emb, scored="all"),
+        GraphEncoderNetwork.from_graph(graph, emb, scored="objects"), d_model=32, heads=4, location_width=4,
+    )  # fmt: skip
+
+
+def test_the_env_with_primers_passes_check_env_specs(env):
+    check_env_specs(env, seed=0)
+    td = env.reset()
+    assert td[keys.IS_INIT].all() and (td[keys.PREV_ACTION] == 0).all()
+
+
+def test_collected_log_probs_are_recomputed_exactly_on_a_shuffled_minibatch(env):
+    from torchrl.collectors import Collector
+
+    modules = make_actor_critic(ksaven_net())
+    collector = Collector(env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False)
+    batch = next(iter(collector)).reshape(-1)
+    collector.shutdown()
+    # the state carried into the next step: this step's action and pose, the belief the network computed
+    torch.testing.assert_close(batch["next", keys.PREV_ACTION], batch[keys.ACTION])
+    torch.testing.assert_close(batch["next", keys.PREV_POSE], batch[keys.POSE])
+    assert batch[keys.IS_INIT].any() and not batch[keys.IS_INIT].all()
+    order = torch.randperm(len(batch), generator=torch.Generator().manual_seed(0))
+    minibatch = batch[order].clone()
+    stored = minibatch[keys.ACTION_LOG_PROB].clone()
+    with torch.no_grad():
+        dist = modules.actor.get_dist(minibatch.exclude(keys.LOGITS, keys.STATE_VALUE))
+    torch.testing.assert_close(dist.log_prob(minibatch[keys.ACTION]), stored, atol=1e-6, rtol=1e-6)
+
+
+def test_ppo_loss_trains_the_shared_network(env):
+    from torchrl.objectives import ClipPPOLoss
+    from torchrl.objectives.value import GAE
+
+    net = ksaven_net()
+    modules = make_actor_critic(net)
+    gae = GAE(gamma=0.99, lmbda=0.95, value_network=modules.critic, deactivate_vmap=True)
+    with torch.no_grad():  # as a collector does
+        td = env.rollout(6, modules.policy, break_when_any_done=False)
+        gae(td)
+    loss = ClipPPOLoss(modules.actor, modules.critic, entropy_coeff=0.05, critic_coeff=0.5)
+    losses = loss(td.reshape(-1))
+    total = losses["loss_objective"] + losses["loss_critic"] + losses["loss_entropy"]
+    assert torch.isfinite(total)
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    optim = torch.optim.Adam(loss.parameters(), lr=1e-3)
+    total.backward()
+    optim.step()
+    changed = [k for k, v in net.state_dict().items() if not torch.equal(v, before[k])]
+    assert any(k.startswith("smt.") for k in changed) and any(k.startswith("actor.") for k in changed)
+    assert any(k.startswith("critic.") for k in changed) and any(k.startswith("entry.vision.") for k in changed)
+    # the GEN buffers (adjacency, node embeddings) are constants
+    assert not any(k.endswith("adjacency") or k.endswith("node_features") for k in changed)

@@ -80,4 +80,7 @@ def parse_recipe(schema: type[T], argv=None, *, description: str = "", default_c
     bad = [o for o in args.overrides if "=" not in o]
     if bad:
         parser.error(f"overrides must look like key=value (for example train.epochs=2), got {bad}")
-    return load_config(schema, args.config, args.overrides), args
+    try:
+        return load_config(schema, args.config, args.overrides), args
+    except (ValueError, FileNotFoundError) as exc:  # a bad key, type or file: the message, no traceback
+        parser.error(str(exc))

@@ -33,7 +33,7 @@ def test_a_bad_value_is_named_without_a_traceback(tmp_path):
     run = recipe("pretrain_audio", "data.protocol=loose", f"out_dir={tmp_path}/a", cwd=tmp_path)
     assert run.returncode == 2 and "unknown protocol 'loose'" in run.stderr and "Traceback" not in run.stderr
     run = recipe("pretrain_audio", "train.epochs=many", cwd=tmp_path)
-    assert run.returncode != 0 and "epochs" in run.stderr
+    assert run.returncode == 2 and "epochs" in run.stderr and "Traceback" not in run.stderr
 
 
 def test_the_audio_recipe_runs_and_resumes_exactly(tmp_path):

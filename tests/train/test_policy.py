@@ -6,13 +6,11 @@ from torchrl.envs import Compose, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from ksaven import keys
-from ksaven.checkpoints import save_checkpoint
 from ksaven.envs import SemanticAudioVisualNavEnv
 from ksaven.kg import KnowledgeGraph
 from ksaven.kg.embeddings import load_node_embeddings
 from ksaven.modules.actor_critic import SMTActorCritic
 from ksaven.modules.gen import GraphEncoderNetwork
-from ksaven.modules.resnet import resnet18
 from ksaven.modules.variants import variant
 from ksaven.sensors import default_sensors
 from ksaven.train.policy import make_actor_critic, policy_primers
@@ -20,19 +18,9 @@ from ksaven.transforms import BinauralSpectrogram, ClassifierScores, ScoreBelief
 from ksaven.world import World
 
 
-def fake_checkpoint(path, kind, outputs, stem):
-    torch.manual_seed(0)
-    net = resnet18(3, outputs, width=4, stem=stem)
-    config = {"in_channels": 3, "num_outputs": outputs, "width": 4, "stem": stem,
-              "output": "softmax" if outputs == 21 else "sigmoid"}  # fmt: skip
-    return save_checkpoint(path, {"model": net.state_dict(), "model_config": config}, kind=kind)
-
-
 @pytest.fixture(scope="module")
-def env(tmp_path_factory):
-    root = tmp_path_factory.mktemp("policy")
-    audio = fake_checkpoint(root / "audio.pt", "audio_classifier", 21, "small")
-    vision = fake_checkpoint(root / "vision.pt", "vision_classifier", 45, "image")
+def env(fake_checkpoints):
+    audio, vision = fake_checkpoints
     base = SemanticAudioVisualNavEnv(3, world=World(num_houses=6), sensors=default_sensors(), max_steps=12)
     return TransformedEnv(base, Compose(
         BinauralSpectrogram(),

@@ -32,6 +32,7 @@ from torchrl.modules import ProbabilisticActor
 
 from ksaven import keys
 from ksaven.modules.actor_critic import SMTActorCritic, StepOutput
+from ksaven.modules.variants import VARIANTS
 
 #: What ``SMTActorCritic.forward`` reads, in its argument order; the optional inputs follow when the variant has them.
 INPUT_KEYS = (keys.RGB, keys.DEPTH, keys.SPECTROGRAM, keys.SILENT, keys.POSE, keys.AUDIO_BELIEF, keys.PREV_ACTION,
@@ -107,3 +108,24 @@ def policy_primers(num_envs: int) -> Compose:
         reset_key=keys.RESET,
     )
     return Compose(InitTracker(keys.IS_INIT), primer)
+
+
+def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_layers: int = 1, decoder_layers: int = 1,
+                  vision_kind: str = "cnn", audio_kind: str = "cnn", location_width: int = 16) -> SMTActorCritic:  # fmt: skip
+    """The ``SMTActorCritic`` of variant ``name``, with the GENs it has built over the paper's knowledge graph
+    and the shipped node embeddings."""
+    from ksaven.kg import KnowledgeGraph
+    from ksaven.kg.embeddings import load_node_embeddings
+    from ksaven.modules.gen import GraphEncoderNetwork
+    from ksaven.modules.variants import variant
+
+    spec = variant(name)
+    if spec.policy != "smt":
+        raise ValueError(f"variant {name!r} is not an SMT agent; the SMT variants are "
+                         f"{[n for n, v in VARIANTS.items() if v.policy == 'smt']}")  # fmt: skip
+    graph, embeddings = KnowledgeGraph.from_tables(), load_node_embeddings()
+    gen_v = GraphEncoderNetwork.from_graph(graph, embeddings, scored="all") if spec.gen_v else None
+    gen_b = GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects") if spec.gen_b else None
+    return SMTActorCritic(spec, gen_v, gen_b, d_model=d_model, heads=heads, encoder_layers=encoder_layers,
+                          decoder_layers=decoder_layers, vision_kind=vision_kind, audio_kind=audio_kind,
+                          location_width=location_width)  # fmt: skip

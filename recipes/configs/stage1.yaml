@@ -1,0 +1,39 @@
+# Stage 1, the small config (the defaults of ksaven.train.stage1.Stage1Config): K-SAVEN with a narrow SMT
+# (d_model 64) and CNN encoders, 4 envs, 20k frames: a CPU run that checks the whole pipeline. It reads
+# the checkpoints of recipes/pretrain_audio.py and recipes/pretrain_vision.py.
+out_dir: ksaven_runs/stage1
+variant: ksaven
+audio_checkpoint: ksaven_runs/pretrain_audio/best.pt
+vision_checkpoint: ksaven_runs/pretrain_vision/best.pt
+num_envs: 4
+max_steps: 500
+world_seed: 0
+num_houses: 85
+model:
+  d_model: 64
+  heads: 4
+  encoder_layers: 1
+  decoder_layers: 1
+  vision_kind: cnn
+  audio_kind: cnn
+  location_width: 16
+ppo:
+  total_frames: 20000
+  frames_per_batch: 600
+  epochs: 2
+  minibatches: 2
+  clip_epsilon: 0.2
+  value_coef: 0.5
+  entropy_coef: 0.05
+  lr: 0.00025
+  eps: 1.0e-05
+  max_grad_norm: 0.2
+  gamma: 0.99
+  lmbda: 0.95
+  location_coef: 1.0
+  drr_coef: 1.0
+  location_lr: 0.001
+  checkpoint_every: 10
+  seed: 0
+  logger: csv
+

@@ -1,0 +1,12 @@
+# Stage 1 at SAVi's sizes (d_model 256, 8 heads, ResNet encoders), for GPU machines.
+out_dir: ksaven_runs/stage1_paper
+num_envs: 16
+model:
+  d_model: 256
+  heads: 8
+  vision_kind: resnet
+  audio_kind: resnet
+ppo:
+  total_frames: 100000000
+  frames_per_batch: 2400   # 150 steps x 16 envs
+  checkpoint_every: 50

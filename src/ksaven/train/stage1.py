@@ -1,0 +1,67 @@
+"""Stage 1 of the two-stage schedule as a recipe config and one call: memory S = 1, everything trains.
+
+``Stage1Config`` is what ``recipes/stage1.py`` reads (``recipes/configs/stage1.yaml`` mirrors its defaults, a
+small config for CPU runs; ``stage1_paper.yaml`` is the paper's scale, for GPUs). ``run_stage1`` checks the
+pretrained classifier checkpoints exist, builds the network of the variant and the env pipeline, and trains
+with :func:`ksaven.train.ppo.train_ppo`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from pathlib import Path
+
+from ksaven import ontology
+from ksaven.config import config_dict
+from ksaven.train.ppo import PPOConfig, train_ppo
+
+
+@dataclasses.dataclass
+class AgentModelConfig:
+    d_model: int = 64  # SAVi: 256
+    heads: int = 4  # SAVi: 8
+    encoder_layers: int = 1
+    decoder_layers: int = 1
+    vision_kind: str = "cnn"  # cnn (CPU) or resnet (SAVi)
+    audio_kind: str = "cnn"
+    location_width: int = 16
+
+
+@dataclasses.dataclass
+class Stage1Config:
+    out_dir: str = "ksaven_runs/stage1"
+    variant: str = "ksaven"
+    audio_checkpoint: str = "ksaven_runs/pretrain_audio/best.pt"  # from recipes/pretrain_audio.py
+    vision_checkpoint: str = "ksaven_runs/pretrain_vision/best.pt"  # from recipes/pretrain_vision.py (GEN^v variants)
+    num_envs: int = 4
+    max_steps: int = 500
+    world_seed: int = 0
+    num_houses: int = ontology.NUM_HOUSES
+    model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)
+    ppo: PPOConfig = dataclasses.field(default_factory=PPOConfig)
+
+
+def _checkpoint(path: str, what: str, recipe: str) -> str:
+    if not Path(path).exists():
+        raise FileNotFoundError(f"{what} checkpoint {path} does not exist; train it with `python recipes/{recipe}.py` "
+                                f"or point {what}_checkpoint=... at one")  # fmt: skip
+    return path
+
+
+def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = True) -> dict:
+    """Train stage 1 of ``config.variant`` (see the module docstring); returns the training summary."""
+    from ksaven.modules.variants import variant
+    from ksaven.train.env import make_agent_env
+    from ksaven.train.policy import build_network
+    from ksaven.world import World
+
+    spec = variant(config.variant)
+    net = build_network(config.variant, **config_dict(config.model))
+    audio = _checkpoint(config.audio_checkpoint, "audio", "pretrain_audio")
+    vision = _checkpoint(config.vision_checkpoint, "vision", "pretrain_vision") if spec.gen_v else None
+    make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
+                                 world=World(config.world_seed, config.num_houses), seed=config.ppo.seed,
+                                 max_steps=config.max_steps)  # fmt: skip
+    return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
+                     run_config=config_dict(config))  # fmt: skip

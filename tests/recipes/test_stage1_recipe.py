@@ -1,0 +1,37 @@
+"""recipes/stage1.py as a user runs it: its YAML mirrors the dataclass, missing checkpoints are named, it trains."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from ksaven.config import config_dict, load_config
+from ksaven.train.stage1 import Stage1Config
+
+RECIPES = Path(__file__).resolve().parents[2] / "recipes"
+
+
+def recipe(*args, cwd):
+    return subprocess.run([sys.executable, str(RECIPES / "stage1.py"), *args], capture_output=True, text=True, cwd=cwd,
+                          env=os.environ.copy(), timeout=600)  # fmt: skip
+
+
+def test_the_default_yaml_is_the_dataclass_defaults():
+    assert config_dict(load_config(Stage1Config, RECIPES / "configs" / "stage1.yaml")) == config_dict(Stage1Config())
+    assert load_config(Stage1Config, RECIPES / "configs" / "stage1_paper.yaml").model.d_model == 256
+
+
+def test_missing_checkpoints_and_bad_variants_are_named(tmp_path):
+    run = recipe(f"out_dir={tmp_path}/a", cwd=tmp_path)
+    assert run.returncode == 2 and "pretrain_audio.py" in run.stderr and "Traceback" not in run.stderr
+    run = recipe("variant=k-saven", cwd=tmp_path)
+    assert run.returncode == 2 and "unknown variant 'k-saven'" in run.stderr
+
+
+def test_a_tiny_stage1_run_trains_and_checkpoints(tmp_path, fake_checkpoints):
+    audio, vision = fake_checkpoints
+    run = recipe(f"out_dir={tmp_path}/run", f"audio_checkpoint={audio}", f"vision_checkpoint={vision}", "num_envs=2",
+                 "num_houses=6", "max_steps=8", "model.d_model=16", "model.location_width=4", "ppo.total_frames=16",
+                 "ppo.frames_per_batch=16", "ppo.logger=''", "--quiet", cwd=tmp_path)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert "'frames': 16" in run.stdout and (tmp_path / "run" / "last.pt").exists()

@@ -1,0 +1,66 @@
+"""A few PPO updates of a tiny K-SAVEN on the real env pipeline: finite losses, learning parameters, resume."""
+
+import functools
+
+import pytest
+import torch
+
+from ksaven.checkpoints import load_checkpoint
+from ksaven.kg import KnowledgeGraph
+from ksaven.kg.embeddings import load_node_embeddings
+from ksaven.modules.actor_critic import SMTActorCritic
+from ksaven.modules.gen import GraphEncoderNetwork
+from ksaven.modules.variants import variant
+from ksaven.train.env import make_agent_env
+from ksaven.train.ppo import PPOConfig, train_ppo
+from ksaven.world import World
+
+
+def tiny_net(name="ksaven"):
+    spec = variant(name)
+    graph, emb = KnowledgeGraph.from_tables(), load_node_embeddings()
+    torch.manual_seed(0)
+    return SMTActorCritic(
+        spec, GraphEncoderNetwork.from_graph(graph, emb, scored="all") if spec.gen_v else None,
+        GraphEncoderNetwork.from_graph(graph, emb, scored="objects") if spec.gen_b else None,
+        d_model=32, heads=4, location_width=4,
+    )  # fmt: skip
+
+
+@pytest.fixture
+def checkpoints(fake_checkpoints):
+    return fake_checkpoints
+
+
+def env_factory(checkpoints, vision=True):
+    return functools.partial(make_agent_env, 2, audio_checkpoint=checkpoints[0],
+                             vision_checkpoint=checkpoints[1] if vision else None, world=World(num_houses=6),
+                             max_steps=10)  # fmt: skip
+
+
+def test_updates_are_finite_train_the_network_and_resume(tmp_path, checkpoints):
+    net = tiny_net()
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    config = PPOConfig(total_frames=32, frames_per_batch=16, checkpoint_every=1, logger="csv")
+    summary = train_ppo(net, env_factory(checkpoints), config, tmp_path, progress=False)
+    assert summary["frames"] == 32 and summary["updates"] == 2
+    for name in ("train/loss_objective", "train/loss_critic", "train/loss_location", "train/loss_drr"):
+        assert torch.isfinite(torch.tensor(summary[name])), name
+    changed = {k for k, v in net.state_dict().items() if not torch.equal(v, before[k])}
+    assert any(k.startswith("locator.") for k in changed), "the location predictor learns from its losses"
+    assert any(k.startswith("smt.") for k in changed) and any(k.startswith("entry.gen_v.") for k in changed)
+    state = load_checkpoint(tmp_path / "last.pt", "ppo")
+    assert state["frames"] == 32 and state["variant"] == "ksaven"
+    assert (tmp_path / "logs").exists()
+    # resume: a new network loads the checkpoint and goes on to the new total
+    again = tiny_net()
+    summary = train_ppo(again, env_factory(checkpoints), PPOConfig(total_frames=48, frames_per_batch=16, logger=""),
+                        tmp_path, resume=True, progress=False)  # fmt: skip
+    assert summary["frames"] == 48 and summary["updates"] == 3
+
+
+def test_savi_trains_without_vision_scores_or_a_drr_head(tmp_path, checkpoints):
+    net = tiny_net("savi")
+    summary = train_ppo(net, env_factory(checkpoints, vision=False), PPOConfig(total_frames=16, frames_per_batch=16,
+                        logger=""), tmp_path, progress=False)  # fmt: skip
+    assert summary["updates"] == 1 and "train/loss_drr" not in summary

@@ -42,10 +42,10 @@ class Stage1Config:
     ppo: PPOConfig = dataclasses.field(default_factory=PPOConfig)
 
 
-def _checkpoint(path: str, what: str, recipe: str) -> str:
+def _checkpoint(path: str, option: str, recipe: str) -> str:
     if not Path(path).exists():
-        raise FileNotFoundError(f"{what} checkpoint {path} does not exist; train it with `python recipes/{recipe}.py` "
-                                f"or point {what}_checkpoint=... at one")  # fmt: skip
+        raise FileNotFoundError(f"{option}={path} does not exist; train it with `python recipes/{recipe}.py` "
+                                f"or point {option}=... at a checkpoint")  # fmt: skip
     return path
 
 
@@ -58,8 +58,8 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
 
     spec = variant(config.variant)
     net = build_network(config.variant, **config_dict(config.model))
-    audio = _checkpoint(config.audio_checkpoint, "audio", "pretrain_audio")
-    vision = _checkpoint(config.vision_checkpoint, "vision", "pretrain_vision") if spec.gen_v else None
+    audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
+    vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=World(config.world_seed, config.num_houses), seed=config.ppo.seed,
                                  max_steps=config.max_steps)  # fmt: skip

@@ -1,6 +1,6 @@
 # The vision classifier's small config (the defaults of ksaven.pretrain.vision.VisionPretrainConfig):
-# every filtered view of the seen houses, a ResNet-18 of width 16; minutes on 2 CPU cores once the
-# views are rendered (a few minutes more the first time).
+# every filtered view of the seen houses, a ResNet-18 of width 16, 16 epochs: about 20 minutes on 2 CPU
+# cores once the views are rendered (a few minutes more the first time).
 out_dir: ksaven_runs/pretrain_vision
 data_dir: ksaven_runs/data   # vision_<protocol>.npz and vision_unseen.npz (built when missing)
 data:
@@ -21,8 +21,8 @@ train:
   lr: 0.001
   weight_decay: 0.0
   batch_size: 64
-  epochs: 8
-  patience: 2
+  epochs: 16
+  patience: 3
   seed: 0
   num_workers: 0
   threads: null

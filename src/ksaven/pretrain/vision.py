@@ -72,7 +72,7 @@ class VisionPretrainConfig:
     data_dir: str = "ksaven_runs/data"  # where vision_<protocol>.npz and vision_unseen.npz are (or go)
     data: VisionDataConfig = dataclasses.field(default_factory=VisionDataConfig)
     model: VisionModelConfig = dataclasses.field(default_factory=VisionModelConfig)
-    train: TrainConfig = dataclasses.field(default_factory=lambda: TrainConfig(epochs=8, patience=2, batch_size=64))
+    train: TrainConfig = dataclasses.field(default_factory=lambda: TrainConfig(epochs=16, patience=3, batch_size=64))
 
 
 class ViewSet(Dataset):

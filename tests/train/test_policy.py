@@ -88,3 +88,14 @@ def test_ppo_loss_trains_the_shared_network(env):
     assert any(k.startswith("critic.") for k in changed) and any(k.startswith("entry.vision.") for k in changed)
     # the GEN buffers (adjacency, node embeddings) are constants
     assert not any(k.endswith("adjacency") or k.endswith("node_features") for k in changed)
+
+
+@pytest.mark.parametrize("name", ["savi", "ksaven-gen-b", "ksaven-gen-v", "ksaven-both-gens", "ksaven-both-gens-drr-delta", "ksaven"])
+def test_no_policy_reads_a_privileged_key(name):
+    from ksaven.train.policy import build_network, input_keys
+
+    net = build_network(name, d_model=16, heads=2, location_width=4)
+    read = set(input_keys(net))
+    assert not read & set(keys.PRIVILEGED), read & set(keys.PRIVILEGED)
+    assert keys.CATEGORY not in read  # only AudioObjectGoal reads the goal category
+    assert (keys.VISION_SCORES in read) == net.spec.gen_v

@@ -31,6 +31,7 @@ MODULES = [
     "ksaven.modules.entries",
     "ksaven.modules.actor_critic",
     "ksaven.train.policy",
+    "ksaven.modules.seq2seq",
 ]  # kg.embeddings, kg.plot, sensors.sounds and the spectrogram modules run theirs in their own tests
 
 

@@ -17,6 +17,7 @@ model:
   vision_kind: cnn
   audio_kind: cnn
   location_width: 16
+  hidden: 128
 ppo:
   total_frames: 20000
   frames_per_batch: 600

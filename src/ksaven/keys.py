@@ -45,6 +45,7 @@ AUDIO_GEN = "audio_gen"  # float32 [64]: GEN^b graph embedding of audio_belief
 PREV_ACTION = "prev_action"  # int64 []: the action taken before this step (ignored on an episode's first step)
 LOCATION_BELIEF = "location_belief"  # float32 [2]: l_t, the sounding object's (ahead, left) belief, metres
 PREV_POSE = "prev_pose"  # float32 [4]: the pose the location belief was expressed in
+RECURRENT_STATE = "recurrent_state"  # float32 [H]: the seq2seq baselines' GRU state
 
 # --- privileged ground truth (auxiliary losses, metrics, reference agents) ---
 GOAL_REL = "goal_rel"  # float32 [2]: goal object centre in the agent frame (forward, left), metres

@@ -27,7 +27,7 @@ def env(fake_checkpoints):
         ClassifierScores(audio, keys.SPECTROGRAM, keys.AUDIO_SCORES),
         ScoreBelief(),
         ClassifierScores(vision, keys.RGB, keys.VISION_SCORES),
-        policy_primers(3),
+        policy_primers(3, recurrent_size=32),
     ))  # fmt: skip
 
 
@@ -46,10 +46,15 @@ def test_the_env_with_primers_passes_check_env_specs(env):
     assert td[keys.IS_INIT].all() and (td[keys.PREV_ACTION] == 0).all()
 
 
-def test_collected_log_probs_are_recomputed_exactly_on_a_shuffled_minibatch(env):
+@pytest.mark.parametrize("name", ["ksaven", "audioobjectgoal"])
+def test_collected_log_probs_are_recomputed_exactly_on_a_shuffled_minibatch(env, name):
     from torchrl.collectors import Collector
 
-    modules = make_actor_critic(ksaven_net())
+    from ksaven.train.policy import build_network
+
+    torch.manual_seed(0)
+    net = ksaven_net() if name == "ksaven" else build_network(name, hidden=32)
+    modules = make_actor_critic(net)
     collector = Collector(env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False)
     batch = next(iter(collector)).reshape(-1)
     collector.shutdown()
@@ -90,12 +95,20 @@ def test_ppo_loss_trains_the_shared_network(env):
     assert not any(k.endswith("adjacency") or k.endswith("node_features") for k in changed)
 
 
-@pytest.mark.parametrize("name", ["savi", "ksaven-gen-b", "ksaven-gen-v", "ksaven-both-gens", "ksaven-both-gens-drr-delta", "ksaven"])
+@pytest.mark.parametrize("name", ["audiogoal", "audioobjectgoal", "savi", "ksaven-gen-b", "ksaven-gen-v",
+                                  "ksaven-both-gens", "ksaven-both-gens-drr-delta", "ksaven"])  # fmt: skip
 def test_no_policy_reads_a_privileged_key(name):
     from ksaven.train.policy import build_network, input_keys
 
-    net = build_network(name, d_model=16, heads=2, location_width=4)
+    net = build_network(name, d_model=16, heads=2, location_width=4, hidden=8)
     read = set(input_keys(net))
     assert not read & set(keys.PRIVILEGED), read & set(keys.PRIVILEGED)
-    assert keys.CATEGORY not in read  # only AudioObjectGoal reads the goal category
+    assert (keys.CATEGORY in read) == (name == "audioobjectgoal")  # only AudioObjectGoal reads the category
     assert (keys.VISION_SCORES in read) == net.spec.gen_v
+
+
+def test_the_random_variant_has_no_network():
+    from ksaven.train.policy import build_network
+
+    with pytest.raises(ValueError, match="'random' has no network"):
+        build_network("random")

@@ -64,3 +64,17 @@ def test_savi_trains_without_vision_scores_or_a_drr_head(tmp_path, checkpoints):
     summary = train_ppo(net, env_factory(checkpoints, vision=False), PPOConfig(total_frames=16, frames_per_batch=16,
                         logger=""), tmp_path, progress=False)  # fmt: skip
     assert summary["updates"] == 1 and "train/loss_drr" not in summary
+
+
+def test_the_seq2seq_baseline_trains_its_gru(tmp_path, checkpoints):
+    from ksaven.train.policy import build_network
+
+    torch.manual_seed(0)
+    net = build_network("audioobjectgoal", hidden=16)
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    make_env = functools.partial(make_agent_env, 2, audio_checkpoint=checkpoints[0], world=World(num_houses=6),
+                                 max_steps=10, recurrent_size=16)  # fmt: skip
+    summary = train_ppo(net, make_env, PPOConfig(total_frames=16, frames_per_batch=16, logger=""), tmp_path,
+                        progress=False)  # fmt: skip
+    assert summary["updates"] == 1 and "train/loss_location" not in summary
+    assert any(not torch.equal(v, before[k]) for k, v in net.state_dict().items() if k.startswith("gru."))

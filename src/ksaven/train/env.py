@@ -34,8 +34,10 @@ def make_agent_env(
     episodes=None,
     seed: int = 0,
     max_steps: int = 500,
+    recurrent_size: int = 0,
 ) -> TransformedEnv:
-    """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split)."""
+    """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split);
+    ``recurrent_size`` primes the GRU state of the seq2seq baselines."""
     base = SemanticAudioVisualNavEnv(num_envs, world=world, episodes=episodes, seed=seed, sensors=default_sensors(),
                                      max_steps=max_steps)  # fmt: skip
     transforms = [
@@ -46,5 +48,5 @@ def make_agent_env(
     ]
     if vision_checkpoint is not None:
         transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
-    transforms.append(policy_primers(num_envs))
+    transforms.append(policy_primers(num_envs, recurrent_size))
     return TransformedEnv(base, Compose(*transforms))

@@ -31,42 +31,60 @@ from torchrl.envs import Compose, InitTracker, TensorDictPrimer
 from torchrl.modules import ProbabilisticActor
 
 from ksaven import keys
-from ksaven.modules.actor_critic import SMTActorCritic, StepOutput
+from ksaven.modules.actor_critic import SMTActorCritic
+from ksaven.modules.seq2seq import Seq2SeqActorCritic
 from ksaven.modules.variants import VARIANTS
 
 #: What ``SMTActorCritic.forward`` reads, in its argument order; the optional inputs follow when the variant has them.
 INPUT_KEYS = (keys.RGB, keys.DEPTH, keys.SPECTROGRAM, keys.SILENT, keys.POSE, keys.AUDIO_BELIEF, keys.PREV_ACTION,
               keys.LOCATION_BELIEF, keys.PREV_POSE, keys.IS_INIT)  # fmt: skip
+#: What ``Seq2SeqActorCritic.forward`` reads, in its argument order (then the category for AudioObjectGoal).
+SEQ2SEQ_INPUT_KEYS = (keys.RGB, keys.DEPTH, keys.SPECTROGRAM, keys.POSE, keys.PREV_ACTION, keys.RECURRENT_STATE,
+                      keys.IS_INIT)  # fmt: skip
+
+Network = SMTActorCritic | Seq2SeqActorCritic
 
 
 class _Core(nn.Module):
     """TensorDictModule passes its in_keys positionally: this fills the optional arguments the variant lacks
     with None and picks the outputs a module writes."""
 
-    def __init__(self, net: SMTActorCritic, outputs):
+    def __init__(self, net: Network, outputs):
         super().__init__()
-        self.net, self.outputs = net, outputs  # outputs: StepOutput -> the tuple this module writes
+        self.net, self.outputs = net, outputs  # outputs: the net's step output -> the tuple this module writes
 
     def forward(self, *values):
+        if isinstance(self.net, Seq2SeqActorCritic):
+            base, rest = values[: len(SEQ2SEQ_INPUT_KEYS)], iter(values[len(SEQ2SEQ_INPUT_KEYS) :])
+            return self.outputs(self.net(*base, next(rest) if self.net.spec.category else None))
         rest = iter(values[len(INPUT_KEYS) :])
         vision_scores = next(rest) if self.net.spec.gen_v else None
         category = next(rest) if self.net.spec.category else None
-        out = self.net(*values[: len(INPUT_KEYS)], vision_scores, category)
-        return self.outputs(out)
+        return self.outputs(self.net(*values[: len(INPUT_KEYS)], vision_scores, category))
 
 
-def _actor_outputs(out: StepOutput):
-    return out.logits, out.location
+def _actor_outputs(out):
+    return out.logits, out[2]  # the next state: the location belief (SMT) or the GRU's hidden state
 
 
-def _critic_outputs(out: StepOutput):
+def _critic_outputs(out):
     return (out.value,)
 
 
-def input_keys(net: SMTActorCritic) -> list[str]:
+def _copy(x: torch.Tensor) -> torch.Tensor:
+    return x.clone()
+
+
+def input_keys(net: Network) -> list[str]:
     """The TensorDict keys ``net`` reads, for its variant (``vision_scores`` for GEN^v, ``category`` for
     AudioObjectGoal)."""
-    return [*INPUT_KEYS, *([keys.VISION_SCORES] if net.spec.gen_v else []), *([keys.CATEGORY] if net.spec.category else [])]
+    base = SEQ2SEQ_INPUT_KEYS if isinstance(net, Seq2SeqActorCritic) else INPUT_KEYS
+    return [*base, *([keys.VISION_SCORES] if net.spec.gen_v else []), *([keys.CATEGORY] if net.spec.category else [])]
+
+
+def state_key(net: Network) -> str:
+    """The state the network writes for the next step (besides the previous action and pose)."""
+    return keys.RECURRENT_STATE if isinstance(net, Seq2SeqActorCritic) else keys.LOCATION_BELIEF
 
 
 class ActorCritic(NamedTuple):
@@ -75,13 +93,13 @@ class ActorCritic(NamedTuple):
     critic: TensorDictModule  # writes state_value
 
 
-def make_actor_critic(net: SMTActorCritic) -> ActorCritic:
+def make_actor_critic(net: Network) -> ActorCritic:
     """TorchRL actor and critic over ``net`` (see the module docstring)."""
     in_keys = input_keys(net)
     core = TensorDictModule(_Core(net, _actor_outputs), in_keys=in_keys,
-                            out_keys=[keys.LOGITS, (keys.NEXT, keys.LOCATION_BELIEF)])  # fmt: skip
+                            out_keys=[keys.LOGITS, (keys.NEXT, state_key(net))])  # fmt: skip
     critic = TensorDictModule(_Core(net, _critic_outputs), in_keys=in_keys, out_keys=[keys.STATE_VALUE])
-    carry_pose = TensorDictModule(lambda pose: pose.clone(), in_keys=[keys.POSE], out_keys=[(keys.NEXT, keys.PREV_POSE)])
+    carry_pose = TensorDictModule(_copy, in_keys=[keys.POSE], out_keys=[(keys.NEXT, keys.PREV_POSE)])
     actor = ProbabilisticActor(
         TensorDictSequential(core, carry_pose),
         in_keys=[keys.LOGITS],
@@ -89,40 +107,42 @@ def make_actor_critic(net: SMTActorCritic) -> ActorCritic:
         distribution_class=torch.distributions.Categorical,
         return_log_prob=True,
     )
-    carry_action = TensorDictModule(lambda a: a.clone(), in_keys=[keys.ACTION], out_keys=[(keys.NEXT, keys.PREV_ACTION)])
+    carry_action = TensorDictModule(_copy, in_keys=[keys.ACTION], out_keys=[(keys.NEXT, keys.PREV_ACTION)])
     return ActorCritic(TensorDictSequential(actor, carry_action), actor, critic)
 
 
-def policy_primers(num_envs: int) -> Compose:
-    """``InitTracker`` + ``TensorDictPrimer`` for the policy state keys of an env of batch ``[num_envs]``."""
+def policy_primers(num_envs: int, recurrent_size: int = 0) -> Compose:
+    """``InitTracker`` + ``TensorDictPrimer`` for the policy state keys of an env of batch ``[num_envs]``
+    (with ``recurrent_state`` [recurrent_size] for the seq2seq baselines when ``recurrent_size``)."""
     n = (num_envs,)
-    primer = TensorDictPrimer(
-        Composite(
-            {
-                keys.PREV_ACTION: Unbounded(shape=n, dtype=torch.int64),
-                keys.LOCATION_BELIEF: Unbounded(shape=(*n, 2)),
-                keys.PREV_POSE: Unbounded(shape=(*n, 4)),
-            },
-            shape=n,
-        ),
-        reset_key=keys.RESET,
-    )
+    specs = {
+        keys.PREV_ACTION: Unbounded(shape=n, dtype=torch.int64),
+        keys.LOCATION_BELIEF: Unbounded(shape=(*n, 2)),
+        keys.PREV_POSE: Unbounded(shape=(*n, 4)),
+    }
+    if recurrent_size:
+        specs[keys.RECURRENT_STATE] = Unbounded(shape=(*n, recurrent_size))
+    primer = TensorDictPrimer(Composite(specs, shape=n), reset_key=keys.RESET)
     return Compose(InitTracker(keys.IS_INIT), primer)
 
 
 def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_layers: int = 1, decoder_layers: int = 1,
-                  vision_kind: str = "cnn", audio_kind: str = "cnn", location_width: int = 16) -> SMTActorCritic:  # fmt: skip
-    """The ``SMTActorCritic`` of variant ``name``, with the GENs it has built over the paper's knowledge graph
-    and the shipped node embeddings."""
+                  vision_kind: str = "cnn", audio_kind: str = "cnn", location_width: int = 16,
+                  hidden: int = 128) -> Network:  # fmt: skip
+    """The network of variant ``name``: an ``SMTActorCritic`` with the GENs it has (built over the paper's
+    knowledge graph and the shipped node embeddings), or a ``Seq2SeqActorCritic`` of ``hidden`` units for the
+    AudioGoal baselines."""
     from ksaven.kg import KnowledgeGraph
     from ksaven.kg.embeddings import load_node_embeddings
     from ksaven.modules.gen import GraphEncoderNetwork
     from ksaven.modules.variants import variant
 
     spec = variant(name)
+    if spec.policy == "gru":
+        return Seq2SeqActorCritic(spec, hidden=hidden, vision_kind=vision_kind, audio_kind=audio_kind)
     if spec.policy != "smt":
-        raise ValueError(f"variant {name!r} is not an SMT agent; the SMT variants are "
-                         f"{[n for n, v in VARIANTS.items() if v.policy == 'smt']}")  # fmt: skip
+        raise ValueError(f"variant {name!r} has no network to train; the trainable variants are "
+                         f"{[n for n, v in VARIANTS.items() if v.policy in ('smt', 'gru')]}")  # fmt: skip
     graph, embeddings = KnowledgeGraph.from_tables(), load_node_embeddings()
     gen_v = GraphEncoderNetwork.from_graph(graph, embeddings, scored="all") if spec.gen_v else None
     gen_b = GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects") if spec.gen_b else None

@@ -14,7 +14,7 @@ losses only; the policy's inputs are :func:`ksaven.train.policy.input_keys`. A N
 run with the last good checkpoint kept and names the loss. Logs (TorchRL's CSV or TensorBoard logger) go under
 ``train/`` and ``time/``; ``last.pt`` holds the weights, the optimiser, the frame count and the config.
 
-This is stage 1 (memory S = 1). Stage 2, the evaluation during training, exact resume of the env batch and
+This is stage 1 (memory S = 1) for the SMT agents, and the whole of training for the seq2seq baselines. Stage 2, the evaluation during training, exact resume of the env batch and
 distributed training come with the rest of the training issue.
 """
 
@@ -30,7 +30,6 @@ from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import load_checkpoint, save_checkpoint
-from ksaven.modules.actor_critic import SMTActorCritic
 from ksaven.train.policy import make_actor_critic
 
 
@@ -62,8 +61,11 @@ class LossNotFinite(RuntimeError):
     """A loss became NaN or infinite; the last good checkpoint is kept."""
 
 
-def auxiliary_losses(net: SMTActorCritic, batch) -> dict[str, torch.Tensor]:
-    """The location predictor's losses on ``batch``: location MSE on sounding frames, DRR MSE on all."""
+def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
+    """The location predictor's losses on ``batch``: location MSE on sounding frames, DRR MSE on all (none for
+    the seq2seq baselines, which have no location predictor)."""
+    if not hasattr(net, "locator"):
+        return {}
     location, drr = net.locator(batch[keys.SPECTROGRAM])
     sounding = batch[keys.SOUND_ON].reshape(-1).bool()
     out = {}
@@ -76,9 +78,10 @@ def auxiliary_losses(net: SMTActorCritic, batch) -> dict[str, torch.Tensor]:
     return out
 
 
-def train_ppo(net: SMTActorCritic, make_env, config: PPOConfig, directory: str | os.PathLike, *, resume: bool = False,
+def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *, resume: bool = False,
               progress: bool = True, run_config: dict | None = None) -> dict:  # fmt: skip
-    """Train ``net`` on envs from ``make_env()`` (see :func:`ksaven.train.env.make_agent_env`). Returns a summary."""
+    """Train ``net`` (``SMTActorCritic`` or ``Seq2SeqActorCritic``) on envs from ``make_env()`` (see
+    :func:`ksaven.train.env.make_agent_env`). Returns a summary."""
     from torchrl.collectors import Collector
     from torchrl.objectives import ClipPPOLoss
     from torchrl.objectives.value import GAE
@@ -92,7 +95,7 @@ def train_ppo(net: SMTActorCritic, make_env, config: PPOConfig, directory: str |
     loss_module = ClipPPOLoss(modules.actor, modules.critic, clip_epsilon=config.clip_epsilon,
                               entropy_coeff=config.entropy_coef, critic_coeff=config.value_coef)  # fmt: skip
     gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=modules.critic, deactivate_vmap=True)
-    locator = list(net.locator.parameters())  # in module order: the optimiser's state must load into the same slots
+    locator = list(net.locator.parameters()) if hasattr(net, "locator") else []  # in module order: the optimiser's state must load into the same slots
     ids = {id(p) for p in locator}
     optimizer = torch.optim.Adam(
         [{"params": [p for p in net.parameters() if id(p) not in ids], "lr": config.lr},

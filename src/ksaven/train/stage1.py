@@ -26,6 +26,7 @@ class AgentModelConfig:
     vision_kind: str = "cnn"  # cnn (CPU) or resnet (SAVi)
     audio_kind: str = "cnn"
     location_width: int = 16
+    hidden: int = 128  # the GRU of the AudioGoal baselines
 
 
 @dataclasses.dataclass
@@ -62,6 +63,7 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=World(config.world_seed, config.num_houses), seed=config.ppo.seed,
-                                 max_steps=config.max_steps)  # fmt: skip
+                                 max_steps=config.max_steps,
+                                 recurrent_size=config.model.hidden if spec.policy == "gru" else 0)  # fmt: skip
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
                      run_config=config_dict(config))  # fmt: skip

@@ -1,0 +1,57 @@
+"""The AudioGoal and AudioObjectGoal baselines: a GRU over [f_e^v · f_e^b · pose · previous action (· goal
+category)], with actor and critic heads (SoundSpaces' seq2seq agents; SAVi's Table 1 rows).
+
+The hidden state is carried from step to step as detached policy state, like the SMT agents' beliefs, and
+reset to zeros at an episode's first step; PPO then trains one GRU step per stored frame (truncated
+backpropagation of one step), the price of frame-level minibatches.
+
+Examples:
+    >>> import torch
+    >>> from ksaven.modules.variants import variant
+    >>> net = Seq2SeqActorCritic(variant("audiogoal"), hidden=32)
+    >>> out = net(rgb=torch.zeros(2, 3, 128, 128, dtype=torch.uint8), depth=torch.zeros(2, 1, 128, 128),
+    ...           spectrogram=torch.zeros(2, 3, 65, 26), pose=torch.zeros(2, 4), prev_action=torch.zeros(2).long(),
+    ...           hidden=torch.zeros(2, 32), is_init=torch.ones(2, 1, dtype=torch.bool))
+    >>> out.logits.shape, out.value.shape, out.hidden.shape
+    (torch.Size([2, 4]), torch.Size([2, 1]), torch.Size([2, 32]))
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import torch
+from torch import nn
+
+from ksaven.modules.encoders import NUM_ACTIONS, START_ACTION
+from ksaven.modules.entries import MemoryEntryEncoder
+from ksaven.modules.variants import VariantSpec
+
+
+class RecurrentStepOutput(NamedTuple):
+    logits: torch.Tensor  # [..., 4]
+    value: torch.Tensor  # [..., 1]
+    hidden: torch.Tensor  # [..., H], the next hidden state (detached)
+
+
+class Seq2SeqActorCritic(nn.Module):
+    """Args: spec (``audiogoal`` or ``audioobjectgoal``), hidden (the GRU's size), vision_kind, audio_kind."""
+
+    def __init__(self, spec: VariantSpec, *, hidden: int = 128, vision_kind: str = "cnn", audio_kind: str = "cnn"):
+        super().__init__()
+        if spec.policy != "gru":
+            raise ValueError(f"variant {spec.name!r} is not a seq2seq baseline (its policy is {spec.policy!r})")
+        self.spec, self.hidden_size = spec, hidden
+        self.entry = MemoryEntryEncoder(spec, vision_kind=vision_kind, audio_kind=audio_kind)
+        self.gru = nn.GRUCell(spec.entry_dim, hidden)
+        self.actor = nn.Linear(hidden, NUM_ACTIONS)
+        self.critic = nn.Linear(hidden, 1)
+
+    def forward(self, rgb, depth, spectrogram, pose, prev_action, hidden, is_init, category=None) -> RecurrentStepOutput:
+        first = is_init.bool()
+        hidden = torch.where(first, torch.zeros_like(hidden), hidden)
+        prev_action = torch.where(first.squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())
+        x = self.entry(rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action, category=category)
+        batch = x.shape[:-1]
+        h = self.gru(x.reshape(-1, x.shape[-1]), hidden.reshape(-1, self.hidden_size)).reshape(*batch, self.hidden_size)
+        return RecurrentStepOutput(self.actor(h), self.critic(h), h.detach())

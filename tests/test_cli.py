@@ -74,3 +74,10 @@ def test_pretrain_reads_overrides_and_names_bad_ones(run):
     assert code == 2 and "depth" in err
     code, _, err = run("pretrain", "audio", "train.epochs")
     assert code == 2 and "key=value" in err
+
+
+def test_train_stage1_names_a_missing_checkpoint(run, tmp_path):
+    code, out, _ = run("train", "stage1", "--print-config", "variant=audiogoal")
+    assert code == 0 and "'variant': 'audiogoal'" in out
+    code, _, err = run("train", "stage1", f"audio_checkpoint={tmp_path}/none.pt", "--quiet")
+    assert code == 2 and "audio_checkpoint=" in err and "pretrain_audio.py" in err

@@ -252,6 +252,22 @@ def cmd_pretrain(args) -> int:
     return 0
 
 
+def cmd_train_stage1(args) -> int:
+    from ksaven.config import config_dict, load_config
+    from ksaven.train.stage1 import Stage1Config, run_stage1
+
+    bad = [o for o in args.overrides if "=" not in o]
+    if bad:
+        raise ValueError(f"overrides must look like key=value (for example ppo.total_frames=5000), got {bad}")
+    config = load_config(Stage1Config, args.config, args.overrides)
+    if args.print_config:
+        print(config_dict(config))
+        return 0
+    summary = run_stage1(config, resume=args.resume, progress=not args.quiet)
+    print({k: round(v, 4) if isinstance(v, float) else v for k, v in summary.items()})
+    return 0
+
+
 def cmd_splits(args) -> int:
     world_houses = args.num_houses
     for name in ontology.HOUSE_SPLIT_NAMES[:2]:
@@ -372,6 +388,16 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
         p.add_argument("--quiet", action="store_true", help="no progress bars")
         p.set_defaults(func=cmd_pretrain)
+
+    train = sub.add_parser("train", help="train an agent").add_subparsers(dest="what", required=True)
+    p = train.add_parser("stage1", help="stage 1 of an SMT agent or a seq2seq baseline (as recipes/stage1.py)")
+    p.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. variant=savi")
+    p.add_argument("--config", default=None, help="a YAML config (default: the small config)")
+    p.add_argument("--resume", action="store_true", help="continue from <out_dir>/last.pt")
+    p.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
+    p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=cmd_train_stage1)
 
     p = sub.add_parser("splits", help="list every split")
     p.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")

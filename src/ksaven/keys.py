@@ -46,6 +46,8 @@ PREV_ACTION = "prev_action"  # int64 []: the action taken before this step (igno
 LOCATION_BELIEF = "location_belief"  # float32 [2]: l_t, the sounding object's (ahead, left) belief, metres
 PREV_POSE = "prev_pose"  # float32 [4]: the pose the location belief was expressed in
 RECURRENT_STATE = "recurrent_state"  # float32 [H]: the seq2seq baselines' GRU state
+MEMORY = "memory"  # float16 [S, E]: the SMT's scene memory in stage 2, oldest entry first
+MEMORY_MASK = "memory_mask"  # bool [S]: which memory slots hold an entry of this episode
 
 # --- privileged ground truth (auxiliary losses, metrics, reference agents) ---
 GOAL_REL = "goal_rel"  # float32 [2]: goal object centre in the agent frame (forward, left), metres

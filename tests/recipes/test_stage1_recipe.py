@@ -16,9 +16,19 @@ def recipe(*args, cwd):
                           env=os.environ.copy(), timeout=600)  # fmt: skip
 
 
-def test_the_default_yaml_is_the_dataclass_defaults():
+def test_the_default_yamls_are_the_dataclass_defaults():
+    from ksaven.train.stage2 import Stage2Config
+
     assert config_dict(load_config(Stage1Config, RECIPES / "configs" / "stage1.yaml")) == config_dict(Stage1Config())
     assert load_config(Stage1Config, RECIPES / "configs" / "stage1_paper.yaml").model.d_model == 256
+    assert config_dict(load_config(Stage2Config, RECIPES / "configs" / "stage2.yaml")) == config_dict(Stage2Config())
+    assert load_config(Stage2Config, RECIPES / "configs" / "stage2_paper.yaml").memory_size == 150
+
+
+def test_stage2_without_a_stage1_checkpoint_is_named(tmp_path):
+    run = subprocess.run([sys.executable, str(RECIPES / "stage2.py"), f"stage1_checkpoint={tmp_path}/none.pt"],
+                         capture_output=True, text=True, cwd=tmp_path, env=os.environ.copy(), timeout=600)  # fmt: skip
+    assert run.returncode == 2 and "recipes/stage1.py" in run.stderr and "Traceback" not in run.stderr
 
 
 def test_missing_checkpoints_and_bad_variants_are_named(tmp_path):

@@ -112,3 +112,36 @@ def test_the_random_variant_has_no_network():
 
     with pytest.raises(ValueError, match="'random' has no network"):
         build_network("random")
+
+
+def test_stage2_memory_log_probs_recompute_exactly(fake_checkpoints):
+    """With a memory of 5 entries: the rollout stores the memory each step read; re-evaluating shuffled frames
+    (the entry encoder frozen, as stage 2 freezes it) gives the stored log-probs."""
+    from torchrl.collectors import Collector
+
+    audio, vision = fake_checkpoints
+    net = ksaven_net()
+    net.entry.requires_grad_(False)
+    base = SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors(), max_steps=9)
+    env = TransformedEnv(base, Compose(
+        BinauralSpectrogram(), ClassifierScores(audio, keys.SPECTROGRAM, keys.AUDIO_SCORES), ScoreBelief(),
+        ClassifierScores(vision, keys.RGB, keys.VISION_SCORES), policy_primers(2, memory=(5, net.spec.entry_dim)),
+    ))  # fmt: skip
+    modules = make_actor_critic(net, memory_size=5)
+    collector = Collector(env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False)
+    batch = next(iter(collector))  # [2 envs, 12 steps]
+    collector.shutdown()
+    assert batch[keys.MEMORY].dtype == torch.float16 and batch[keys.MEMORY].shape == (2, 12, 5, 274)
+    # the memory fills one slot a step and is cleared at an episode's start
+    filled = batch[keys.NEXT, keys.MEMORY_MASK].sum(-1)
+    steps = torch.zeros_like(filled)
+    for t in range(12):
+        steps[:, t] = torch.where(batch[keys.IS_INIT][:, t, 0], 1, (steps[:, t - 1] + 1) if t else 1)
+    assert torch.equal(filled, steps.clamp(max=5))
+    carried = ~batch[keys.NEXT, keys.DONE][:, :-1, 0]  # where no episode ended, the next step reads this memory
+    torch.testing.assert_close(batch[keys.NEXT, keys.MEMORY][:, :-1][carried], batch[keys.MEMORY][:, 1:][carried])
+    flat = batch.reshape(-1)
+    minibatch = flat[torch.randperm(len(flat), generator=torch.Generator().manual_seed(1))].clone()
+    with torch.no_grad():
+        dist = modules.actor.get_dist(minibatch.exclude(keys.LOGITS, keys.STATE_VALUE))
+    torch.testing.assert_close(dist.log_prob(minibatch[keys.ACTION]), minibatch[keys.ACTION_LOG_PROB], atol=1e-6, rtol=1e-6)

@@ -7,7 +7,10 @@ One step (``SMTActorCritic.forward``), for a variant with an SMT policy (``ksave
    step), δ = 0.5 or the predicted DRR (``ksaven.modules.location``);
 3. the memory entry e_t and the belief query are assembled (``ksaven.modules.entries``);
 4. the Scene Memory Transformer attends from the query over the memory — in stage 1 the memory is e_t alone
-   (S = 1); in stage 2 a memory of past entries is passed in with its mask;
+   (S = 1); in stage 2 the previous S entries are passed in with their mask, e_t is pushed in as the newest
+   (the oldest leaves; all are cleared at an episode's start) and the new memory is returned for the next
+   step, in the dtype it came in (float16 halves what a rollout stores; the step itself computes in float32
+   on exactly the stored values, so PPO's re-evaluation sees the same numbers);
 5. linear heads give 4 action logits and the value.
 
 The beliefs are returned detached: they are state carried from step to step (a TorchRL primer), never a path
@@ -50,6 +53,19 @@ class StepOutput(NamedTuple):
     entry: torch.Tensor  # [..., E], the new memory entry
     location_hat: torch.Tensor  # [..., 2], this step's predicted location (no gradient)
     drr_hat: torch.Tensor  # [..., 1], this step's predicted DRR (no gradient)
+    memory: torch.Tensor | None = None  # [..., S, E] the memory the next step reads (stage 2; float16, detached)
+    memory_mask: torch.Tensor | None = None  # [..., S]
+
+
+def push_entry(memory: torch.Tensor, mask: torch.Tensor, entry: torch.Tensor, first: torch.Tensor):
+    """The memory after writing ``entry`` [..., E] as its newest slot: ``memory`` [..., S, E] and ``mask`` [..., S]
+    shifted by one (the oldest entry leaves), cleared first where ``first`` [..., 1] (an episode's start)."""
+    keep = ~first.bool()
+    memory = torch.where(keep.unsqueeze(-1), memory.to(entry.dtype), torch.zeros((), dtype=entry.dtype))
+    mask = mask.bool() & keep
+    memory = torch.cat([memory[..., 1:, :], entry.unsqueeze(-2)], dim=-2)
+    mask = torch.cat([mask[..., 1:], torch.ones_like(mask[..., :1])], dim=-1)
+    return memory, mask
 
 
 class SMTActorCritic(nn.Module):
@@ -113,7 +129,11 @@ class SMTActorCritic(nn.Module):
         entry = self.entry(rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action,
                            vision_scores=vision_scores, category=category)  # fmt: skip
         if memory is None:  # stage 1: the memory is the current entry
-            memory, memory_mask = entry.unsqueeze(-2), torch.ones(*entry.shape[:-1], 1, dtype=torch.bool, device=entry.device)
+            slots, mask = entry.unsqueeze(-2), torch.ones(*entry.shape[:-1], 1, dtype=torch.bool, device=entry.device)
+            kept = (None, None)
+        else:  # stage 2: the previous entries (as stored, float16) and this one
+            slots, mask = push_entry(memory, memory_mask, entry, is_init)
+            kept = (slots.detach().to(memory.dtype), mask)
         query = self.query(audio_belief=audio_belief, location=location)
-        state = self.smt(memory, memory_mask, query)
-        return StepOutput(self.actor(state), self.critic(state), location.detach(), entry, location_hat, drr_hat)
+        state = self.smt(slots, mask, query)
+        return StepOutput(self.actor(state), self.critic(state), location.detach(), entry, location_hat, drr_hat, *kept)

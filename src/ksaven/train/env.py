@@ -35,9 +35,10 @@ def make_agent_env(
     seed: int = 0,
     max_steps: int = 500,
     recurrent_size: int = 0,
+    memory: tuple[int, int] | None = None,
 ) -> TransformedEnv:
     """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split);
-    ``recurrent_size`` primes the GRU state of the seq2seq baselines."""
+    ``recurrent_size`` primes the GRU state of the seq2seq baselines, ``memory = (S, E)`` the stage-2 memory."""
     base = SemanticAudioVisualNavEnv(num_envs, world=world, episodes=episodes, seed=seed, sensors=default_sensors(),
                                      max_steps=max_steps)  # fmt: skip
     transforms = [
@@ -48,5 +49,5 @@ def make_agent_env(
     ]
     if vision_checkpoint is not None:
         transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
-    transforms.append(policy_primers(num_envs, recurrent_size))
+    transforms.append(policy_primers(num_envs, recurrent_size, memory))
     return TransformedEnv(base, Compose(*transforms))

@@ -49,9 +49,10 @@ class _Core(nn.Module):
     """TensorDictModule passes its in_keys positionally: this fills the optional arguments the variant lacks
     with None and picks the outputs a module writes."""
 
-    def __init__(self, net: Network, outputs):
+    def __init__(self, net: Network, outputs, memory: bool = False):
         super().__init__()
         self.net, self.outputs = net, outputs  # outputs: the net's step output -> the tuple this module writes
+        self.memory = memory  # stage 2: the memory and its mask follow the optional inputs
 
     def forward(self, *values):
         if isinstance(self.net, Seq2SeqActorCritic):
@@ -60,11 +61,16 @@ class _Core(nn.Module):
         rest = iter(values[len(INPUT_KEYS) :])
         vision_scores = next(rest) if self.net.spec.gen_v else None
         category = next(rest) if self.net.spec.category else None
-        return self.outputs(self.net(*values[: len(INPUT_KEYS)], vision_scores, category))
+        memory = (next(rest), next(rest)) if self.memory else (None, None)
+        return self.outputs(self.net(*values[: len(INPUT_KEYS)], vision_scores, category, *memory))
 
 
 def _actor_outputs(out):
     return out.logits, out[2]  # the next state: the location belief (SMT) or the GRU's hidden state
+
+
+def _actor_memory_outputs(out):
+    return out.logits, out.location, out.memory, out.memory_mask
 
 
 def _critic_outputs(out):
@@ -93,12 +99,20 @@ class ActorCritic(NamedTuple):
     critic: TensorDictModule  # writes state_value
 
 
-def make_actor_critic(net: Network) -> ActorCritic:
-    """TorchRL actor and critic over ``net`` (see the module docstring)."""
+def make_actor_critic(net: Network, memory_size: int = 1) -> ActorCritic:
+    """TorchRL actor and critic over ``net`` (see the module docstring); ``memory_size`` > 1 (stage 2) makes the
+    SMT read and write a scene memory of that many entries (``memory``, ``memory_mask``)."""
     in_keys = input_keys(net)
-    core = TensorDictModule(_Core(net, _actor_outputs), in_keys=in_keys,
-                            out_keys=[keys.LOGITS, (keys.NEXT, state_key(net))])  # fmt: skip
-    critic = TensorDictModule(_Core(net, _critic_outputs), in_keys=in_keys, out_keys=[keys.STATE_VALUE])
+    out_keys = [keys.LOGITS, (keys.NEXT, state_key(net))]
+    stage2 = memory_size > 1
+    if stage2:
+        if isinstance(net, Seq2SeqActorCritic):
+            raise ValueError(f"variant {net.spec.name!r} has no scene memory; memory_size must be 1")
+        in_keys += [keys.MEMORY, keys.MEMORY_MASK]
+        out_keys += [(keys.NEXT, keys.MEMORY), (keys.NEXT, keys.MEMORY_MASK)]
+    core = TensorDictModule(_Core(net, _actor_memory_outputs if stage2 else _actor_outputs, stage2), in_keys=in_keys,
+                            out_keys=out_keys)  # fmt: skip
+    critic = TensorDictModule(_Core(net, _critic_outputs, stage2), in_keys=in_keys, out_keys=[keys.STATE_VALUE])
     carry_pose = TensorDictModule(_copy, in_keys=[keys.POSE], out_keys=[(keys.NEXT, keys.PREV_POSE)])
     actor = ProbabilisticActor(
         TensorDictSequential(core, carry_pose),
@@ -111,9 +125,10 @@ def make_actor_critic(net: Network) -> ActorCritic:
     return ActorCritic(TensorDictSequential(actor, carry_action), actor, critic)
 
 
-def policy_primers(num_envs: int, recurrent_size: int = 0) -> Compose:
+def policy_primers(num_envs: int, recurrent_size: int = 0, memory: tuple[int, int] | None = None) -> Compose:
     """``InitTracker`` + ``TensorDictPrimer`` for the policy state keys of an env of batch ``[num_envs]``
-    (with ``recurrent_state`` [recurrent_size] for the seq2seq baselines when ``recurrent_size``)."""
+    (with ``recurrent_state`` [recurrent_size] for the seq2seq baselines when ``recurrent_size``, and the
+    stage-2 scene memory ``memory`` float16 [S, E] with its ``memory_mask`` when ``memory = (S, E)``)."""
     n = (num_envs,)
     specs = {
         keys.PREV_ACTION: Unbounded(shape=n, dtype=torch.int64),
@@ -122,6 +137,9 @@ def policy_primers(num_envs: int, recurrent_size: int = 0) -> Compose:
     }
     if recurrent_size:
         specs[keys.RECURRENT_STATE] = Unbounded(shape=(*n, recurrent_size))
+    if memory is not None:
+        specs[keys.MEMORY] = Unbounded(shape=(*n, *memory), dtype=torch.float16)
+        specs[keys.MEMORY_MASK] = Unbounded(shape=(*n, memory[0]), dtype=torch.bool)
     primer = TensorDictPrimer(Composite(specs, shape=n), reset_key=keys.RESET)
     return Compose(InitTracker(keys.IS_INIT), primer)
 

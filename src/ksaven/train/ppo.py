@@ -14,8 +14,9 @@ losses only; the policy's inputs are :func:`ksaven.train.policy.input_keys`. A N
 run with the last good checkpoint kept and names the loss. Logs (TorchRL's CSV or TensorBoard logger) go under
 ``train/`` and ``time/``; ``last.pt`` holds the weights, the optimiser, the frame count and the config.
 
-This is stage 1 (memory S = 1) for the SMT agents, and the whole of training for the seq2seq baselines. Stage 2, the evaluation during training, exact resume of the env batch and
-distributed training come with the rest of the training issue.
+Stage 1 (memory S = 1) and stage 2 (``memory_size`` S, ``ksaven.train.stage2``) of the SMT agents, and the
+whole of training for the seq2seq baselines. The evaluation during training, exact resume of the env batch
+and distributed training come with the rest of the training issue.
 """
 
 from __future__ import annotations
@@ -79,9 +80,12 @@ def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
 
 
 def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *, resume: bool = False,
-              progress: bool = True, run_config: dict | None = None) -> dict:  # fmt: skip
+              progress: bool = True, run_config: dict | None = None, memory_size: int = 1,
+              stage: int = 1) -> dict:  # fmt: skip
     """Train ``net`` (``SMTActorCritic`` or ``Seq2SeqActorCritic``) on envs from ``make_env()`` (see
-    :func:`ksaven.train.env.make_agent_env`). Returns a summary."""
+    :func:`ksaven.train.env.make_agent_env`); ``memory_size`` > 1 is stage 2's scene memory (the env must
+    prime it). Parameters with ``requires_grad=False`` (stage 2's frozen parts) are not optimised. Returns a
+    summary."""
     from torchrl.collectors import Collector
     from torchrl.objectives import ClipPPOLoss
     from torchrl.objectives.value import GAE
@@ -91,19 +95,22 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
-    modules = make_actor_critic(net)
+    modules = make_actor_critic(net, memory_size)
     loss_module = ClipPPOLoss(modules.actor, modules.critic, clip_epsilon=config.clip_epsilon,
                               entropy_coeff=config.entropy_coef, critic_coeff=config.value_coef)  # fmt: skip
     gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=modules.critic, deactivate_vmap=True)
     locator = list(net.locator.parameters()) if hasattr(net, "locator") else []  # in module order: the optimiser's state must load into the same slots
     ids = {id(p) for p in locator}
     optimizer = torch.optim.Adam(
-        [{"params": [p for p in net.parameters() if id(p) not in ids], "lr": config.lr},
-         {"params": locator, "lr": config.location_lr}], eps=config.eps,
+        [{"params": [p for p in net.parameters() if id(p) not in ids and p.requires_grad], "lr": config.lr},
+         {"params": [p for p in locator if p.requires_grad], "lr": config.location_lr}], eps=config.eps,
     )  # fmt: skip
     frames, updates = 0, 0
     if resume and (directory / "last.pt").exists():
         state = load_checkpoint(directory / "last.pt", "ppo")
+        if (state.get("variant"), state.get("stage", 1)) != (net.spec.name, stage):
+            raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run; "
+                             f"this is stage {stage} of {net.spec.name!r}: choose another out_dir")  # fmt: skip
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         frames, updates = state["frames"], state["updates"]
@@ -111,7 +118,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
 
     def checkpoint():
         save_checkpoint(directory / "last.pt", {"model": net.state_dict(), "optimizer": optimizer.state_dict(),
-                                                "frames": frames, "updates": updates, "variant": net.spec.name,
+                                                "frames": frames, "updates": updates, "variant": net.spec.name, "stage": stage,
                                                 "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
 
     remaining = config.total_frames - frames

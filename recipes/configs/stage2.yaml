@@ -1,0 +1,42 @@
+# Stage 2, the small config (the defaults of ksaven.train.stage2.Stage2Config): from recipes/stage1.py's
+# checkpoint, a memory of 16 entries (the paper: 150), everything feeding the memory entry frozen.
+out_dir: ksaven_runs/stage2
+stage1_checkpoint: ksaven_runs/stage1/last.pt
+variant: ksaven
+memory_size: 16
+freeze: entry
+audio_checkpoint: ksaven_runs/pretrain_audio/best.pt
+vision_checkpoint: ksaven_runs/pretrain_vision/best.pt
+num_envs: 4
+max_steps: 500
+world_seed: 0
+num_houses: 85
+model:
+  d_model: 64
+  heads: 4
+  encoder_layers: 1
+  decoder_layers: 1
+  vision_kind: cnn
+  audio_kind: cnn
+  location_width: 16
+  hidden: 128
+ppo:
+  total_frames: 20000
+  frames_per_batch: 600
+  epochs: 2
+  minibatches: 2
+  clip_epsilon: 0.2
+  value_coef: 0.5
+  entropy_coef: 0.05
+  lr: 0.00025
+  eps: 1.0e-05
+  max_grad_norm: 0.2
+  gamma: 0.99
+  lmbda: 0.95
+  location_coef: 1.0
+  drr_coef: 1.0
+  location_lr: 0.001
+  checkpoint_every: 10
+  seed: 0
+  logger: csv
+

@@ -1,0 +1,88 @@
+"""Stage 2 of the two-stage schedule: start from stage 1, a scene memory of ``memory_size`` entries (150 in
+the paper), and what feeds the memory entry frozen.
+
+``freeze="entry"`` (the default, as SAVi's code does) freezes everything that makes a memory entry — the
+vision encoder, GEN^v, the audio encoder and the action embedding — so the entries a rollout stores are the
+ones the network would compute again, exactly. ``freeze="vision"`` is the paper's literal reading (only
+f_e^v and GEN^v frozen); the audio encoder and action embedding then go on training, and stored entries are
+stale by construction (the policy attends over entries an older network made). GEN^b, the location
+predictor, the SMT and the heads train in both.
+
+``Stage2Config`` is what ``recipes/stage2.py`` reads (``recipes/configs/stage2.yaml`` mirrors its defaults).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from pathlib import Path
+
+from ksaven import ontology
+from ksaven.checkpoints import load_checkpoint
+from ksaven.config import config_dict
+from ksaven.train.ppo import PPOConfig, train_ppo
+from ksaven.train.stage1 import AgentModelConfig, _checkpoint
+
+FREEZE = ("entry", "vision")
+
+
+@dataclasses.dataclass
+class Stage2Config:
+    out_dir: str = "ksaven_runs/stage2"
+    stage1_checkpoint: str = "ksaven_runs/stage1/last.pt"  # what stage 2 starts from
+    variant: str = "ksaven"  # must be the stage-1 checkpoint's
+    memory_size: int = 16  # the paper: 150 (the small config keeps CPU runs fast)
+    freeze: str = "entry"  # entry (SAVi's code: everything feeding the memory entry) or vision (the paper's text)
+    audio_checkpoint: str = "ksaven_runs/pretrain_audio/best.pt"
+    vision_checkpoint: str = "ksaven_runs/pretrain_vision/best.pt"
+    num_envs: int = 4
+    max_steps: int = 500
+    world_seed: int = 0
+    num_houses: int = ontology.NUM_HOUSES
+    model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)  # must match stage 1's
+    ppo: PPOConfig = dataclasses.field(default_factory=PPOConfig)
+
+
+def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:
+    """Set ``requires_grad=False`` on what stage 2 freezes; returns the frozen parameter names."""
+    if freeze not in FREEZE:
+        raise ValueError(f"freeze={freeze!r}; expected one of {FREEZE}")
+    parts = [net.entry] if freeze == "entry" else [net.entry.vision, *([net.entry.gen_v] if net.entry.gen_v else [])]
+    for part in parts:
+        part.requires_grad_(False)
+    return [name for name, p in net.named_parameters() if not p.requires_grad]
+
+
+def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = True) -> dict:
+    """Train stage 2 of ``config.variant`` from ``config.stage1_checkpoint``; returns the training summary."""
+    from ksaven.modules.variants import variant
+    from ksaven.train.env import make_agent_env
+    from ksaven.train.policy import build_network
+    from ksaven.world import World
+
+    spec = variant(config.variant)
+    if spec.policy != "smt":
+        raise ValueError(f"variant {config.variant!r} has no scene memory: stage 2 is for the SMT agents")
+    if config.memory_size < 2:
+        raise ValueError(f"memory_size={config.memory_size}; stage 2 needs a memory of at least 2 entries (paper: 150)")
+    if not Path(config.stage1_checkpoint).exists():
+        raise FileNotFoundError(f"stage1_checkpoint={config.stage1_checkpoint} does not exist; run "
+                                f"`python recipes/stage1.py variant={config.variant}` first or point stage1_checkpoint=... at one")  # fmt: skip
+    state = load_checkpoint(config.stage1_checkpoint, "ppo")
+    if state.get("variant") != config.variant or state.get("stage", 1) != 1:
+        raise ValueError(f"{config.stage1_checkpoint} is a stage-{state.get('stage', 1)} {state.get('variant')!r} "
+                         f"checkpoint; stage 2 of {config.variant!r} starts from its own stage 1")  # fmt: skip
+    net = build_network(config.variant, **config_dict(config.model))
+    try:
+        net.load_state_dict(state["model"])
+    except RuntimeError as exc:
+        raise ValueError(f"{config.stage1_checkpoint} does not fit model={config_dict(config.model)}: use the "
+                         f"stage-1 run's model settings ({exc})") from exc  # fmt: skip
+    freeze_for_stage2(net, config.freeze)
+    audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
+    vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
+    make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
+                                 world=World(config.world_seed, config.num_houses), seed=config.ppo.seed,
+                                 max_steps=config.max_steps, memory=(config.memory_size, spec.entry_dim))  # fmt: skip
+    return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
+                     run_config=config_dict(config), memory_size=config.memory_size, stage=2)  # fmt: skip

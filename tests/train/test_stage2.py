@@ -1,0 +1,68 @@
+"""Stage 2 from a stage-1 checkpoint: the memory, what it freezes, and the errors it names."""
+
+import dataclasses
+
+import pytest
+import torch
+
+from ksaven.checkpoints import load_checkpoint
+from ksaven.train.policy import build_network
+from ksaven.train.ppo import PPOConfig
+from ksaven.train.stage1 import AgentModelConfig, Stage1Config, run_stage1
+from ksaven.train.stage2 import Stage2Config, freeze_for_stage2, run_stage2
+
+MODEL = AgentModelConfig(d_model=16, heads=2, location_width=4)
+TINY_PPO = PPOConfig(total_frames=16, frames_per_batch=16, logger="")
+
+
+@pytest.fixture(scope="module")
+def stage1(tmp_path_factory, fake_checkpoints):
+    out = tmp_path_factory.mktemp("stage1")
+    config = Stage1Config(out_dir=str(out), audio_checkpoint=str(fake_checkpoints[0]),
+                          vision_checkpoint=str(fake_checkpoints[1]), num_envs=2, max_steps=8, num_houses=6,
+                          model=MODEL, ppo=TINY_PPO)  # fmt: skip
+    run_stage1(config, progress=False)
+    return config
+
+
+def stage2_config(stage1, out, **changes):
+    base = Stage2Config(out_dir=str(out), stage1_checkpoint=f"{stage1.out_dir}/last.pt", memory_size=4,
+                        audio_checkpoint=stage1.audio_checkpoint, vision_checkpoint=stage1.vision_checkpoint,
+                        num_envs=2, max_steps=8, num_houses=6, model=MODEL, ppo=TINY_PPO)  # fmt: skip
+    return dataclasses.replace(base, **changes)
+
+
+def test_freezing_entry_or_vision():
+    net = build_network("ksaven", d_model=16, heads=2, location_width=4)
+    frozen = freeze_for_stage2(net, "entry")
+    assert frozen and all(n.startswith("entry.") for n in frozen)
+    assert any(n.startswith("entry.audio.") for n in frozen) and any(n.startswith("entry.action.") for n in frozen)
+    net = build_network("ksaven", d_model=16, heads=2, location_width=4)
+    literal = freeze_for_stage2(net, "vision")
+    assert any(n.startswith("entry.gen_v.") for n in literal) and not any(n.startswith("entry.audio.") for n in literal)
+    with pytest.raises(ValueError, match="freeze='all'"):
+        freeze_for_stage2(net, "all")
+
+
+def test_stage2_trains_what_is_not_frozen(stage1, tmp_path):
+    start = load_checkpoint(f"{stage1.out_dir}/last.pt", "ppo")["model"]
+    summary = run_stage2(stage2_config(stage1, tmp_path / "s2"), progress=False)
+    assert summary["updates"] == 1
+    state = load_checkpoint(tmp_path / "s2" / "last.pt", "ppo")
+    assert state["stage"] == 2 and state["variant"] == "ksaven"
+    after = state["model"]
+    entry = [k for k in start if k.startswith("entry.") and start[k].is_floating_point()]
+    assert all(torch.equal(start[k], after[k]) for k in entry), "stage 2 changed a frozen part"
+    assert any(not torch.equal(start[k], after[k]) for k in start if k.startswith("smt."))
+
+
+def test_stage2_names_what_is_wrong(stage1, tmp_path):
+    with pytest.raises(FileNotFoundError, match="stage1_checkpoint=.*recipes/stage1.py"):
+        run_stage2(stage2_config(stage1, tmp_path / "a", stage1_checkpoint=str(tmp_path / "none.pt")), progress=False)
+    with pytest.raises(ValueError, match="'ksaven' checkpoint; stage 2 of 'savi'"):
+        run_stage2(stage2_config(stage1, tmp_path / "b", variant="savi"), progress=False)
+    with pytest.raises(ValueError, match="memory_size=1"):
+        run_stage2(stage2_config(stage1, tmp_path / "c", memory_size=1), progress=False)
+    with pytest.raises(ValueError, match="does not fit model"):
+        run_stage2(stage2_config(stage1, tmp_path / "d", model=AgentModelConfig(d_model=32, heads=2, location_width=4)),
+                   progress=False)  # fmt: skip

@@ -2,9 +2,11 @@
 pipeline, beside the same network's forward + backward frames/s on synthetic inputs of the same shapes.
 
 Target (the training issue): the pipeline reaches at least 50% of the model-only rate in stage 1.
-Untrained classifier checkpoints stand in for the pretrained ones (the cost is the same).
+It also prints the bytes a rollout stores per collected frame, in stage 1 and with a stage-2 memory of
+``--memory`` entries (target of the training issue: under 100 KB in stage 2). Untrained classifier
+checkpoints stand in for the pretrained ones (the cost is the same).
 
-    python benchmarks/train_throughput.py [--variant ksaven] [--envs 4] [--frames 1200] [--d-model 64]
+    python benchmarks/train_throughput.py [--variant ksaven] [--envs 4] [--frames 1200] [--d-model 64] [--memory 150]
 """
 
 from __future__ import annotations
@@ -61,6 +63,18 @@ def model_only(args) -> float:
     return n / best
 
 
+def bytes_per_frame(make_env, net, memory_size: int) -> float:
+    """Bytes of one collected batch (root and "next", every key) over its frames."""
+    from torchrl.collectors import Collector
+
+    modules = make_actor_critic(net, memory_size)
+    collector = Collector(make_env(), modules.policy, frames_per_batch=32, total_frames=32,
+                          auto_register_policy_transforms=False)  # fmt: skip
+    batch = next(iter(collector))
+    collector.shutdown()
+    return batch.bytes() / batch.numel()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--variant", default="ksaven")
@@ -69,6 +83,7 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=3)
     parser.add_argument("--d-model", type=int, default=64)
     parser.add_argument("--houses", type=int, default=12)
+    parser.add_argument("--memory", type=int, default=150, help="stage-2 memory size for the bytes per frame")
     args = parser.parse_args()
     tune_allocator()
     torch.manual_seed(0)
@@ -87,6 +102,10 @@ def main() -> None:
         start = time.perf_counter()
         summary = train_ppo(net, make_env, config, Path(tmp) / "run", progress=False)
         seconds = time.perf_counter() - start
+        stage1_bytes = bytes_per_frame(make_env, build_network(args.variant, d_model=args.d_model, heads=4), 1)
+        net2 = build_network(args.variant, d_model=args.d_model, heads=4)
+        make_env2 = functools.partial(make_env, memory=(args.memory, net2.spec.entry_dim))
+        stage2_bytes = bytes_per_frame(make_env2, net2, args.memory)
     pipeline = summary["frames"] / seconds
     update = summary["time/update_s"]
     model = model_only(args)
@@ -95,6 +114,8 @@ def main() -> None:
           f"last update {update:.1f} s of {args.frames / pipeline:.1f} s per batch")
     print(f"  model only (forward + backward, synthetic inputs): {model:.0f} frames/s")
     print(f"  pipeline / model-only: {100 * pipeline / model:.0f}% (target >= 50%)")
+    print(f"  stored per collected frame: stage 1 {stage1_bytes / 1024:.0f} KB, stage 2 with memory {args.memory} "
+          f"{stage2_bytes / 1024:.0f} KB (target < 100 KB in stage 2)")
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ writes <out_dir>/best.pt (for ``ClassifierScores``), last.pt, logs, report.md/js
 import sys
 from pathlib import Path
 
-from ksaven.config import config_dict, parse_recipe
+from ksaven.config import recipe_main
 from ksaven.pretrain import run_pretraining
 from ksaven.pretrain.vision import VisionPretrainConfig
 
@@ -20,16 +20,8 @@ DEFAULT = Path(__file__).parent / "configs" / "pretrain_vision.yaml"
 
 
 def main(argv=None) -> int:
-    config, args = parse_recipe(VisionPretrainConfig, argv, description=__doc__.splitlines()[0], default_config=DEFAULT)
-    if args.print_config:
-        print(config_dict(config))
-        return 0
-    try:
-        run_pretraining(config, resume=args.resume, progress=not args.quiet)
-    except (ValueError, FileNotFoundError) as exc:  # a bad value or a missing file: say which, no traceback
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return recipe_main(VisionPretrainConfig, run_pretraining, description=__doc__.splitlines()[0], default_config=DEFAULT,
+                       argv=argv)
 
 
 if __name__ == "__main__":

@@ -10,24 +10,16 @@ Writes <out_dir>/last.pt and logs.
 import sys
 from pathlib import Path
 
-from ksaven.config import config_dict, parse_recipe
+from ksaven.config import recipe_main
+from ksaven.train.ppo import print_summary
 from ksaven.train.stage2 import Stage2Config, run_stage2
 
 DEFAULT = Path(__file__).parent / "configs" / "stage2.yaml"
 
 
 def main(argv=None) -> int:
-    config, args = parse_recipe(Stage2Config, argv, description=__doc__.splitlines()[0], default_config=DEFAULT)
-    if args.print_config:
-        print(config_dict(config))
-        return 0
-    try:
-        summary = run_stage2(config, resume=args.resume, progress=not args.quiet)
-    except (ValueError, FileNotFoundError) as exc:  # a bad value or a missing file: say which, no traceback
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print({k: round(v, 4) if isinstance(v, float) else v for k, v in summary.items()})
-    return 0
+    return recipe_main(Stage2Config, run_stage2, description=__doc__.splitlines()[0], default_config=DEFAULT,
+                       argv=argv, show=print_summary)
 
 
 if __name__ == "__main__":

@@ -81,3 +81,8 @@ def test_train_stage1_names_a_missing_checkpoint(run, tmp_path):
     assert code == 0 and "'variant': 'audiogoal'" in out
     code, _, err = run("train", "stage1", f"audio_checkpoint={tmp_path}/none.pt", "--quiet")
     assert code == 2 and "audio_checkpoint=" in err and "pretrain_audio.py" in err
+
+
+def test_train_stage2_names_a_missing_stage1_checkpoint(run, tmp_path):
+    code, _, err = run("train", "stage2", f"stage1_checkpoint={tmp_path}/none.pt", "--quiet")
+    assert code == 2 and "recipes/stage1.py" in err

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from ksaven import ontology
 from ksaven.cache import CACHE_ENV, cache_root
+from ksaven.config import add_recipe_arguments
 from ksaven.runtime import tune_allocator
 
 
@@ -234,38 +235,28 @@ def cmd_dataset_vision(args) -> int:
     return 0
 
 
-def cmd_pretrain(args) -> int:
-    from ksaven.config import config_dict, load_config
-    from ksaven.pretrain import run_pretraining
-    from ksaven.pretrain.audio import AudioPretrainConfig
-    from ksaven.pretrain.vision import VisionPretrainConfig
+def _recipe(args):
+    """(config schema, run function, how to show its result) of a recipe sub-command."""
+    if args.command == "pretrain":
+        from ksaven.pretrain import run_pretraining
+        from ksaven.pretrain.audio import AudioPretrainConfig
+        from ksaven.pretrain.vision import VisionPretrainConfig
 
-    schema = AudioPretrainConfig if args.what == "audio" else VisionPretrainConfig
-    bad = [o for o in args.overrides if "=" not in o]
-    if bad:
-        raise ValueError(f"overrides must look like key=value (for example train.epochs=2), got {bad}")
-    config = load_config(schema, args.config, args.overrides)
-    if args.print_config:
-        print(config_dict(config))
-        return 0
-    run_pretraining(config, resume=args.resume, progress=not args.quiet)
-    return 0
-
-
-def cmd_train_stage1(args) -> int:
-    from ksaven.config import config_dict, load_config
+        return (AudioPretrainConfig if args.what == "audio" else VisionPretrainConfig), run_pretraining, None
+    from ksaven.train.ppo import print_summary
     from ksaven.train.stage1 import Stage1Config, run_stage1
+    from ksaven.train.stage2 import Stage2Config, run_stage2
 
-    bad = [o for o in args.overrides if "=" not in o]
-    if bad:
-        raise ValueError(f"overrides must look like key=value (for example ppo.total_frames=5000), got {bad}")
-    config = load_config(Stage1Config, args.config, args.overrides)
-    if args.print_config:
-        print(config_dict(config))
-        return 0
-    summary = run_stage1(config, resume=args.resume, progress=not args.quiet)
-    print({k: round(v, 4) if isinstance(v, float) else v for k, v in summary.items()})
-    return 0
+    return (Stage1Config, run_stage1, print_summary) if args.what == "stage1" else (Stage2Config, run_stage2, print_summary)
+
+
+def cmd_recipe(args) -> int:
+    """``ksaven pretrain audio|vision`` and ``ksaven train stage1|stage2``: the recipes, from the command line."""
+    from ksaven.config import check_overrides, load_config, run_recipe
+
+    schema, run, show = _recipe(args)
+    check_overrides(args.overrides)
+    return run_recipe(run, load_config(schema, args.config, args.overrides), args, show)
 
 
 def cmd_splits(args) -> int:
@@ -379,25 +370,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_dataset_vision)
 
     pretrain = sub.add_parser("pretrain", help="train the frozen classifiers").add_subparsers(dest="what", required=True)
-    for what in ("audio", "vision"):
-        p = pretrain.add_parser(what, help=f"the {what} classifier (the same as recipes/pretrain_{what}.py)")
-        p.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. train.epochs=2")
-        p.add_argument("--config", default=None, help="a YAML config (default: the small config)")
-        p.add_argument("--resume", action="store_true", help="continue from <out_dir>/last.pt")
-        p.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
-        p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
-        p.add_argument("--quiet", action="store_true", help="no progress bars")
-        p.set_defaults(func=cmd_pretrain)
-
     train = sub.add_parser("train", help="train an agent").add_subparsers(dest="what", required=True)
-    p = train.add_parser("stage1", help="stage 1 of an SMT agent or a seq2seq baseline (as recipes/stage1.py)")
-    p.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. variant=savi")
-    p.add_argument("--config", default=None, help="a YAML config (default: the small config)")
-    p.add_argument("--resume", action="store_true", help="continue from <out_dir>/last.pt")
-    p.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
-    p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.set_defaults(func=cmd_train_stage1)
+    for group, what, help_text in (
+        (pretrain, "audio", "the audio classifier (the same as recipes/pretrain_audio.py)"),
+        (pretrain, "vision", "the vision classifier (the same as recipes/pretrain_vision.py)"),
+        (train, "stage1", "stage 1 of an SMT agent or a seq2seq baseline (as recipes/stage1.py)"),
+        (train, "stage2", "stage 2 of an SMT agent, from its stage-1 checkpoint (as recipes/stage2.py)"),
+    ):
+        p = group.add_parser(what, help=help_text)
+        add_recipe_arguments(p)
+        p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
+        p.set_defaults(func=cmd_recipe)
 
     p = sub.add_parser("splits", help="list every split")
     p.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")

@@ -59,17 +59,30 @@ def dump_config(config, path: str | os.PathLike) -> Path:
     return path
 
 
-def recipe_parser(description: str, default_config: str | os.PathLike | None = None):
-    """The command line every recipe shares: ``[--config FILE] [--resume] [--quiet] [key=value ...]``."""
-    import argparse
-
-    parser = argparse.ArgumentParser(description=description)
+def add_recipe_arguments(parser, default_config: str | os.PathLike | None = None) -> None:
+    """The options every recipe (and its ``ksaven`` sub-command) takes:
+    ``[key=value ...] [--config FILE] [--resume] [--quiet] [--print-config]``."""
     parser.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. train.epochs=2")
     parser.add_argument("--config", default=None if default_config is None else str(default_config),
-                        help=f"YAML config (default: {default_config or 'the dataclass defaults'})")  # fmt: skip
+                        help=f"YAML config (default: {default_config or 'the dataclass defaults, the small config'})")  # fmt: skip
     parser.add_argument("--resume", action="store_true", help="continue from <out_dir>/last.pt")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
+
+
+def check_overrides(overrides) -> None:
+    """Refuse a command-line override that is not ``key=value``."""
+    bad = [o for o in overrides if "=" not in o]
+    if bad:
+        raise ValueError(f"overrides must look like key=value (for example train.epochs=2), got {bad}")
+
+
+def recipe_parser(description: str, default_config: str | os.PathLike | None = None):
+    """The command line every recipe shares (see :func:`add_recipe_arguments`)."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=description)
+    add_recipe_arguments(parser, default_config)
     return parser
 
 
@@ -77,10 +90,32 @@ def parse_recipe(schema: type[T], argv=None, *, description: str = "", default_c
     """``(config, args)`` of a recipe command line (see :func:`recipe_parser`); bad overrides are errors."""
     parser = recipe_parser(description, default_config)
     args = parser.parse_args(argv)
-    bad = [o for o in args.overrides if "=" not in o]
-    if bad:
-        parser.error(f"overrides must look like key=value (for example train.epochs=2), got {bad}")
     try:
+        check_overrides(args.overrides)
         return load_config(schema, args.config, args.overrides), args
     except (ValueError, FileNotFoundError) as exc:  # a bad key, type or file: the message, no traceback
         parser.error(str(exc))
+
+
+def run_recipe(run, config, args, show=None) -> int:
+    """Print the config (``--print-config``) or ``run(config, resume=..., progress=...)`` and ``show`` its result."""
+    if args.print_config:
+        print(config_dict(config))
+        return 0
+    result = run(config, resume=args.resume, progress=not args.quiet)
+    if show is not None:
+        show(result)
+    return 0
+
+
+def recipe_main(schema: type[T], run, *, description: str, default_config=None, argv=None, show=None) -> int:
+    """A whole recipe script: parse its command line, run it, and turn a bad value or a missing file into
+    ``error: ...`` and exit status 2 (no traceback)."""
+    import sys
+
+    config, args = parse_recipe(schema, argv, description=description, default_config=default_config)
+    try:
+        return run_recipe(run, config, args, show)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2

@@ -177,3 +177,8 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         bar.close()
     checkpoint()
     return {"frames": frames, "updates": updates, **summary}
+
+
+def print_summary(summary: dict) -> None:
+    """Print a training summary, floats rounded."""
+    print({k: round(v, 4) if isinstance(v, float) else v for k, v in summary.items()})

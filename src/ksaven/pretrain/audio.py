@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import functools
 import json
 import multiprocessing
 import os
@@ -56,7 +57,7 @@ from tqdm.auto import tqdm
 from ksaven import ontology
 from ksaven.config import config_dict
 from ksaven.pretrain import metrics
-from ksaven.pretrain.loop import TrainConfig, fit
+from ksaven.pretrain.loop import TrainConfig, fit, predict
 
 SETS = ("train", "val", "test", "unheard")
 _SET_CODE = {name: i + 1 for i, name in enumerate(SETS)}
@@ -306,18 +307,6 @@ class SpectrogramSet(Dataset):
 
 
 # ------------------------------------------------------------------------------------------------ report
-@torch.no_grad()
-def predict(model: torch.nn.Module, dataset: Dataset, batch_size: int = 512) -> tuple[torch.Tensor, torch.Tensor]:
-    """Softmax probabilities [N, 21] and targets [N] of ``dataset``."""
-    model.eval()
-    loader = torch.utils.data.DataLoader(dataset, batch_size=batch_size)
-    probs, targets = [], []
-    for x, y in loader:
-        probs.append(torch.softmax(model(x), -1))
-        targets.append(y)
-    return torch.cat(probs), torch.cat(targets)
-
-
 def audio_report(test: tuple[torch.Tensor, torch.Tensor], unheard: tuple[torch.Tensor, torch.Tensor],
                  *, families: str = "default", object_split: str = "default") -> dict:  # fmt: skip
     """Accuracy overall and per class on ``test``, the confusion matrix of both sets, and the family mass
@@ -429,7 +418,8 @@ def train_audio_classifier(config: AudioPretrainConfig, *, resume: bool = False,
     from ksaven.checkpoints import load_checkpoint
 
     net.load_state_dict(load_checkpoint(out / "best.pt", "audio_classifier")["model"])
-    report = audio_report(predict(net, sets["test"]), predict(net, sets["unheard"]),
+    softmax = functools.partial(torch.softmax, dim=-1)
+    report = audio_report(predict(net, sets["test"], softmax), predict(net, sets["unheard"], softmax),
                           families=config.data.families, object_split=config.data.object_split)  # fmt: skip
     seconds = time.perf_counter() - start
     report.update(best_epoch=result.best_epoch, epochs_run=len(result.history), seconds=seconds,

@@ -188,3 +188,14 @@ def evaluate_loss(model, loss_fn, loader) -> tuple[float, torch.Tensor, torch.Te
     if not outputs:
         return math.nan, torch.zeros(0), torch.zeros(0)
     return total / count, torch.cat(outputs), torch.cat(targets)
+
+
+@torch.no_grad()
+def predict(model, dataset: Dataset, activation: Callable[[torch.Tensor], torch.Tensor], batch_size: int = 512):
+    """``activation(model(x))`` over ``dataset`` in eval mode, and its targets: ``(outputs, targets)``."""
+    model.eval()
+    outputs, targets = [], []
+    for x, y in DataLoader(dataset, batch_size=batch_size):
+        outputs.append(activation(model(x)))
+        targets.append(torch.as_tensor(y))
+    return torch.cat(outputs), torch.cat(targets)

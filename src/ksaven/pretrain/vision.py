@@ -37,7 +37,7 @@ from torch.utils.data import Dataset
 from ksaven import ontology
 from ksaven.config import config_dict
 from ksaven.pretrain import metrics
-from ksaven.pretrain.loop import TrainConfig, fit
+from ksaven.pretrain.loop import TrainConfig, fit, predict
 from ksaven.pretrain.vision_dataset import VisionDataset
 
 NUM_LABELS = ontology.NUM_OBJECTS + ontology.NUM_REGIONS
@@ -280,12 +280,8 @@ def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool = Fals
         progress=progress,
     )  # fmt: skip
     net.load_state_dict(load_checkpoint(out / "best.pt", "vision_classifier")["model"])
-    net.eval()
-    probabilities = []
-    with torch.no_grad():
-        for x, _ in torch.utils.data.DataLoader(test_set, batch_size=256):
-            probabilities.append(torch.sigmoid(net(x)))
-    report = vision_report(torch.cat(probabilities), test_set.targets(), train_set.targets(), threshold)
+    probabilities, _ = predict(net, test_set, torch.sigmoid, batch_size=256)
+    report = vision_report(probabilities, test_set.targets(), train_set.targets(), threshold)
     seconds = time.perf_counter() - start
     report.update(best_epoch=result.best_epoch, epochs_run=len(result.history), seconds=seconds,
                   train_images=len(train_set), val_images=len(val_set), protocol=config.data.protocol,

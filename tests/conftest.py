@@ -54,5 +54,7 @@ def fake_checkpoints(tmp_path_factory):
         torch.manual_seed(0)
         net = resnet18(3, outputs, width=4, stem=stem)
         config = {"in_channels": 3, "num_outputs": outputs, "width": 4, "stem": stem, "output": output}
+        if kind == "audio_classifier":  # the input statistics pretrain/audio.py stores, roughly as it finds them
+            config.update(mean=[8.9, 8.9, 0.001], std=[5.0, 5.0, 0.04])
         paths.append(save_checkpoint(root / f"{kind}.pt", {"model": net.state_dict(), "model_config": config}, kind=kind))
     return tuple(paths)

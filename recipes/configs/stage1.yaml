@@ -35,6 +35,8 @@ ppo:
   drr_coef: 1.0
   location_lr: 0.001
   checkpoint_every: 10
+  eval_every: 10
+  eval_episodes: 16
   seed: 0
   logger: csv
 

@@ -12,3 +12,5 @@ ppo:
   total_frames: 200000000
   frames_per_batch: 2400   # 150 steps x 16 envs
   checkpoint_every: 50
+  eval_every: 50
+  eval_episodes: 200

@@ -20,6 +20,10 @@ RESET = "_reset"
 IS_INIT = "is_init"  # bool [1]: written by TorchRL's InitTracker, True on an episode's first step
 LOGITS = "logits"  # float32 [4]: the policy's action logits
 STATE_VALUE = "state_value"  # float32 [1]: the critic's value (ClipPPOLoss and GAE read this name)
+# What the actor's pass also computes, so the PPO loss runs the shared network once per minibatch:
+VALUE_ESTIMATE = "value_estimate"  # float32 [1]: the value head's output in the actor's pass
+LOCATION_ESTIMATE = "location_estimate"  # float32 [2]: f_loc's predicted (ahead, left) offset of the goal, metres
+DRR_ESTIMATE = "drr_estimate"  # float32 [1]: f_loc's predicted DRR
 ACTION_LOG_PROB = "action_log_prob"  # float32 []: log-probability of the sampled action (ClipPPOLoss)
 
 # --- observations from sensors ---

@@ -2,7 +2,7 @@
 
 import pytest
 import torch
-from torchrl.envs import Compose, TransformedEnv
+from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from ksaven import keys
@@ -13,8 +13,9 @@ from ksaven.modules.actor_critic import SMTActorCritic
 from ksaven.modules.gen import GraphEncoderNetwork
 from ksaven.modules.variants import variant
 from ksaven.sensors import default_sensors
-from ksaven.train.policy import make_actor_critic, policy_primers
-from ksaven.transforms import BinauralSpectrogram, ClassifierScores, ScoreBelief
+from ksaven.train.env import agent_transforms
+from ksaven.train.policy import make_actor_critic
+from ksaven.transforms import BinauralSpectrogram
 from ksaven.world import World
 
 
@@ -22,13 +23,7 @@ from ksaven.world import World
 def env(fake_checkpoints):
     audio, vision = fake_checkpoints
     base = SemanticAudioVisualNavEnv(3, world=World(num_houses=6), sensors=default_sensors(), max_steps=12)
-    return TransformedEnv(base, Compose(
-        BinauralSpectrogram(),
-        ClassifierScores(audio, keys.SPECTROGRAM, keys.AUDIO_SCORES),
-        ScoreBelief(),
-        ClassifierScores(vision, keys.RGB, keys.VISION_SCORES),
-        policy_primers(3, recurrent_size=32),
-    ))  # fmt: skip
+    return TransformedEnv(base, agent_transforms(3, audio_checkpoint=audio, vision_checkpoint=vision, recurrent_size=32))
 
 
 def ksaven_net():
@@ -123,10 +118,8 @@ def test_stage2_memory_log_probs_recompute_exactly(fake_checkpoints):
     net = ksaven_net()
     net.entry.requires_grad_(False)
     base = SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors(), max_steps=9)
-    env = TransformedEnv(base, Compose(
-        BinauralSpectrogram(), ClassifierScores(audio, keys.SPECTROGRAM, keys.AUDIO_SCORES), ScoreBelief(),
-        ClassifierScores(vision, keys.RGB, keys.VISION_SCORES), policy_primers(2, memory=(5, net.spec.entry_dim)),
-    ))  # fmt: skip
+    env = TransformedEnv(base, agent_transforms(2, audio_checkpoint=audio, vision_checkpoint=vision,
+                                                memory=(5, net.spec.entry_dim)))  # fmt: skip
     modules = make_actor_critic(net, memory_size=5)
     collector = Collector(env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False)
     batch = next(iter(collector))  # [2 envs, 12 steps]
@@ -145,3 +138,57 @@ def test_stage2_memory_log_probs_recompute_exactly(fake_checkpoints):
     with torch.no_grad():
         dist = modules.actor.get_dist(minibatch.exclude(keys.LOGITS, keys.STATE_VALUE))
     torch.testing.assert_close(dist.log_prob(minibatch[keys.ACTION]), minibatch[keys.ACTION_LOG_PROB], atol=1e-6, rtol=1e-6)
+
+
+def test_the_one_pass_loss_equals_clip_ppo_with_the_critic_and_a_separate_locator_pass(env):
+    """SharedNetworkPPOLoss runs the network once; its losses and gradients are those of ClipPPOLoss(actor,
+    critic) plus the location losses of a separate f_loc pass, as the loop computed them before."""
+    from torchrl.objectives import ClipPPOLoss
+    from torchrl.objectives.value import GAE
+
+    from ksaven.train.ppo import SharedNetworkPPOLoss
+
+    net = ksaven_net()
+    modules = make_actor_critic(net)
+    with torch.no_grad():
+        td = env.rollout(6, modules.policy, break_when_any_done=False)
+        GAE(gamma=0.99, lmbda=0.95, value_network=modules.critic, deactivate_vmap=True)(td)
+    batch = td.reshape(-1)
+
+    def grads(losses):
+        net.zero_grad()
+        sum(v for k, v in losses.items() if k.startswith("loss_")).backward()
+        return {k: p.grad.clone() for k, p in net.named_parameters() if p.grad is not None}
+
+    one = dict(SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, entropy_coeff=0.05, critic_coeff=0.5)(batch.clone()))
+    reference = dict(ClipPPOLoss(modules.actor, modules.critic, entropy_coeff=0.05, critic_coeff=0.5)(batch.clone()))
+    location, drr = net.locator(batch[keys.SPECTROGRAM])
+    sounding = batch[keys.SOUND_ON].reshape(-1)
+    reference["loss_location"] = torch.nn.functional.mse_loss(location[sounding], batch[keys.GOAL_REL][sounding])
+    reference["loss_drr"] = torch.nn.functional.mse_loss(drr, batch[keys.DRR])
+    names = sorted(k for k in reference if k.startswith("loss_"))
+    assert names == sorted(k for k in one if k.startswith("loss_"))
+    assert {"loss_objective", "loss_critic", "loss_entropy", "loss_location", "loss_drr"} <= set(names)
+    for name in names:
+        torch.testing.assert_close(one[name], reference[name], rtol=1e-5, atol=1e-6)
+    g_one, g_ref = grads(one), grads(reference)
+    assert g_one.keys() == g_ref.keys() and any(k.startswith("locator.") for k in g_one)
+    assert any(k.startswith("critic.") for k in g_one)
+    for k in g_ref:
+        torch.testing.assert_close(g_one[k], g_ref[k], rtol=1e-4, atol=1e-6)
+
+
+def test_the_policy_hears_the_spectrogram_standardised_and_sees_the_central_crop(fake_checkpoints):
+    from ksaven.checkpoints import load_checkpoint
+    from ksaven.train.env import make_agent_env
+
+    audio, vision = fake_checkpoints
+    env = make_agent_env(2, audio_checkpoint=audio, vision_checkpoint=vision, world=World(num_houses=6))
+    raw = TransformedEnv(SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors()),
+                         BinauralSpectrogram())  # fmt: skip
+    td, reference = env.reset(), raw.reset()
+    stats = load_checkpoint(audio)["model_config"]
+    mean, std = (torch.tensor(stats[k]).reshape(3, 1, 1) for k in ("mean", "std"))
+    torch.testing.assert_close(td[keys.SPECTROGRAM], (reference[keys.SPECTROGRAM] - mean) / std)
+    assert td[keys.RGB].shape == (2, 3, 64, 64) and torch.equal(td[keys.RGB], reference[keys.RGB][..., 32:96, 32:96])
+    assert keys.AUDIO not in td.keys()

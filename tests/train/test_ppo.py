@@ -78,3 +78,27 @@ def test_the_seq2seq_baseline_trains_its_gru(tmp_path, checkpoints):
                         progress=False)  # fmt: skip
     assert summary["updates"] == 1 and "train/loss_location" not in summary
     assert any(not torch.equal(v, before[k]) for k, v in net.state_dict().items() if k.startswith("gru."))
+
+
+def test_periodic_evaluation_is_logged_under_eval(tmp_path, checkpoints):
+    from ksaven.evaluate.trained import PeriodicEvaluation
+    from ksaven.world import build_episode_set
+
+    world = World(num_houses=6)
+    episodes = build_episode_set(world, "val", num_episodes=3)
+    calls = []
+
+    class Spy(PeriodicEvaluation):
+        def __call__(self, net):
+            calls.append(net.training)
+            return super().__call__(net)
+
+    evaluation = Spy(episodes, world, checkpoints[0], checkpoints[1], num_envs=3, max_steps=6)
+    config = PPOConfig(total_frames=48, frames_per_batch=16, eval_every=2, logger="csv")
+    net = tiny_net()
+    summary = train_ppo(net, env_factory(checkpoints), config, tmp_path, progress=False, evaluation=evaluation)
+    assert len(calls) == 2  # after update 2, and at the end (update 3)
+    assert net.training, "the evaluation puts the network back in training mode"
+    assert summary["eval/episodes"] == 3 and 0.0 <= summary["eval/success"] <= 1.0 and summary["eval/dtg"] >= 0
+    logged = (tmp_path / "logs" / "scalars" / "eval" / "success.csv").read_text().splitlines()
+    assert [line.split(",")[0] for line in logged] == ["32", "48"]

@@ -1,8 +1,10 @@
 """Run an agent over an episode set, batched, and record one result per episode.
 
 An *agent* is anything that takes the env's tensordict and writes ``"action"`` into it: a reference
-agent from ``ksaven.evaluate.agents``, a TorchRL policy (``TensorDictModule``), or a plain callable.
-Recurrent state an agent writes (under ``"next"``) is carried from step to step the TorchRL way.
+agent from ``ksaven.evaluate.agents``, a trained one from ``ksaven.evaluate.trained``, a TorchRL policy
+(``TensorDictModule``), or a plain callable. An agent may declare the sensors it reads (``sensors``) and the
+transforms its env needs (``transform(num_envs)``, e.g. a spectrogram and primers of its state). Recurrent
+state an agent writes (under ``"next"``) is carried from step to step the TorchRL way.
 
 Results are appended to a JSONL file as episodes end (when one is given); an evaluation that finds
 that file already holds some episodes runs only the others, so an interrupted run resumes where it
@@ -30,6 +32,7 @@ from pathlib import Path
 
 import torch
 from tensordict import TensorDictBase
+from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import step_mdp
 from tqdm.auto import tqdm
 
@@ -136,7 +139,8 @@ def evaluate(
 
     Args:
         agent: writes ``"action"`` into the tensordict it is given (see the module docstring). If it has a
-            ``sensors`` attribute (sensor classes), the env observes exactly those; else the default ones.
+            ``sensors`` attribute (sensor classes), the env observes exactly those; else the default ones. If it
+            has a ``transform`` method, the env is wrapped in ``transform(num_envs)``.
         episodes: the episode set.
         world: the world the episodes were drawn from.
         num_envs: episodes run at once (batch size of the env).
@@ -162,6 +166,8 @@ def _run(agent, episodes: EpisodeSet, world, num_envs, jsonl, max_steps, progres
         num_envs, world=world, episodes=FixedEpisodes(episodes), sensors=_agent_sensors(agent), max_steps=max_steps
     )
     task = env.task
+    if hasattr(agent, "transform"):
+        env = TransformedEnv(env, agent.transform(num_envs))
     wanted = {ep.episode_id: ep for ep in episodes}
     td = env.reset()
     paths = [[int(task.node[i])] for i in range(num_envs)]

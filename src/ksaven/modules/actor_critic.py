@@ -51,8 +51,8 @@ class StepOutput(NamedTuple):
     value: torch.Tensor  # [..., 1]
     location: torch.Tensor  # [..., 2], the new location belief (detached)
     entry: torch.Tensor  # [..., E], the new memory entry
-    location_hat: torch.Tensor  # [..., 2], this step's predicted location (no gradient)
-    drr_hat: torch.Tensor  # [..., 1], this step's predicted DRR (no gradient)
+    location_hat: torch.Tensor  # [..., 2], this step's predicted location (for the auxiliary loss; the belief uses it detached)
+    drr_hat: torch.Tensor  # [..., 1], this step's predicted DRR (likewise)
     memory: torch.Tensor | None = None  # [..., S, E] the memory the next step reads (stage 2; float16, detached)
     memory_mask: torch.Tensor | None = None  # [..., S]
 
@@ -121,10 +121,11 @@ class SMTActorCritic(nn.Module):
     ) -> StepOutput:
         """One step for a batch of any shape (see the module docstring); returns a :class:`StepOutput`."""
         is_init, silent = is_init.bool(), silent.bool()
-        with torch.no_grad():  # the belief is state: the predictor learns from its own losses
-            location_hat, drr_hat = self.locator(spectrogram)
-            delta = drr_hat if self.spec.delta == DELTA_FROM_DRR else float(self.spec.delta)
-            location = location_belief(prev_location, location_hat, prev_pose, pose, silent, delta, first=is_init)
+        location_hat, drr_hat = self.locator(spectrogram)  # with gradient: the auxiliary losses train on them
+        with torch.no_grad():  # the belief is state: the predictor learns from its own losses only
+            delta = drr_hat.detach() if self.spec.delta == DELTA_FROM_DRR else float(self.spec.delta)
+            location = location_belief(prev_location, location_hat.detach(), prev_pose, pose, silent, delta,
+                                       first=is_init)  # fmt: skip
         prev_action = torch.where(is_init.squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())
         entry = self.entry(rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action,
                            vision_scores=vision_scores, category=category)  # fmt: skip

@@ -6,6 +6,8 @@
       -> ClassifierScores (audio)       spectrogram -> audio_scores      (a checkpoint of recipes/pretrain_audio.py)
       -> ScoreBelief                    audio_scores -> audio_belief
       -> ClassifierScores (vision)      rgb -> vision_scores              (only when ``vision_checkpoint`` is given)
+      -> ObservationNorm                spectrogram standardised per channel (the audio classifier's statistics)
+      -> CentreCrop                     rgb, depth -> their central 64 x 64, all the policy reads
       -> InitTracker + TensorDictPrimer the policy's state keys (``ksaven.train.policy.policy_primers``)
 
 It lives in ``train`` (not ``envs``) because it adds the policy's state primers: imports run envs -> train.
@@ -15,14 +17,38 @@ from __future__ import annotations
 
 import os
 
-from torchrl.envs import Compose, ExcludeTransform, TransformedEnv
+from torchrl.envs import Compose, ExcludeTransform, ObservationNorm, TransformedEnv
 
 from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
 from ksaven.sensors import default_sensors
 from ksaven.train.policy import policy_primers
-from ksaven.transforms import BinauralSpectrogram, ClassifierScores, ScoreBelief
+from ksaven.transforms import BinauralSpectrogram, CentreCrop, ClassifierScores, ScoreBelief
 from ksaven.world import World
+
+
+def agent_transforms(
+    num_envs: int,
+    *,
+    audio_checkpoint: str | os.PathLike,
+    vision_checkpoint: str | os.PathLike | None = None,
+    recurrent_size: int = 0,
+    memory: tuple[int, int] | None = None,
+) -> Compose:
+    """The transforms above, for an env of batch ``[num_envs]`` with the default sensors (the evaluator puts
+    them behind its own env); ``recurrent_size`` primes the GRU state of the seq2seq baselines,
+    ``memory = (S, E)`` the stage-2 memory."""
+    audio = ClassifierScores(audio_checkpoint, keys.SPECTROGRAM, keys.AUDIO_SCORES)
+    transforms = [BinauralSpectrogram(), ExcludeTransform(keys.AUDIO), audio, ScoreBelief()]
+    if vision_checkpoint is not None:
+        transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
+    # the policy's spectrogram, standardised per channel with the audio classifier's training statistics (the
+    # GCC-PHAT channel's scale is ~0.04, the log-mel channels' ~5: raw, the encoders would not hear direction)
+    transforms.append(ObservationNorm(loc=audio.mean.clone(), scale=audio.std.clone(), in_keys=[keys.SPECTROGRAM],
+                                      standard_normal=True))  # fmt: skip
+    transforms.append(CentreCrop())
+    transforms.append(policy_primers(num_envs, recurrent_size, memory))
+    return Compose(*transforms)
 
 
 def make_agent_env(
@@ -38,16 +64,9 @@ def make_agent_env(
     memory: tuple[int, int] | None = None,
 ) -> TransformedEnv:
     """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split);
-    ``recurrent_size`` primes the GRU state of the seq2seq baselines, ``memory = (S, E)`` the stage-2 memory."""
+    the other arguments are :func:`agent_transforms`'."""
     base = SemanticAudioVisualNavEnv(num_envs, world=world, episodes=episodes, seed=seed, sensors=default_sensors(),
                                      max_steps=max_steps)  # fmt: skip
-    transforms = [
-        BinauralSpectrogram(),
-        ExcludeTransform(keys.AUDIO),
-        ClassifierScores(audio_checkpoint, keys.SPECTROGRAM, keys.AUDIO_SCORES),
-        ScoreBelief(),
-    ]
-    if vision_checkpoint is not None:
-        transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
-    transforms.append(policy_primers(num_envs, recurrent_size, memory))
-    return TransformedEnv(base, Compose(*transforms))
+    return TransformedEnv(base, agent_transforms(num_envs, audio_checkpoint=audio_checkpoint,
+                                                 vision_checkpoint=vision_checkpoint, recurrent_size=recurrent_size,
+                                                 memory=memory))  # fmt: skip

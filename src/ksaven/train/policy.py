@@ -1,12 +1,15 @@
 """The actor-critic as TorchRL modules: a ``ProbabilisticActor`` and a critic sharing one network, and the
 primers that carry the policy's state (previous action, location belief, the pose it is expressed in).
 
-``make_actor_critic(net)`` returns ``ActorCritic(policy, actor, critic)``: the actor reads the observation and state keys, writes
-``logits``, samples ``action`` with its ``action_log_prob`` (a categorical over the four actions), and writes
-the state of the next step under ``"next"`` (``prev_action`` = this action, ``location_belief``, ``prev_pose``);
-the critic writes ``state_value``; ``policy`` is the actor followed by the copy of the action into the next
-step's state, what a collector runs. All run the same ``SMTActorCritic``, so ``ClipPPOLoss(actor, critic)``
-trains one network.
+``make_actor_critic(net)`` returns ``ActorCritic(policy, actor, critic, value_readout)``: the actor reads the
+observation and state keys, writes ``logits``, samples ``action`` with its ``action_log_prob`` (a categorical
+over the four actions), and writes the state of the next step under ``"next"`` (``prev_action`` = this
+action, ``location_belief``, ``prev_pose``); the critic writes ``state_value``; ``policy`` is the actor
+followed by the copy of the action into the next step's state, what a collector runs. All run the same
+``SMTActorCritic``. The network computes its value and the location predictor's estimates in the same pass
+as its logits, so the actor writes them too (``value_estimate``, ``location_estimate``, ``drr_estimate``)
+and ``value_readout`` copies the value into ``state_value``: ``ClipPPOLoss(actor, value_readout)`` (see
+``ksaven.train.ppo``) runs the network once per minibatch, not once for the actor and again for the critic.
 ``policy_primers(num_envs)`` gives the ``TensorDictPrimer`` (zeros at a reset) and ``InitTracker`` to append to
 the env, so the state keys exist from the first reset and the policy knows an episode's first step.
 
@@ -32,7 +35,7 @@ from torchrl.modules import ProbabilisticActor
 
 from ksaven import keys
 from ksaven.modules.actor_critic import SMTActorCritic
-from ksaven.modules.seq2seq import Seq2SeqActorCritic
+from ksaven.modules.seq2seq import RecurrentStepOutput, Seq2SeqActorCritic
 from ksaven.modules.variants import VARIANTS
 
 #: What ``SMTActorCritic.forward`` reads, in its argument order; the optional inputs follow when the variant has them.
@@ -66,11 +69,14 @@ class _Core(nn.Module):
 
 
 def _actor_outputs(out):
-    return out.logits, out[2]  # the next state: the location belief (SMT) or the GRU's hidden state
+    # the next state (the location belief of the SMT, or the GRU's hidden state), then the estimates the loss reads
+    if isinstance(out, RecurrentStepOutput):
+        return out.logits, out.hidden, out.value
+    return out.logits, out.location, out.value, out.location_hat, out.drr_hat
 
 
 def _actor_memory_outputs(out):
-    return out.logits, out.location, out.memory, out.memory_mask
+    return out.logits, out.location, out.value, out.location_hat, out.drr_hat, out.memory, out.memory_mask
 
 
 def _critic_outputs(out):
@@ -79,6 +85,10 @@ def _critic_outputs(out):
 
 def _copy(x: torch.Tensor) -> torch.Tensor:
     return x.clone()
+
+
+def _identity(x: torch.Tensor) -> torch.Tensor:
+    return x
 
 
 def input_keys(net: Network) -> list[str]:
@@ -95,15 +105,18 @@ def state_key(net: Network) -> str:
 
 class ActorCritic(NamedTuple):
     policy: TensorDictSequential  # what a collector runs: the actor, then the action copied into the next state
-    actor: ProbabilisticActor  # what ClipPPOLoss re-evaluates
-    critic: TensorDictModule  # writes state_value
+    actor: ProbabilisticActor  # what ClipPPOLoss re-evaluates; it also writes the value and location estimates
+    critic: TensorDictModule  # writes state_value from the observation (GAE)
+    value_readout: TensorDictModule  # state_value from the actor's pass on the same tensordict (the PPO loss)
 
 
 def make_actor_critic(net: Network, memory_size: int = 1) -> ActorCritic:
     """TorchRL actor and critic over ``net`` (see the module docstring); ``memory_size`` > 1 (stage 2) makes the
     SMT read and write a scene memory of that many entries (``memory``, ``memory_mask``)."""
     in_keys = input_keys(net)
-    out_keys = [keys.LOGITS, (keys.NEXT, state_key(net))]
+    out_keys = [keys.LOGITS, (keys.NEXT, state_key(net)), keys.VALUE_ESTIMATE]
+    if not isinstance(net, Seq2SeqActorCritic):
+        out_keys += [keys.LOCATION_ESTIMATE, keys.DRR_ESTIMATE]
     stage2 = memory_size > 1
     if stage2:
         if isinstance(net, Seq2SeqActorCritic):
@@ -122,7 +135,8 @@ def make_actor_critic(net: Network, memory_size: int = 1) -> ActorCritic:
         return_log_prob=True,
     )
     carry_action = TensorDictModule(_copy, in_keys=[keys.ACTION], out_keys=[(keys.NEXT, keys.PREV_ACTION)])
-    return ActorCritic(TensorDictSequential(actor, carry_action), actor, critic)
+    readout = TensorDictModule(_identity, in_keys=[keys.VALUE_ESTIMATE], out_keys=[keys.STATE_VALUE])
+    return ActorCritic(TensorDictSequential(actor, carry_action), actor, critic, readout)
 
 
 def policy_primers(num_envs: int, recurrent_size: int = 0, memory: tuple[int, int] | None = None) -> Compose:

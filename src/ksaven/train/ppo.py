@@ -4,7 +4,8 @@ Each update collects ``frames_per_batch`` frames with TorchRL's ``Collector`` (t
 its state carried by primers), computes advantages with ``GAE``, and runs ``epochs`` passes of ``minibatches``
 shuffled minibatches of frames through
 
-    ClipPPOLoss (clip 0.2, value 0.5, entropy 0.05; SAVi's settings)
+    ClipPPOLoss (clip 0.2, value 0.5, entropy 0.05; SAVi's settings; one pass of the shared network, see
+                 SharedNetworkPPOLoss)
     + location_coef * MSE(f_loc(spectrogram) location, goal_rel) on the frames whose sound is on
     + drr_coef * MSE(f_loc(spectrogram) DRR, drr) on every frame (the variants with a DRR head)
 
@@ -14,9 +15,11 @@ losses only; the policy's inputs are :func:`ksaven.train.policy.input_keys`. A N
 run with the last good checkpoint kept and names the loss. Logs (TorchRL's CSV or TensorBoard logger) go under
 ``train/`` and ``time/``; ``last.pt`` holds the weights, the optimiser, the frame count and the config.
 
+Every ``eval_every`` updates (and at the end) an evaluation on a fixed episode set is logged under ``eval/``.
+
 Stage 1 (memory S = 1) and stage 2 (``memory_size`` S, ``ksaven.train.stage2``) of the SMT agents, and the
-whole of training for the seq2seq baselines. The evaluation during training, exact resume of the env batch
-and distributed training come with the rest of the training issue.
+whole of training for the seq2seq baselines. Exact resume of the env batch and distributed training come with
+the rest of the training issue.
 """
 
 from __future__ import annotations
@@ -24,9 +27,11 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
+from torchrl.objectives import ClipPPOLoss
 from tqdm.auto import tqdm
 
 from ksaven import keys
@@ -54,6 +59,8 @@ class PPOConfig:
     drr_coef: float = 1.0
     location_lr: float = 1e-3
     checkpoint_every: int = 10  # updates between checkpoints (and one at the end)
+    eval_every: int = 10  # updates between evaluations on the val split (and one at the end); 0: none
+    eval_episodes: int = 16  # val episodes each evaluation runs
     seed: int = 0
     logger: str = "csv"
 
@@ -63,11 +70,12 @@ class LossNotFinite(RuntimeError):
 
 
 def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
-    """The location predictor's losses on ``batch``: location MSE on sounding frames, DRR MSE on all (none for
-    the seq2seq baselines, which have no location predictor)."""
+    """The location predictor's losses on ``batch`` (holding the actor pass's ``location_estimate`` and
+    ``drr_estimate``): location MSE on sounding frames, DRR MSE on all (none for the seq2seq baselines, which
+    have no location predictor)."""
     if not hasattr(net, "locator"):
         return {}
-    location, drr = net.locator(batch[keys.SPECTROGRAM])
+    location, drr = batch[keys.LOCATION_ESTIMATE], batch[keys.DRR_ESTIMATE]
     sounding = batch[keys.SOUND_ON].reshape(-1).bool()
     out = {}
     if sounding.any():
@@ -79,15 +87,45 @@ def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
     return out
 
 
+class SharedNetworkPPOLoss(ClipPPOLoss):
+    """``ClipPPOLoss`` for an actor and critic that are one network, plus the location predictor's losses, with
+    the network run once per minibatch.
+
+    ``ClipPPOLoss`` evaluates the actor and then the critic on the same (shallow-copied) tensordict. The actor
+    here also writes the value and the location estimates of its pass, so the critic given to this loss is
+    ``ActorCritic.value_readout``, which reads that value, and the auxiliary losses are computed from the same
+    pass; the usual two forward passes (and a third for the locator) become one. Subclassed rather than
+    written anew so TorchRL's clipped objective, entropy bonus, critic loss and diagnostics are used as they
+    are; a test checks its losses and gradients equal those of the plain ``ClipPPOLoss`` with the critic.
+    """
+
+    def __init__(self, net, actor, value_readout, **kwargs):
+        super().__init__(actor, value_readout, **kwargs)
+        self._net = [net]  # in a list: the network's parameters are the actor's; no second registration
+        self._auxiliary: dict[str, torch.Tensor] = {}
+
+    def _log_weight(self, tensordict, adv_shape):
+        out = super()._log_weight(tensordict, adv_shape)  # runs the actor: its estimates are now in tensordict
+        self._auxiliary = auxiliary_losses(self._net[0], tensordict)
+        return out
+
+    def forward(self, tensordict):
+        out = super().forward(tensordict)
+        for name, value in self._auxiliary.items():
+            out.set(name, value)
+        self._auxiliary = {}
+        return out
+
+
 def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *, resume: bool = False,
               progress: bool = True, run_config: dict | None = None, memory_size: int = 1,
-              stage: int = 1) -> dict:  # fmt: skip
+              stage: int = 1, evaluation: Callable[[torch.nn.Module], dict[str, float]] | None = None) -> dict:  # fmt: skip
     """Train ``net`` (``SMTActorCritic`` or ``Seq2SeqActorCritic``) on envs from ``make_env()`` (see
     :func:`ksaven.train.env.make_agent_env`); ``memory_size`` > 1 is stage 2's scene memory (the env must
-    prime it). Parameters with ``requires_grad=False`` (stage 2's frozen parts) are not optimised. Returns a
-    summary."""
+    prime it). Parameters with ``requires_grad=False`` (stage 2's frozen parts) are not optimised.
+    ``evaluation(net)`` (e.g. :class:`ksaven.evaluate.trained.PeriodicEvaluation`) runs every
+    ``config.eval_every`` updates and at the end; its scalars are logged. Returns a summary."""
     from torchrl.collectors import Collector
-    from torchrl.objectives import ClipPPOLoss
     from torchrl.objectives.value import GAE
 
     from ksaven.pretrain.loop import make_logger
@@ -96,8 +134,8 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     directory.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
     modules = make_actor_critic(net, memory_size)
-    loss_module = ClipPPOLoss(modules.actor, modules.critic, clip_epsilon=config.clip_epsilon,
-                              entropy_coeff=config.entropy_coef, critic_coeff=config.value_coef)  # fmt: skip
+    loss_module = SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, clip_epsilon=config.clip_epsilon,
+                                       entropy_coeff=config.entropy_coef, critic_coeff=config.value_coef)  # fmt: skip
     gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=modules.critic, deactivate_vmap=True)
     locator = list(net.locator.parameters()) if hasattr(net, "locator") else []  # in module order: the optimiser's state must load into the same slots
     ids = {id(p) for p in locator}
@@ -128,7 +166,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     collector = Collector(env, modules.policy, frames_per_batch=config.frames_per_batch, total_frames=remaining,
                           auto_register_policy_transforms=False)  # fmt: skip
     bar = tqdm(total=config.total_frames, initial=frames, unit="frame", desc="ppo", disable=not progress)
-    started, start_frames, summary = time.perf_counter(), frames, {}
+    started, start_frames, summary, last_eval, eval_s = time.perf_counter(), frames, {}, updates, 0.0
     try:
         for batch in collector:
             t0 = time.perf_counter()
@@ -141,7 +179,6 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                 for index in torch.randperm(len(flat)).split(size):
                     minibatch = flat[index].clone()
                     losses = dict(loss_module(minibatch))
-                    losses.update(auxiliary_losses(net, minibatch))
                     weights = {"loss_location": config.location_coef, "loss_drr": config.drr_coef}
                     total = sum(weights.get(k, 1.0) * v for k, v in losses.items() if k.startswith("loss_"))
                     for name, value in losses.items():
@@ -164,7 +201,12 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                 record["train/success"] = batch[keys.NEXT, keys.METRICS, keys.SUCCESS].reshape(-1)[done].float().mean().item()
                 record["train/spl"] = batch[keys.NEXT, keys.METRICS, keys.SPL].reshape(-1)[done].float().mean().item()
             record["time/update_s"] = time.perf_counter() - t0
-            record["time/frames_per_s"] = (frames - start_frames) / max(time.perf_counter() - started, 1e-9)
+            training_s = time.perf_counter() - started - eval_s
+            record["time/frames_per_s"] = (frames - start_frames) / max(training_s, 1e-9)  # evaluations left out
+            if evaluation is not None and config.eval_every and updates % config.eval_every == 0:
+                record.update(_evaluate(evaluation, net, bar))
+                eval_s += record["time/eval_s"]
+                last_eval = updates
             if logger is not None:
                 for name, value in record.items():
                     logger.log_scalar(name, value, step=frames)
@@ -176,7 +218,24 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         collector.shutdown()
         bar.close()
     checkpoint()
+    if evaluation is not None and last_eval != updates:
+        final = _evaluate(evaluation, net, None)
+        if logger is not None:
+            for name, value in final.items():
+                logger.log_scalar(name, value, step=frames)
+        summary.update(final)
     return {"frames": frames, "updates": updates, **summary}
+
+
+def _evaluate(evaluation, net, bar) -> dict[str, float]:
+    t0 = time.perf_counter()
+    if bar is not None:
+        bar.set_postfix_str("evaluating")
+    out = evaluation(net)
+    out["time/eval_s"] = time.perf_counter() - t0
+    if bar is not None:
+        bar.set_postfix({k.removeprefix("eval/"): round(v, 3) for k, v in out.items() if k.startswith("eval/s")})
+    return out
 
 
 def print_summary(summary: dict) -> None:

@@ -50,6 +50,19 @@ def _checkpoint(path: str, option: str, recipe: str) -> str:
     return path
 
 
+def periodic_evaluation(config, world, audio: str, vision: str | None, memory_size: int = 1):
+    """The evaluation a stage's run makes every ``ppo.eval_every`` updates: ``ppo.eval_episodes`` episodes of
+    the val split (seen houses, heard objects, the val clips), or None when ``eval_every`` is 0."""
+    from ksaven.evaluate.trained import PeriodicEvaluation
+    from ksaven.world import build_episode_set
+
+    if not config.ppo.eval_every:
+        return None
+    episodes = build_episode_set(world, "val", num_episodes=config.ppo.eval_episodes, seed=config.ppo.seed)
+    return PeriodicEvaluation(episodes, world, audio, vision, memory_size=memory_size, num_envs=config.num_envs,
+                              max_steps=config.max_steps, seed=config.ppo.seed)  # fmt: skip
+
+
 def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = True) -> dict:
     """Train stage 1 of ``config.variant`` (see the module docstring); returns the training summary."""
     from ksaven.modules.variants import variant
@@ -61,9 +74,9 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
     net = build_network(config.variant, **config_dict(config.model))
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
+    world = World(config.world_seed, config.num_houses)
     make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
-                                 world=World(config.world_seed, config.num_houses), seed=config.ppo.seed,
-                                 max_steps=config.max_steps,
+                                 world=world, seed=config.ppo.seed, max_steps=config.max_steps,
                                  recurrent_size=config.model.hidden if spec.policy == "gru" else 0)  # fmt: skip
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
-                     run_config=config_dict(config))  # fmt: skip
+                     run_config=config_dict(config), evaluation=periodic_evaluation(config, world, audio, vision))  # fmt: skip

@@ -21,7 +21,7 @@ from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict
 from ksaven.train.ppo import PPOConfig, train_ppo
-from ksaven.train.stage1 import AgentModelConfig, _checkpoint
+from ksaven.train.stage1 import AgentModelConfig, _checkpoint, periodic_evaluation
 
 FREEZE = ("entry", "vision")
 
@@ -81,8 +81,10 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
     freeze_for_stage2(net, config.freeze)
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
+    world = World(config.world_seed, config.num_houses)
     make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
-                                 world=World(config.world_seed, config.num_houses), seed=config.ppo.seed,
-                                 max_steps=config.max_steps, memory=(config.memory_size, spec.entry_dim))  # fmt: skip
+                                 world=world, seed=config.ppo.seed, max_steps=config.max_steps,
+                                 memory=(config.memory_size, spec.entry_dim))  # fmt: skip
+    evaluation = periodic_evaluation(config, world, audio, vision, config.memory_size)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
-                     run_config=config_dict(config), memory_size=config.memory_size, stage=2)  # fmt: skip
+                     run_config=config_dict(config), memory_size=config.memory_size, stage=2, evaluation=evaluation)  # fmt: skip

@@ -1,0 +1,87 @@
+"""Trained agents in the evaluator: rebuilt from a PPO checkpoint, behind the transforms they trained with."""
+
+import dataclasses
+
+import pytest
+import torch
+
+from ksaven.checkpoints import save_checkpoint
+from ksaven.evaluate import evaluate
+from ksaven.evaluate.trained import TrainedAgent, load_trained_agent, sample_actions
+from ksaven.train.policy import build_network
+
+MODEL = {"d_model": 16, "heads": 2, "location_width": 4, "hidden": 16}
+
+
+def _checkpoint(path, fake_checkpoints, variant="ksaven", stage=1, memory_size=1):
+    audio, vision = fake_checkpoints
+    torch.manual_seed(1)
+    net = build_network(variant, **MODEL)
+    config = {"variant": variant, "model": MODEL, "audio_checkpoint": str(audio), "vision_checkpoint": str(vision),
+              "memory_size": memory_size}  # fmt: skip
+    save_checkpoint(path, {"model": net.state_dict(), "variant": variant, "stage": stage, "config": config}, "ppo")
+    return net
+
+
+def test_inverse_cdf_sampling_follows_the_distribution():
+    logits = torch.log(torch.tensor([0.1, 0.2, 0.3, 0.4]))
+    u = torch.rand(40_000, generator=torch.Generator().manual_seed(0))
+    counts = torch.bincount(sample_actions(logits.expand(len(u), 4), u), minlength=4) / len(u)
+    assert torch.allclose(counts, torch.tensor([0.1, 0.2, 0.3, 0.4]), atol=0.01)
+
+
+@pytest.mark.parametrize(("variant", "stage"), [("ksaven", 1), ("ksaven", 2), ("audiogoal", 1)])
+def test_a_checkpoint_evaluates_the_same_episodes_the_same_way_at_any_batch_size(
+    tmp_path, fake_checkpoints, small_world, test_episodes, variant, stage
+):
+    path = tmp_path / "last.pt"
+    _checkpoint(path, fake_checkpoints, variant, stage, memory_size=4 if stage == 2 else 1)
+    agent = load_trained_agent(path, seed=3)
+    assert agent.memory_size == (4 if stage == 2 else 1)
+    episodes = dataclasses.replace(test_episodes["SH/HS"], episodes=test_episodes["SH/HS"].episodes[:6])
+    runs = [evaluate(agent, episodes, world=small_world, num_envs=n, max_steps=12, progress=False) for n in (1, 3)]
+    assert [dataclasses.asdict(r) for r in runs[0]] == [dataclasses.asdict(r) for r in runs[1]]
+    assert all(1 <= r.num_actions <= 12 for r in runs[0])
+    paths = {tuple(r.path) for r in runs[0]}
+    assert len(paths) > 1  # the policy acts; it does not replay one path
+
+
+def test_greedy_and_other_seeds_change_the_actions(tmp_path, fake_checkpoints, small_world, test_episodes):
+    path = tmp_path / "last.pt"
+    _checkpoint(path, fake_checkpoints)
+    episodes = dataclasses.replace(test_episodes["SH/HS"], episodes=test_episodes["SH/HS"].episodes[:4])
+
+    def paths(agent):
+        return [r.path for r in evaluate(agent, episodes, world=small_world, num_envs=4, max_steps=10, progress=False)]
+
+    sampled = paths(load_trained_agent(path, seed=0))
+    assert paths(load_trained_agent(path, seed=0)) == sampled
+    assert paths(load_trained_agent(path, seed=1)) != sampled
+    assert paths(load_trained_agent(path, greedy=True)) != sampled
+
+
+def test_greedy_actions_are_the_policys_most_probable(fake_checkpoints, small_world, test_episodes):
+    audio, vision = fake_checkpoints
+    torch.manual_seed(0)
+    net = build_network("savi", **MODEL)
+    agent = TrainedAgent(net, audio_checkpoint=audio, greedy=True)
+    env_agent = []
+
+    def spy(td):
+        agent(td)
+        env_agent.append((td["logits"].argmax(-1).clone(), td["action"].clone()))
+        return td
+
+    spy.transform = agent.transform
+    episodes = dataclasses.replace(test_episodes["SH/HS"], episodes=test_episodes["SH/HS"].episodes[:2])
+    evaluate(spy, episodes, world=small_world, num_envs=2, max_steps=5, progress=False)
+    assert env_agent and all(torch.equal(a, b) for a, b in env_agent)
+
+
+def test_a_missing_classifier_names_the_option(tmp_path, fake_checkpoints):
+    path = tmp_path / "last.pt"
+    _checkpoint(path, fake_checkpoints)
+    with pytest.raises(FileNotFoundError, match="audio_checkpoint=.*nowhere.pt"):
+        load_trained_agent(path, audio_checkpoint=str(tmp_path / "nowhere.pt"))
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        load_trained_agent(tmp_path / "absent.pt")

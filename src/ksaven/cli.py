@@ -3,7 +3,8 @@
     ksaven quickstart                      build the default world and episode sets, evaluate random and oracle
     ksaven houses build                    build (or check) the houses of a world
     ksaven episodes build                  build the val and test episode sets
-    ksaven evaluate --agent random         evaluate an agent on the four test splits (or --split ...)
+    ksaven evaluate --agent random         evaluate agents on the four test splits (or --split ...): random,
+                                           oracle, or a checkpoint (--agent ksaven_runs/stage2/last.pt)
     ksaven kg build --houses seen          build the knowledge graph from co-occurrence counts
     ksaven kg export | kg plot             the paper's graph as triples; its ISOMAP views as PNG
     ksaven views build                     render every view of the world's houses into the cache
@@ -77,9 +78,29 @@ def cmd_episodes_build(args) -> int:
     return 0
 
 
+def _agent(name: str, args):
+    """(agent, table row, output folder, resume tag) for ``random``, ``oracle`` or a training checkpoint."""
+    from ksaven.evaluate import make_agent
+    from ksaven.evaluate.agents import REFERENCE_AGENTS
+
+    if name in REFERENCE_AGENTS:
+        return make_agent(name, seed=args.agent_seed), name, name, {"agent": name, "agent_seed": args.agent_seed}
+    if not (name.endswith(".pt") or Path(name).is_file()):
+        raise ValueError(f"unknown agent {name!r}; expected one of {tuple(REFERENCE_AGENTS)} or a checkpoint file "
+                         f"(the last.pt of recipes/stage1.py or stage2.py)")  # fmt: skip
+    from ksaven.evaluate.trained import load_trained_agent
+
+    agent = load_trained_agent(name, greedy=args.greedy, seed=args.agent_seed)
+    info = agent.info
+    row = f"{info['variant']} (stage {info['stage']}{', greedy' if args.greedy else ''})"
+    folder = f"{info['variant']}-stage{info['stage']}{'-greedy' if args.greedy else ''}"
+    return agent, row, folder, info
+
+
 def run_evaluation(args, agents: list[str]) -> dict:
-    """Evaluate reference agents on the requested splits; writes JSONL and tables under ``args.out``."""
-    from ksaven.evaluate import evaluate, format_table, make_agent, summarize
+    """Evaluate agents (reference ones or checkpoints) on the requested splits; writes JSONL and tables under
+    ``args.out``."""
+    from ksaven.evaluate import evaluate, format_table, summarize
     from ksaven.world import load_or_build_episode_set
 
     world = _world(args)
@@ -91,17 +112,18 @@ def run_evaluation(args, agents: list[str]) -> dict:
             world, split, num_episodes=args.num_episodes, object_split=args.object_split, seed=args.episode_seed
         )
         for name in agents:
+            agent, row, folder, tag = _agent(name, args)
             results = evaluate(
-                make_agent(name, seed=args.agent_seed),
+                agent,
                 episodes,
                 world=world,
                 num_envs=args.num_envs,
-                jsonl=out / name / f"{ontology.split_file_name(split)}.jsonl",
+                jsonl=out / folder / f"{ontology.split_file_name(split)}.jsonl",
                 progress=not args.quiet,
-                description=f"{name} {split}",
-                tag={"agent": name, "agent_seed": args.agent_seed},
+                description=f"{row} {split}",
+                tag=tag,
             )
-            table.setdefault(name, {})[split] = summarize(results)
+            table.setdefault(row, {})[split] = summarize(results)
     out.mkdir(parents=True, exist_ok=True)
     for fmt, suffix in (("markdown", "md"), ("csv", "csv"), ("latex", "tex")):
         (out / f"table.{suffix}").write_text(format_table(table, fmt) + "\n")
@@ -289,7 +311,8 @@ def _episode_options(parser: argparse.ArgumentParser, num_episodes: int = 1000) 
 
 def _eval_options(parser: argparse.ArgumentParser, out: str) -> None:
     parser.add_argument("--num-envs", type=int, default=32, help="episodes run at once (32)")
-    parser.add_argument("--agent-seed", type=int, default=0, help="seed of the random walk (0)")
+    parser.add_argument("--agent-seed", type=int, default=0, help="seed of the random walk and of trained agents' "
+                        "sampled actions (0)")  # fmt: skip
     parser.add_argument("--out", default=out, help=f"where results and tables go ({out})")
 
 
@@ -321,7 +344,11 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     _episode_options(p)
     _eval_options(p, out=os.path.join("ksaven_runs", "evaluate"))
-    p.add_argument("--agent", action="append", help="random or oracle (repeatable; default both)")
+    p.add_argument("--agent", action="append",
+                   help="random, oracle, or a training checkpoint (last.pt of recipes/stage1.py or stage2.py); "
+                        "repeatable; default random and oracle")  # fmt: skip
+    p.add_argument("--greedy", action="store_true", help="trained agents take their most probable action "
+                   "(default: sampled, as the reference evaluation)")  # fmt: skip
     p.add_argument("--split", action="append", help="SH/HS, SH/US, UH/HS or UH/US (repeatable; default all four)")
     p.set_defaults(func=cmd_evaluate)
 

@@ -85,3 +85,17 @@ def test_a_missing_classifier_names_the_option(tmp_path, fake_checkpoints):
         load_trained_agent(path, audio_checkpoint=str(tmp_path / "nowhere.pt"))
     with pytest.raises(FileNotFoundError, match="does not exist"):
         load_trained_agent(tmp_path / "absent.pt")
+
+
+def test_ksaven_evaluate_takes_a_checkpoint(tmp_path, fake_checkpoints, monkeypatch, capsys):
+    from ksaven import cli
+
+    _checkpoint(tmp_path / "last.pt", fake_checkpoints, "savi", stage=2, memory_size=3)
+    monkeypatch.chdir(tmp_path)
+    argv = ["evaluate", "--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet", "--num-episodes", "3",
+            "--split", "SH/HS", "--agent", "random", "--agent", str(tmp_path / "last.pt"), "--out", "res"]  # fmt: skip
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "| savi (stage 2) |" in out and "| random |" in out
+    assert (tmp_path / "res" / "savi-stage2" / "sh_hs.jsonl").read_text().count("\n") == 3
+    assert cli.main(argv) == 0  # a second run reads the results back instead of running them again

@@ -74,6 +74,8 @@ class TrainedAgent(TensorDictModuleBase):
         self.memory_size, self.greedy, self.seed = int(memory_size), bool(greedy), int(seed)
         self.body = make_actor_critic(net, self.memory_size).actor.module[0]  # logits and the next state
         self.in_keys = [*self.body.in_keys, keys.EPISODE_ID]
+        self.info: dict = {"variant": net.spec.name, "memory_size": self.memory_size, "greedy": self.greedy,
+                           "seed": self.seed}  # what was evaluated (load_trained_agent adds the checkpoint)
         self.out_keys = [keys.ACTION, *self.body.out_keys, (keys.NEXT, keys.PREV_ACTION)]
 
     def transform(self, num_envs: int):
@@ -122,9 +124,13 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     audio = _classifier(audio_checkpoint or config["audio_checkpoint"], "audio_checkpoint", path)
     vision = vision_checkpoint or config.get("vision_checkpoint")
     vision = _classifier(vision, "vision_checkpoint", path) if variant(state["variant"]).gen_v else None
-    memory = int(config.get("memory_size", 1)) if state.get("stage", 1) == 2 else 1
-    return TrainedAgent(net, audio_checkpoint=audio, vision_checkpoint=vision, memory_size=memory, greedy=greedy,
-                        seed=seed)  # fmt: skip
+    stage = int(state.get("stage", 1))
+    memory = int(config.get("memory_size", 1)) if stage == 2 else 1
+    agent = TrainedAgent(net, audio_checkpoint=audio, vision_checkpoint=vision, memory_size=memory, greedy=greedy,
+                         seed=seed)  # fmt: skip
+    agent.info = {"checkpoint": str(path), "variant": state["variant"], "stage": stage, "frames": int(state.get("frames", 0)),
+                  "greedy": bool(greedy), "seed": int(seed)}  # fmt: skip
+    return agent
 
 
 @dataclasses.dataclass

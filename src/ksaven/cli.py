@@ -123,7 +123,7 @@ def run_evaluation(args, agents: list[str]) -> dict:
                 description=f"{row} {split}",
                 tag=tag,
             )
-            table.setdefault(row, {})[split] = summarize(results)
+            table.setdefault(row, {})[split] = summarize(results, intervals=True)
     out.mkdir(parents=True, exist_ok=True)
     for fmt, suffix in (("markdown", "md"), ("csv", "csv"), ("latex", "tex")):
         (out / f"table.{suffix}").write_text(format_table(table, fmt) + "\n")

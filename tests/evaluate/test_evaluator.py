@@ -113,3 +113,15 @@ def test_resuming_into_results_of_another_evaluation_is_refused(tmp_path, small_
     with pytest.raises(ValueError, match="holds results of another evaluation"):
         evaluate(make_agent("oracle"), test_episodes["UH/US"], world=small_world, jsonl=path, progress=False,
                  tag={"agent": "oracle"})  # fmt: skip
+
+
+def test_tables_show_bootstrap_intervals(small_world, test_episodes):
+    results = evaluate(make_agent("random"), test_episodes["SH/HS"], world=small_world, num_envs=8, progress=False)
+    s = summarize(results, intervals=True)
+    for c in ("SR", "SPL", "SNA", "DTG", "SWS"):
+        assert s[f"{c} low"] <= s[c] <= s[f"{c} high"]
+    assert s["DTG low"] < s["DTG high"]  # distances always spread
+    markdown = format_table({"random": {"SH/HS": s}}, "markdown")
+    assert f"{s['DTG']:.2f} [{s['DTG low']:.2f}, {s['DTG high']:.2f}]" in markdown
+    csv = format_table({"random": {"SH/HS": s}}, "csv").splitlines()
+    assert csv[0].endswith("SH/HS SWS low,SH/HS SWS high") and csv[1].split(",")[4] == f"{s['DTG']:.2f}"

@@ -1,7 +1,8 @@
 """Summaries of episode results and tables in the paper's layout.
 
 Rows are agents, column groups are splits, and each group holds SR, SPL, SNA (percent), DTG (metres)
-and SWS (percent), as in the paper's Table 1. Tables are written as markdown, CSV or LaTeX.
+and SWS (percent), as in the paper's Table 1, each with its 95% bootstrap interval over episodes when the
+summaries carry one. Tables are written as markdown, CSV or LaTeX.
 """
 
 from __future__ import annotations
@@ -12,19 +13,41 @@ import io
 import numpy as np
 
 from ksaven import keys, ontology
+from ksaven.evaluate.stats import mean_interval
 
 COLUMNS = ("SR", "SPL", "SNA", "DTG", "SWS")
 _PERCENT = {"SR": keys.SUCCESS, "SPL": keys.SPL, "SNA": keys.SNA, "SWS": keys.SWS}  # EpisodeResult fields
 
 
-def summarize(results) -> dict[str, float]:
-    """Means over episodes: SR, SPL, SNA, SWS in percent, DTG in metres, and the episode count ``n``."""
+def summarize(results, intervals: bool = False) -> dict[str, float]:
+    """Means over episodes: SR, SPL, SNA, SWS in percent, DTG in metres, and the episode count ``n``; with
+    ``intervals``, each column's 95% bootstrap interval too (``"SR low"``, ``"SR high"``, ...)."""
     if not results:
         raise ValueError("no episode results to summarise")
-    out = {name: 100.0 * float(np.mean([getattr(r, attr) for r in results])) for name, attr in _PERCENT.items()}
-    out["DTG"] = float(np.mean([r.distance_to_goal for r in results]))
+    values = {name: 100.0 * np.array([getattr(r, attr) for r in results], dtype=float) for name, attr in _PERCENT.items()}
+    values["DTG"] = np.array([r.distance_to_goal for r in results], dtype=float)
+    out = {c: float(values[c].mean()) for c in COLUMNS}
     out["n"] = len(results)
-    return {k: out[k] for k in (*COLUMNS, "n")}
+    if intervals:
+        for c in COLUMNS:
+            ci = mean_interval(values[c])
+            out[f"{c} low"], out[f"{c} high"] = ci.low, ci.high
+    return out
+
+
+def _cell(s: dict | None, column: str, spread: bool) -> str:
+    if s is None:
+        return ""
+    digits = 2 if column == "DTG" else 1
+    text = f"{s[column]:.{digits}f}"
+    if spread and f"{column} low" in s and s[f"{column} low"] != s[f"{column} high"]:  # no spread: the mean alone
+        text += f" [{s[f'{column} low']:.{digits}f}, {s[f'{column} high']:.{digits}f}]"
+    return text
+
+
+def _bound(s: dict | None, column: str, which: str) -> str:
+    value = None if s is None else s.get(f"{column} {which}")
+    return "" if value is None else f"{value:.{2 if column == 'DTG' else 1}f}"
 
 
 def _splits(table: dict[str, dict[str, dict]]) -> list[str]:
@@ -34,14 +57,14 @@ def _splits(table: dict[str, dict[str, dict]]) -> list[str]:
 
 
 def format_table(table: dict[str, dict[str, dict]], fmt: str = "markdown") -> str:
-    """Format ``{agent: {split: summary}}`` as ``markdown``, ``csv`` or ``latex``."""
+    """Format ``{agent: {split: summary}}`` as ``markdown``, ``csv`` or ``latex``. Summaries with intervals
+    (``summarize(..., intervals=True)``) show them as ``mean [low, high]``; CSV gives them columns of their own."""
     splits = _splits(table)
     rows = []
     for agent, by_split in table.items():
         cells = []
         for split in splits:
-            s = by_split.get(split)
-            cells += ["" if s is None else f"{s[c]:.1f}" if c != "DTG" else f"{s[c]:.2f}" for c in COLUMNS]
+            cells += [_cell(by_split.get(split), c, fmt != "csv") for c in COLUMNS]
         rows.append((agent, cells))
     if fmt == "markdown":  # the paper's layout: blocks of two splits, one above the other
         blocks = []
@@ -56,9 +79,12 @@ def format_table(table: dict[str, dict[str, dict]], fmt: str = "markdown") -> st
     if fmt == "csv":
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["method"] + [f"{s} {c}" for s in splits for c in COLUMNS])
-        for agent, cells in rows:
-            writer.writerow([agent] + cells)
+        spread = any("SR low" in s for row in table.values() for s in row.values())
+        bounds = [f"{s} {c} {b}" for s in splits for c in COLUMNS for b in ("low", "high")] if spread else []
+        writer.writerow(["method"] + [f"{s} {c}" for s in splits for c in COLUMNS] + bounds)
+        for (agent, cells), by_split in zip(rows, table.values()):
+            extra = [_bound(by_split.get(s), c, b) for s in splits for c in COLUMNS for b in ("low", "high")]
+            writer.writerow([agent] + cells + (extra if spread else []))
         return buf.getvalue()
     if fmt == "latex":
         spec = "l" + "|rrrrr" * len(splits)

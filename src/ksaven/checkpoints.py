@@ -12,6 +12,7 @@ import os
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import torch
 
 CHECKPOINT_FORMAT = "ksaven-checkpoint"
@@ -53,3 +54,28 @@ def load_checkpoint(path: str | os.PathLike, kind: str | None = None) -> dict:
     if kind is not None and data.get("kind") != kind:
         raise CheckpointError(f"{path} holds a {data.get('kind')!r} checkpoint, expected {kind!r}")
     return data
+
+
+def to_checkpoint_data(obj):
+    """``obj`` with numpy arrays and scalars as tensors and Python numbers, so ``weights_only`` loading reads it
+    (dicts, lists and tuples are walked); :func:`from_checkpoint_data` turns the tensors back into arrays."""
+    if isinstance(obj, np.ndarray):
+        return torch.from_numpy(np.ascontiguousarray(obj).copy())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, dict):
+        return {k: to_checkpoint_data(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(to_checkpoint_data(v) for v in obj)
+    return obj
+
+
+def from_checkpoint_data(obj):
+    """The inverse of :func:`to_checkpoint_data`: tensors become numpy arrays."""
+    if isinstance(obj, torch.Tensor):
+        return obj.numpy().copy()
+    if isinstance(obj, dict):
+        return {k: from_checkpoint_data(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(from_checkpoint_data(v) for v in obj)
+    return obj

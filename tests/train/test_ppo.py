@@ -102,3 +102,47 @@ def test_periodic_evaluation_is_logged_under_eval(tmp_path, checkpoints):
     assert summary["eval/episodes"] == 3 and 0.0 <= summary["eval/success"] <= 1.0 and summary["eval/dtg"] >= 0
     logged = (tmp_path / "logs" / "scalars" / "eval" / "success.csv").read_text().splitlines()
     assert [line.split(",")[0] for line in logged] == ["32", "48"]
+
+
+def _run(tmp_path, checkpoints, total, resume=False, evaluation=None, eval_every=0):
+    torch.manual_seed(123)  # the network's initial weights are the run's
+    net = tiny_net()
+    config = PPOConfig(total_frames=total, frames_per_batch=16, checkpoint_every=100, eval_every=eval_every, logger="")
+    summary = train_ppo(net, env_factory(checkpoints), config, tmp_path, resume=resume, progress=False,
+                        evaluation=evaluation)  # fmt: skip
+    return net, summary
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(fake_checkpoints, tmp_path_factory):
+    """The weights after four updates of a run nothing stopped."""
+    return _run(tmp_path_factory.mktemp("whole"), fake_checkpoints, 64)[0].state_dict()
+
+
+def test_a_resumed_run_matches_the_uninterrupted_one(tmp_path, checkpoints, uninterrupted):
+    """To float rounding: the classifier caches are not checkpointed, so a resumed run batches other rows
+    through the classifiers, which moves their scores by ~1e-7."""
+    _run(tmp_path / "split", checkpoints, 32)  # stops at 2 of 4 updates, checkpointing at its end
+    resumed, summary = _run(tmp_path / "split", checkpoints, 64, resume=True)
+    assert summary["frames"] == 64 and summary["updates"] == 4
+    for name, value in uninterrupted.items():
+        torch.testing.assert_close(resumed.state_dict()[name], value, rtol=1e-4, atol=1e-5, msg=name)
+
+
+def test_sigterm_stops_after_the_update_with_a_checkpoint_and_resume_continues(tmp_path, checkpoints, uninterrupted):
+    import signal
+
+    def preempt(net):  # the scheduler's SIGTERM arrives during update 2's evaluation
+        signal.raise_signal(signal.SIGTERM)
+        return {}
+
+    previous = signal.getsignal(signal.SIGTERM)
+    _, summary = _run(tmp_path / "run", checkpoints, 64, evaluation=preempt, eval_every=2)
+    assert summary["interrupted"] == "SIGTERM" and summary["updates"] == 2
+    assert signal.getsignal(signal.SIGTERM) is previous, "the run puts the signal handlers back"
+    state = load_checkpoint(tmp_path / "run" / "last.pt", "ppo")
+    assert state["updates"] == 2 and state["collection"]["env"]["task"]["next_episode"] > 0
+    resumed, summary = _run(tmp_path / "run", checkpoints, 64, resume=True)
+    assert summary["updates"] == 4
+    for name, value in uninterrupted.items():
+        torch.testing.assert_close(resumed.state_dict()[name], value, rtol=1e-4, atol=1e-5, msg=name)

@@ -17,15 +17,21 @@ run with the last good checkpoint kept and names the loss. Logs (TorchRL's CSV o
 
 Every ``eval_every`` updates (and at the end) an evaluation on a fixed episode set is logged under ``eval/``.
 
+``last.pt`` is written every ``checkpoint_every`` updates, at the end, and when SIGTERM (or a first Ctrl-C)
+stops the run after the update in progress. Besides the weights, the optimiser, the frame count and the
+config it holds the collection state (:func:`collection_state`): ``resume=True`` continues from it as the
+uninterrupted run would have, losing at most the updates since the last checkpoint.
+
 Stage 1 (memory S = 1) and stage 2 (``memory_size`` S, ``ksaven.train.stage2``) of the SMT agents, and the
-whole of training for the seq2seq baselines. Exact resume of the env batch and distributed training come with
-the rest of the training issue.
+whole of training for the seq2seq baselines. Distributed training comes with the rest of the training issue.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import signal
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -35,7 +41,7 @@ from torchrl.objectives import ClipPPOLoss
 from tqdm.auto import tqdm
 
 from ksaven import keys
-from ksaven.checkpoints import load_checkpoint, save_checkpoint
+from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
 from ksaven.train.policy import make_actor_critic
 
 
@@ -143,7 +149,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         [{"params": [p for p in net.parameters() if id(p) not in ids and p.requires_grad], "lr": config.lr},
          {"params": [p for p in locator if p.requires_grad], "lr": config.location_lr}], eps=config.eps,
     )  # fmt: skip
-    frames, updates = 0, 0
+    frames, updates, state = 0, 0, None
     if resume and (directory / "last.pt").exists():
         state = load_checkpoint(directory / "last.pt", "ppo")
         if (state.get("variant"), state.get("stage", 1)) != (net.spec.name, stage):
@@ -154,19 +160,24 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         frames, updates = state["frames"], state["updates"]
     logger = make_logger(config.logger, directory, "logs")
 
-    def checkpoint():
-        save_checkpoint(directory / "last.pt", {"model": net.state_dict(), "optimizer": optimizer.state_dict(),
-                                                "frames": frames, "updates": updates, "variant": net.spec.name, "stage": stage,
-                                                "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
-
     remaining = config.total_frames - frames
     if remaining <= 0:
         return {"frames": frames, "updates": updates}
     env = make_env()
     collector = Collector(env, modules.policy, frames_per_batch=config.frames_per_batch, total_frames=remaining,
                           auto_register_policy_transforms=False)  # fmt: skip
+    if resume and state is not None and "collection" in state:
+        restore_collection(collector, state["collection"])
+
+    def checkpoint():
+        save_checkpoint(directory / "last.pt", {"model": net.state_dict(), "optimizer": optimizer.state_dict(),
+                                                "frames": frames, "updates": updates, "variant": net.spec.name, "stage": stage,
+                                                "collection": collection_state(collector),
+                                                "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
+
     bar = tqdm(total=config.total_frames, initial=frames, unit="frame", desc="ppo", disable=not progress)
     started, start_frames, summary, last_eval, eval_s = time.perf_counter(), frames, {}, updates, 0.0
+    stop = _StopRequest()
     try:
         for batch in collector:
             t0 = time.perf_counter()
@@ -212,12 +223,20 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                     logger.log_scalar(name, value, step=frames)
             summary = record
             bar.update(len(flat))
-            if updates % config.checkpoint_every == 0:
+            if updates % config.checkpoint_every == 0 or stop.requested:
                 checkpoint()
+            if stop.requested:
+                bar.write(f"{stop.requested}: stopped after update {updates} ({frames} frames); "
+                          f"{directory / 'last.pt'} holds the run, --resume continues it")  # fmt: skip
+                break
+        else:
+            checkpoint()  # at the end (while the collector still holds its state)
     finally:
+        stop.restore()
         collector.shutdown()
         bar.close()
-    checkpoint()
+    if stop.requested:
+        return {"frames": frames, "updates": updates, "interrupted": stop.requested, **summary}
     if evaluation is not None and last_eval != updates:
         final = _evaluate(evaluation, net, None)
         if logger is not None:
@@ -225,6 +244,59 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                 logger.log_scalar(name, value, step=frames)
         summary.update(final)
     return {"frames": frames, "updates": updates, **summary}
+
+
+def collection_state(collector) -> dict:
+    """What resuming needs to collect exactly as the uninterrupted run would have: the env's snapshot (episodes,
+    positions, generators), the collector's carried tensordict (the last observation and the policy's state:
+    beliefs, memory), and torch's RNG (actions are sampled from it, minibatches shuffled by it).
+
+    The carried tensordict is the collector's ``_carrier``: TorchRL 0.14 keeps the state between batches
+    there and has no public way to set it (``Collector.state_dict`` holds the transforms' parameters and the
+    counters, not the episode in progress); a test resumes a run and compares it with the uninterrupted one.
+    """
+    base = collector.env.base_env if hasattr(collector.env, "base_env") else collector.env
+    return {"env": to_checkpoint_data(base.snapshot()), "carrier": collector._carrier.to_dict(),
+            "torch_rng": torch.get_rng_state()}  # fmt: skip
+
+
+def restore_collection(collector, state: dict) -> None:
+    """Put ``collector`` (just built over a fresh env of the same configuration) back where
+    :func:`collection_state` found its predecessor."""
+    from tensordict import TensorDict
+
+    base = collector.env.base_env if hasattr(collector.env, "base_env") else collector.env
+    base.restore(from_checkpoint_data(state["env"]))
+    carrier = collector._carrier
+    saved = TensorDict(state["carrier"], batch_size=carrier.batch_size, device=carrier.device)
+    missing = set(carrier.keys(True, True)) - set(saved.keys(True, True))  # (it also holds the last step's outputs)
+    if missing:
+        raise ValueError(f"the checkpoint's collector state lacks {sorted(map(str, missing))}, which this run's env "
+                         "and policy carry; resume with the config that wrote it")  # fmt: skip
+    carrier.update(saved)
+    torch.set_rng_state(state["torch_rng"])
+
+
+class _StopRequest:
+    """SIGTERM (a scheduler's pre-emption) or a first Ctrl-C asks the run to stop after the update in progress,
+    with a checkpoint; a second Ctrl-C interrupts at once. Installed only in the main thread."""
+
+    def __init__(self):
+        self.requested: str | None = None
+        self._previous = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGTERM, signal.SIGINT):
+                self._previous[sig] = signal.signal(sig, self._handle)
+
+    def _handle(self, signum, frame):
+        self.requested = signal.Signals(signum).name
+        if signum == signal.SIGINT:  # the next Ctrl-C is the usual KeyboardInterrupt
+            signal.signal(signal.SIGINT, self._previous.get(signal.SIGINT, signal.default_int_handler))
+
+    def restore(self):
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous = {}
 
 
 def _evaluate(evaluation, net, bar) -> dict[str, float]:

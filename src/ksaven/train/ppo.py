@@ -23,7 +23,8 @@ config it holds the collection state (:func:`collection_state`): ``resume=True``
 uninterrupted run would have, losing at most the updates since the last checkpoint.
 
 Stage 1 (memory S = 1) and stage 2 (``memory_size`` S, ``ksaven.train.stage2``) of the SMT agents, and the
-whole of training for the seq2seq baselines. Distributed training comes with the rest of the training issue.
+whole of training for the seq2seq baselines. Under ``torchrun`` the run is data parallel, DD-PPO style
+(:mod:`ksaven.train.distributed`).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import os
 import signal
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -42,6 +44,7 @@ from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
+from ksaven.train import distributed
 from ksaven.train.policy import make_actor_critic
 
 
@@ -137,8 +140,10 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     from ksaven.pretrain.loop import make_logger
 
     directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    torch.manual_seed(config.seed)
+    ctx = distributed.setup()
+    if ctx.main:
+        directory.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(config.seed + ctx.rank)
     modules = make_actor_critic(net, memory_size)
     loss_module = SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, clip_epsilon=config.clip_epsilon,
                                        entropy_coeff=config.entropy_coef, critic_coeff=config.value_coef)  # fmt: skip
@@ -158,26 +163,42 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         frames, updates = state["frames"], state["updates"]
-    logger = make_logger(config.logger, directory, "logs")
+    distributed.broadcast_parameters(net, ctx)  # every rank starts from rank 0's weights
+    logger = make_logger(config.logger, directory, "logs") if ctx.main else None
 
     remaining = config.total_frames - frames
     if remaining <= 0:
         return {"frames": frames, "updates": updates}
+    per_update = config.frames_per_batch * ctx.world_size  # frames an update trains on, all ranks together
     env = make_env()
-    collector = Collector(env, modules.policy, frames_per_batch=config.frames_per_batch, total_frames=remaining,
-                          auto_register_policy_transforms=False)  # fmt: skip
-    if resume and state is not None and "collection" in state:
-        restore_collection(collector, state["collection"])
+    if ctx.enabled:
+        env.set_seed(config.seed + ctx.rank)  # each rank its own episode stream
+    batches = -(-remaining // per_update)
+    collector = Collector(env, modules.policy, frames_per_batch=config.frames_per_batch,
+                          total_frames=batches * config.frames_per_batch, auto_register_policy_transforms=False)  # fmt: skip
+    collection = (state or {}).get("collection") if resume else None
+    if collection is not None:
+        ranks = collection.get("ranks", [collection])
+        if len(ranks) == ctx.world_size:
+            restore_collection(collector, ranks[ctx.rank])
+        elif ctx.main:
+            warnings.warn(f"{directory / 'last.pt'} was written by {len(ranks)} ranks, this run has "
+                          f"{ctx.world_size}: weights and optimiser resume, episodes start afresh", stacklevel=2)  # fmt: skip
 
     def checkpoint():
-        save_checkpoint(directory / "last.pt", {"model": net.state_dict(), "optimizer": optimizer.state_dict(),
-                                                "frames": frames, "updates": updates, "variant": net.spec.name, "stage": stage,
-                                                "collection": collection_state(collector),
-                                                "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
+        distributed.check_in_sync(net, ctx)
+        states = distributed.gather(collection_state(collector), ctx)
+        if ctx.main:
+            save_checkpoint(directory / "last.pt", {
+                "model": net.state_dict(), "optimizer": optimizer.state_dict(), "frames": frames, "updates": updates,
+                "variant": net.spec.name, "stage": stage, "world_size": ctx.world_size,
+                "collection": states[0] if len(states) == 1 else {"ranks": states},
+                "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
 
-    bar = tqdm(total=config.total_frames, initial=frames, unit="frame", desc="ppo", disable=not progress)
+    bar = tqdm(total=config.total_frames, initial=frames, unit="frame", desc="ppo", disable=not (progress and ctx.main))
     started, start_frames, summary, last_eval, eval_s = time.perf_counter(), frames, {}, updates, 0.0
     stop = _StopRequest()
+    weights = {"loss_location": config.location_coef, "loss_drr": config.drr_coef}
     try:
         for batch in collector:
             t0 = time.perf_counter()
@@ -190,20 +211,20 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                 for index in torch.randperm(len(flat)).split(size):
                     minibatch = flat[index].clone()
                     losses = dict(loss_module(minibatch))
-                    weights = {"loss_location": config.location_coef, "loss_drr": config.drr_coef}
                     total = sum(weights.get(k, 1.0) * v for k, v in losses.items() if k.startswith("loss_"))
-                    for name, value in losses.items():
-                        if name.startswith("loss_") and not torch.isfinite(value):
-                            raise LossNotFinite(f"{name} is {value.item()} at update {updates}; "
-                                                f"{directory / 'last.pt'} holds the last good weights")  # fmt: skip
+                    bad = [k for k, v in losses.items() if k.startswith("loss_") and not torch.isfinite(v)]
+                    if distributed.any_rank(bool(bad), ctx):
+                        raise LossNotFinite(f"{', '.join(bad) or 'a loss on another rank'} not finite at update "
+                                            f"{updates}; {directory / 'last.pt'} holds the last good weights")  # fmt: skip
                     optimizer.zero_grad(set_to_none=True)
                     total.backward()
+                    distributed.average_gradients(net.parameters(), ctx)
                     torch.nn.utils.clip_grad_norm_(net.parameters(), config.max_grad_norm)
                     optimizer.step()
                     for name, value in losses.items():
                         if value.ndim == 0:
                             record[f"train/{name}"] = value.item()
-            frames += len(flat)
+            frames += per_update
             updates += 1
             collector.update_policy_weights_()
             done = batch[keys.NEXT, keys.DONE].reshape(-1)
@@ -214,7 +235,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             record["time/update_s"] = time.perf_counter() - t0
             training_s = time.perf_counter() - started - eval_s
             record["time/frames_per_s"] = (frames - start_frames) / max(training_s, 1e-9)  # evaluations left out
-            if evaluation is not None and config.eval_every and updates % config.eval_every == 0:
+            if ctx.main and evaluation is not None and config.eval_every and updates % config.eval_every == 0:
                 record.update(_evaluate(evaluation, net, bar))
                 eval_s += record["time/eval_s"]
                 last_eval = updates
@@ -222,10 +243,12 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                 for name, value in record.items():
                     logger.log_scalar(name, value, step=frames)
             summary = record
-            bar.update(len(flat))
-            if updates % config.checkpoint_every == 0 or stop.requested:
+            bar.update(per_update)
+            stopping = distributed.any_rank(stop.requested is not None, ctx)  # the ranks stop together
+            if updates % config.checkpoint_every == 0 or stopping:
                 checkpoint()
-            if stop.requested:
+            if stopping:
+                stop.requested = stop.requested or "SIGTERM on another rank"
                 bar.write(f"{stop.requested}: stopped after update {updates} ({frames} frames); "
                           f"{directory / 'last.pt'} holds the run, --resume continues it")  # fmt: skip
                 break
@@ -237,7 +260,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         bar.close()
     if stop.requested:
         return {"frames": frames, "updates": updates, "interrupted": stop.requested, **summary}
-    if evaluation is not None and last_eval != updates:
+    if ctx.main and evaluation is not None and last_eval != updates:
         final = _evaluate(evaluation, net, None)
         if logger is not None:
             for name, value in final.items():

@@ -12,6 +12,8 @@ import dataclasses
 import functools
 from pathlib import Path
 
+import torch
+
 from ksaven import ontology
 from ksaven.config import config_dict
 from ksaven.train.ppo import PPOConfig, train_ppo
@@ -71,6 +73,7 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
     from ksaven.world import World
 
     spec = variant(config.variant)
+    torch.manual_seed(config.ppo.seed)  # the initial weights are the seed's
     net = build_network(config.variant, **config_dict(config.model))
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None

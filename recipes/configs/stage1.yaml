@@ -1,11 +1,11 @@
 # Stage 1, the small config (the defaults of ksaven.train.stage1.Stage1Config): K-SAVEN with a narrow SMT
-# (d_model 64) and CNN encoders, 4 envs, 20k frames: a CPU run that checks the whole pipeline. It reads
+# (d_model 64) and CNN encoders, 16 envs, 20k frames: a CPU run that checks the whole pipeline. It reads
 # the checkpoints of recipes/pretrain_audio.py and recipes/pretrain_vision.py.
 out_dir: ksaven_runs/stage1
 variant: ksaven
 audio_checkpoint: ksaven_runs/pretrain_audio/best.pt
 vision_checkpoint: ksaven_runs/pretrain_vision/best.pt
-num_envs: 4
+num_envs: 16
 max_steps: 500
 world_seed: 0
 num_houses: 85
@@ -20,7 +20,7 @@ model:
   hidden: 128
 ppo:
   total_frames: 20000
-  frames_per_batch: 600
+  frames_per_batch: 1600
   epochs: 2
   minibatches: 2
   clip_epsilon: 0.2

@@ -7,7 +7,7 @@ memory_size: 16
 freeze: entry
 audio_checkpoint: ksaven_runs/pretrain_audio/best.pt
 vision_checkpoint: ksaven_runs/pretrain_vision/best.pt
-num_envs: 4
+num_envs: 16
 max_steps: 500
 world_seed: 0
 num_houses: 85
@@ -22,7 +22,7 @@ model:
   hidden: 128
 ppo:
   total_frames: 20000
-  frames_per_batch: 600
+  frames_per_batch: 1600
   epochs: 2
   minibatches: 2
   clip_epsilon: 0.2

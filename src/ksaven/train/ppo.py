@@ -53,7 +53,7 @@ class PPOConfig:
     """PPO settings (SAVi's defaults where it has them)."""
 
     total_frames: int = 20_000
-    frames_per_batch: int = 600  # rollout length x envs (SAVi: 150 steps)
+    frames_per_batch: int = 1600  # rollout length x envs (100 steps x 16 envs; SAVi: 150 steps)
     epochs: int = 2
     minibatches: int = 2
     clip_epsilon: float = 0.2
@@ -200,10 +200,12 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     stop = _StopRequest()
     weights = {"loss_location": config.location_coef, "loss_drr": config.drr_coef}
     try:
+        collect_from = time.perf_counter()
         for batch in collector:
             t0 = time.perf_counter()
             with torch.no_grad():
                 gae(batch)
+            t_gae = time.perf_counter()
             flat = batch.reshape(-1)
             size = max(1, len(flat) // config.minibatches)
             record = {}
@@ -232,7 +234,9 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             if done.any():
                 record["train/success"] = batch[keys.NEXT, keys.METRICS, keys.SUCCESS].reshape(-1)[done].float().mean().item()
                 record["train/spl"] = batch[keys.NEXT, keys.METRICS, keys.SPL].reshape(-1)[done].float().mean().item()
-            record["time/update_s"] = time.perf_counter() - t0
+            record["time/collect_s"] = t0 - collect_from  # env, transforms and policy inference
+            record["time/gae_s"] = t_gae - t0
+            record["time/update_s"] = time.perf_counter() - t_gae  # the PPO epochs
             training_s = time.perf_counter() - started - eval_s
             record["time/frames_per_s"] = (frames - start_frames) / max(training_s, 1e-9)  # evaluations left out
             if ctx.main and evaluation is not None and config.eval_every and updates % config.eval_every == 0:
@@ -252,6 +256,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                 bar.write(f"{stop.requested}: stopped after update {updates} ({frames} frames); "
                           f"{directory / 'last.pt'} holds the run, --resume continues it")  # fmt: skip
                 break
+            collect_from = time.perf_counter()
         else:
             checkpoint()  # at the end (while the collector still holds its state)
     finally:

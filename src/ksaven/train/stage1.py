@@ -37,7 +37,7 @@ class Stage1Config:
     variant: str = "ksaven"
     audio_checkpoint: str = "ksaven_runs/pretrain_audio/best.pt"  # from recipes/pretrain_audio.py
     vision_checkpoint: str = "ksaven_runs/pretrain_vision/best.pt"  # from recipes/pretrain_vision.py (GEN^v variants)
-    num_envs: int = 4
+    num_envs: int = 16  # 16 envs collect twice as fast as 4 on 2 cores (benchmarks/train_throughput.py)
     max_steps: int = 500
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES

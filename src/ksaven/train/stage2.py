@@ -35,7 +35,7 @@ class Stage2Config:
     freeze: str = "entry"  # entry (SAVi's code: everything feeding the memory entry) or vision (the paper's text)
     audio_checkpoint: str = "ksaven_runs/pretrain_audio/best.pt"
     vision_checkpoint: str = "ksaven_runs/pretrain_vision/best.pt"
-    num_envs: int = 4
+    num_envs: int = 16  # 16 envs collect twice as fast as 4 on 2 cores (benchmarks/train_throughput.py)
     max_steps: int = 500
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES

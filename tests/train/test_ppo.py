@@ -146,3 +146,27 @@ def test_sigterm_stops_after_the_update_with_a_checkpoint_and_resume_continues(t
     assert summary["updates"] == 4
     for name, value in uninterrupted.items():
         torch.testing.assert_close(resumed.state_dict()[name], value, rtol=1e-4, atol=1e-5, msg=name)
+
+
+@pytest.mark.parametrize("name", ["audiogoal", "ksaven-gen-b", "ksaven-gen-v", "ksaven-both-gens",
+                                  "ksaven-both-gens-drr-delta"])  # fmt: skip
+def test_every_other_variant_builds_and_takes_ppo_updates(tmp_path, checkpoints, name):
+    """(ksaven, savi and audioobjectgoal are above.) Finite losses, and the parameters that train change."""
+    from ksaven.modules.variants import variant as spec_of
+    from ksaven.train.policy import build_network
+
+    torch.manual_seed(0)
+    net = build_network(name, d_model=16, heads=2, location_width=4, hidden=16)
+    spec = spec_of(name)
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    make_env = functools.partial(make_agent_env, 2, audio_checkpoint=checkpoints[0],
+                                 vision_checkpoint=checkpoints[1] if spec.gen_v else None, world=World(num_houses=6),
+                                 max_steps=10, recurrent_size=16 if spec.policy == "gru" else 0)  # fmt: skip
+    summary = train_ppo(net, make_env, PPOConfig(total_frames=32, frames_per_batch=16, logger=""), tmp_path,
+                        progress=False)  # fmt: skip
+    assert summary["updates"] == 2
+    losses = {k: v for k, v in summary.items() if k.startswith("train/loss_")}
+    assert losses and all(torch.isfinite(torch.tensor(v)) for v in losses.values())
+    assert ("train/loss_drr" in summary) == spec.drr_head  # the GEN-only ablations train no DRR head
+    changed = {k.split(".")[0] for k, v in net.state_dict().items() if not torch.equal(v, before[k])}
+    assert "actor" in changed and "critic" in changed

@@ -10,6 +10,7 @@
     ksaven views build                     render every view of the world's houses into the cache
     ksaven dataset vision                  the vision classifier's filtered image set
     ksaven render map --house 1            a top-down map; render sound-map: what the agent hears where
+    ksaven render curves RUN [RUN ...]     learning curves of training runs
     ksaven splits                          list the house, object, clip and episode splits
 
 Every command takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven), ``--seed`` and
@@ -218,6 +219,13 @@ def cmd_render_sound_map(args) -> int:
     return 0
 
 
+def cmd_render_curves(args) -> int:
+    from ksaven.evaluate.figures import learning_curves
+
+    print(learning_curves(args.runs, args.out, smooth=args.smooth))
+    return 0
+
+
 def cmd_render_map(args) -> int:
     from ksaven.world.plotting import plot_top_down
 
@@ -369,7 +377,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=os.path.join("ksaven_runs", "kg"), help="where the PNGs go (ksaven_runs/kg)")
     p.set_defaults(func=cmd_kg_plot)
 
-    render = sub.add_parser("render", help="figures of a house").add_subparsers(dest="what", required=True)
+    render = sub.add_parser("render", help="figures of a house or of training runs").add_subparsers(dest="what",
+                                                                                                   required=True)  # fmt: skip
+    p = render.add_parser("curves", help="learning curves of training runs (their out_dir), as one PNG")
+    p.add_argument("runs", nargs="+", help="out_dir of recipes/stage1.py or stage2.py runs")
+    p.add_argument("--smooth", type=int, default=5, help="updates the training curves are averaged over (5)")
+    p.add_argument("--out", default=os.path.join("ksaven_runs", "curves.png"), help="the PNG (ksaven_runs/curves.png)")
+    p.set_defaults(func=cmd_render_curves)
     p = render.add_parser("map", help="a top-down map of a house: regions, walls, doors, objects")
     _common(p)
     p.add_argument("--house", required=True, help="house index or id (house_007)")

@@ -119,7 +119,8 @@ def run(args, variant: str, stage: int, audio, vision, world, root: Path) -> dic
     spec = variant_spec(variant)
     make_env = functools.partial(make_agent_env, args.envs, audio_checkpoint=audio,
                                  vision_checkpoint=vision if spec.gen_v else None, world=world,
-                                 memory=(memory, entry) if stage == 2 else None)  # fmt: skip
+                                 memory=(memory, entry) if stage == 2 else None,
+                                 gen_v=net.entry.gen_v if stage == 2 else None)  # fmt: skip
     base = functools.partial(SemanticAudioVisualNavEnv, args.envs, world=world, sensors=default_sensors())
     steps = max(20, args.frames // args.envs // 2)
     env_only, with_transforms = env_rate(base, steps), env_rate(make_env, steps)

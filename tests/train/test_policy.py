@@ -119,7 +119,7 @@ def test_stage2_memory_log_probs_recompute_exactly(fake_checkpoints):
     net.entry.requires_grad_(False)
     base = SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors(), max_steps=9)
     env = TransformedEnv(base, agent_transforms(2, audio_checkpoint=audio, vision_checkpoint=vision,
-                                                memory=(5, net.spec.entry_dim)))  # fmt: skip
+                                                memory=(5, net.spec.entry_dim), gen_v=net.entry.gen_v))  # fmt: skip
     modules = make_actor_critic(net, memory_size=5)
     collector = Collector(env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False)
     batch = next(iter(collector))  # [2 envs, 12 steps]
@@ -138,6 +138,10 @@ def test_stage2_memory_log_probs_recompute_exactly(fake_checkpoints):
     with torch.no_grad():
         dist = modules.actor.get_dist(minibatch.exclude(keys.LOGITS, keys.STATE_VALUE))
     torch.testing.assert_close(dist.log_prob(minibatch[keys.ACTION]), minibatch[keys.ACTION_LOG_PROB], atol=1e-6, rtol=1e-6)
+    # GEN^v ran in the env: the stage-2 policy reads its output, and computing it in the network agrees
+    assert keys.VISION_GEN in modules.actor.in_keys and keys.VISION_SCORES not in modules.actor.in_keys
+    with torch.no_grad():
+        torch.testing.assert_close(net.entry.gen_v(minibatch[keys.VISION_SCORES])[1], minibatch[keys.VISION_GEN])
 
 
 def test_the_one_pass_loss_equals_clip_ppo_with_the_critic_and_a_separate_locator_pass(env):

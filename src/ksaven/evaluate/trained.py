@@ -83,7 +83,8 @@ class TrainedAgent(TensorDictModuleBase):
         recurrent = self.net.hidden_size if isinstance(self.net, Seq2SeqActorCritic) else 0
         memory = (self.memory_size, self.net.spec.entry_dim) if self.memory_size > 1 else None
         return agent_transforms(num_envs, audio_checkpoint=self.audio_checkpoint,
-                                vision_checkpoint=self.vision_checkpoint, recurrent_size=recurrent, memory=memory)  # fmt: skip
+                                vision_checkpoint=self.vision_checkpoint, recurrent_size=recurrent, memory=memory,
+                                gen_v=self.net.entry.gen_v if memory is not None else None)  # fmt: skip
 
     @torch.no_grad()
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:

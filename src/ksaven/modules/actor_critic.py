@@ -118,6 +118,7 @@ class SMTActorCritic(nn.Module):
         category=None,
         memory=None,
         memory_mask=None,
+        vision_gen=None,
     ) -> StepOutput:
         """One step for a batch of any shape (see the module docstring); returns a :class:`StepOutput`."""
         is_init, silent = is_init.bool(), silent.bool()
@@ -128,7 +129,7 @@ class SMTActorCritic(nn.Module):
                                        first=is_init)  # fmt: skip
         prev_action = torch.where(is_init.squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())
         entry = self.entry(rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action,
-                           vision_scores=vision_scores, category=category)  # fmt: skip
+                           vision_scores=vision_scores, category=category, vision_gen=vision_gen)  # fmt: skip
         if memory is None:  # stage 1: the memory is the current entry
             slots, mask = entry.unsqueeze(-2), torch.ones(*entry.shape[:-1], 1, dtype=torch.bool, device=entry.device)
             kept = (None, None)

@@ -60,12 +60,18 @@ class MemoryEntryEncoder(nn.Module):
         self.gen_v = gen_v
         self.out_features = spec.entry_dim
 
-    def forward(self, *, rgb, depth, spectrogram, pose, prev_action, vision_scores=None, category=None) -> torch.Tensor:
+    def forward(self, *, rgb, depth, spectrogram, pose, prev_action, vision_scores=None, category=None,
+                vision_gen=None) -> torch.Tensor:  # fmt: skip
+        """``vision_gen``, GEN^v's output computed in the env (``ksaven.transforms.GraphEmbedding``, stage 2),
+        replaces running GEN^v on ``vision_scores`` here."""
         parts = [self.vision(rgb, depth)]
         if self.gen_v is not None:
-            if vision_scores is None:
+            if vision_gen is not None:
+                parts.append(vision_gen.float())
+            elif vision_scores is None:
                 raise ValueError(f"variant {self.spec.name!r} reads vision_scores (GEN^v); add ClassifierScores to the env")
-            parts.append(self.gen_v(vision_scores)[1])
+            else:
+                parts.append(self.gen_v(vision_scores)[1])
         parts += [self.audio(spectrogram), pose[..., :POSE_FEATURES].float(), self.action(prev_action)]
         if self.spec.category:
             if category is None:

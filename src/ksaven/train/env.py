@@ -6,6 +6,7 @@
       -> ClassifierScores (audio)       spectrogram -> audio_scores      (a checkpoint of recipes/pretrain_audio.py)
       -> ScoreBelief                    audio_scores -> audio_belief
       -> ClassifierScores (vision)      rgb -> vision_scores              (only when ``vision_checkpoint`` is given)
+      -> GraphEmbedding (stage 2)       vision_scores -> vision_gen           (the frozen GEN^v of stage 1)
       -> ObservationNorm                spectrogram standardised per channel (the audio classifier's statistics)
       -> CentreCrop                     rgb, depth -> their central 64 x 64, all the policy reads
       -> InitTracker + TensorDictPrimer the policy's state keys (``ksaven.train.policy.policy_primers``)
@@ -15,6 +16,7 @@ It lives in ``train`` (not ``envs``) because it adds the policy's state primers:
 
 from __future__ import annotations
 
+import copy
 import os
 
 from torchrl.envs import Compose, ExcludeTransform, ObservationNorm, TransformedEnv
@@ -23,7 +25,7 @@ from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
 from ksaven.sensors import default_sensors
 from ksaven.train.policy import policy_primers
-from ksaven.transforms import BinauralSpectrogram, CentreCrop, ClassifierScores, ScoreBelief
+from ksaven.transforms import BinauralSpectrogram, CentreCrop, ClassifierScores, GraphEmbedding, ScoreBelief
 from ksaven.world import World
 
 
@@ -34,14 +36,18 @@ def agent_transforms(
     vision_checkpoint: str | os.PathLike | None = None,
     recurrent_size: int = 0,
     memory: tuple[int, int] | None = None,
+    gen_v=None,
 ) -> Compose:
     """The transforms above, for an env of batch ``[num_envs]`` with the default sensors (the evaluator puts
     them behind its own env); ``recurrent_size`` primes the GRU state of the seq2seq baselines,
-    ``memory = (S, E)`` the stage-2 memory."""
+    ``memory = (S, E)`` the stage-2 memory; ``gen_v`` (stage 2, the stage-1 network's frozen GEN^v) adds
+    ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores."""
     audio = ClassifierScores(audio_checkpoint, keys.SPECTROGRAM, keys.AUDIO_SCORES)
     transforms = [BinauralSpectrogram(), ExcludeTransform(keys.AUDIO), audio, ScoreBelief()]
     if vision_checkpoint is not None:
         transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
+        if gen_v is not None:
+            transforms.append(GraphEmbedding(copy.deepcopy(gen_v)))  # its own frozen copy
     # the policy's spectrogram, standardised per channel with the audio classifier's training statistics (the
     # GCC-PHAT channel's scale is ~0.04, the log-mel channels' ~5: raw, the encoders would not hear direction)
     transforms.append(ObservationNorm(loc=audio.mean.clone(), scale=audio.std.clone(), in_keys=[keys.SPECTROGRAM],
@@ -62,6 +68,7 @@ def make_agent_env(
     max_steps: int = 500,
     recurrent_size: int = 0,
     memory: tuple[int, int] | None = None,
+    gen_v=None,
 ) -> TransformedEnv:
     """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split);
     the other arguments are :func:`agent_transforms`'."""
@@ -69,4 +76,4 @@ def make_agent_env(
                                      max_steps=max_steps)  # fmt: skip
     return TransformedEnv(base, agent_transforms(num_envs, audio_checkpoint=audio_checkpoint,
                                                  vision_checkpoint=vision_checkpoint, recurrent_size=recurrent_size,
-                                                 memory=memory))  # fmt: skip
+                                                 memory=memory, gen_v=gen_v))  # fmt: skip

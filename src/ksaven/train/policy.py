@@ -62,10 +62,11 @@ class _Core(nn.Module):
             base, rest = values[: len(SEQ2SEQ_INPUT_KEYS)], iter(values[len(SEQ2SEQ_INPUT_KEYS) :])
             return self.outputs(self.net(*base, next(rest) if self.net.spec.category else None))
         rest = iter(values[len(INPUT_KEYS) :])
-        vision_scores = next(rest) if self.net.spec.gen_v else None
+        gen_v = next(rest) if self.net.spec.gen_v else None  # vision_scores, or in stage 2 vision_gen
         category = next(rest) if self.net.spec.category else None
         memory = (next(rest), next(rest)) if self.memory else (None, None)
-        return self.outputs(self.net(*values[: len(INPUT_KEYS)], vision_scores, category, *memory))
+        scores, embedding = (None, gen_v) if self.memory else (gen_v, None)
+        return self.outputs(self.net(*values[: len(INPUT_KEYS)], scores, category, *memory, vision_gen=embedding))
 
 
 def _actor_outputs(out):
@@ -91,11 +92,13 @@ def _identity(x: torch.Tensor) -> torch.Tensor:
     return x
 
 
-def input_keys(net: Network) -> list[str]:
+def input_keys(net: Network, memory_size: int = 1) -> list[str]:
     """The TensorDict keys ``net`` reads, for its variant (``vision_scores`` for GEN^v, ``category`` for
-    AudioObjectGoal)."""
+    AudioObjectGoal); in stage 2 (``memory_size`` > 1) GEN^v is frozen and runs in the env, so the network
+    reads its output, ``vision_gen``, instead of the scores."""
     base = SEQ2SEQ_INPUT_KEYS if isinstance(net, Seq2SeqActorCritic) else INPUT_KEYS
-    return [*base, *([keys.VISION_SCORES] if net.spec.gen_v else []), *([keys.CATEGORY] if net.spec.category else [])]
+    gen_v = [keys.VISION_GEN if memory_size > 1 else keys.VISION_SCORES] if net.spec.gen_v else []
+    return [*base, *gen_v, *([keys.CATEGORY] if net.spec.category else [])]
 
 
 def state_key(net: Network) -> str:
@@ -113,7 +116,7 @@ class ActorCritic(NamedTuple):
 def make_actor_critic(net: Network, memory_size: int = 1) -> ActorCritic:
     """TorchRL actor and critic over ``net`` (see the module docstring); ``memory_size`` > 1 (stage 2) makes the
     SMT read and write a scene memory of that many entries (``memory``, ``memory_mask``)."""
-    in_keys = input_keys(net)
+    in_keys = input_keys(net, memory_size)
     out_keys = [keys.LOGITS, (keys.NEXT, state_key(net)), keys.VALUE_ESTIMATE]
     if not isinstance(net, Seq2SeqActorCritic):
         out_keys += [keys.LOCATION_ESTIMATE, keys.DRR_ESTIMATE]

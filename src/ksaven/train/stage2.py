@@ -6,7 +6,9 @@ vision encoder, GEN^v, the audio encoder and the action embedding — so the ent
 ones the network would compute again, exactly. ``freeze="vision"`` is the paper's literal reading (only
 f_e^v and GEN^v frozen); the audio encoder and action embedding then go on training, and stored entries are
 stale by construction (the policy attends over entries an older network made). GEN^b, the location
-predictor, the SMT and the heads train in both.
+predictor, the SMT and the heads train in both. GEN^v, frozen in both, moves into the env pipeline (a
+``GraphEmbedding`` transform holding a copy of the stage-1 GEN^v): rollouts store its 64 features and the
+PPO epochs do not run it again.
 
 ``Stage2Config`` is what ``recipes/stage2.py`` reads (``recipes/configs/stage2.yaml`` mirrors its defaults).
 """
@@ -84,7 +86,7 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
     world = World(config.world_seed, config.num_houses)
     make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=world, seed=config.ppo.seed, max_steps=config.max_steps,
-                                 memory=(config.memory_size, spec.entry_dim))  # fmt: skip
+                                 memory=(config.memory_size, spec.entry_dim), gen_v=net.entry.gen_v)  # fmt: skip
     evaluation = periodic_evaluation(config, world, audio, vision, config.memory_size)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
                      run_config=config_dict(config), memory_size=config.memory_size, stage=2, evaluation=evaluation)  # fmt: skip

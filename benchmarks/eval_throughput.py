@@ -7,6 +7,7 @@ as long as its policy makes them (``--max-steps`` caps them, 500 as in the paper
 the one to compare across agents.
 
     python benchmarks/eval_throughput.py [--episodes 64] [--envs 16] [--max-steps 500] [--d-model 64]
+                                         [--checkpoint ksaven_runs/stage1/last.pt]
 """
 
 from __future__ import annotations
@@ -32,6 +33,10 @@ def main() -> None:
     parser.add_argument("--envs", type=int, default=16)
     parser.add_argument("--max-steps", type=int, default=500)
     parser.add_argument("--d-model", type=int, default=64)
+    parser.add_argument("--checkpoint", default=None, help="a trained agent's last.pt to time as well (its episodes "
+                        "are as long as a trained policy makes them)")  # fmt: skip
+    parser.add_argument("--audio-checkpoint", default=None, help="the classifier the checkpoint trained with")
+    parser.add_argument("--vision-checkpoint", default=None)
     args = parser.parse_args()
     tune_allocator()
     torch.manual_seed(0)
@@ -55,13 +60,18 @@ def main() -> None:
             "ksaven": TrainedAgent(build_network("ksaven", d_model=args.d_model, heads=4), audio_checkpoint=audio,
                                    vision_checkpoint=vision),
         }  # fmt: skip
+        if args.checkpoint:
+            from ksaven.evaluate.trained import load_trained_agent
+
+            agents["checkpoint"] = load_trained_agent(args.checkpoint, audio_checkpoint=args.audio_checkpoint,
+                                                      vision_checkpoint=args.vision_checkpoint)  # fmt: skip
         for name, agent in agents.items():
             start = time.perf_counter()
             results = evaluate(agent, episodes, world=world, num_envs=args.envs, max_steps=args.max_steps,
                                progress=False)  # fmt: skip
             seconds = time.perf_counter() - start
             steps = sum(r.num_actions for r in results)
-            print(f"  {name:>7}: {len(results) / seconds:6.2f} episodes/s, {steps / seconds:7.0f} steps/s "
+            print(f"  {name:>10}: {len(results) / seconds:6.2f} episodes/s, {steps / seconds:7.0f} steps/s "
                   f"({steps / len(results):.0f} steps an episode, {seconds:.1f} s)")
 
 

@@ -91,7 +91,8 @@ def _agent(name: str, args):
                          f"(the last.pt of recipes/stage1.py or stage2.py)")  # fmt: skip
     from ksaven.evaluate.trained import load_trained_agent
 
-    agent = load_trained_agent(name, greedy=args.greedy, seed=args.agent_seed)
+    agent = load_trained_agent(name, greedy=args.greedy, seed=args.agent_seed, audio_checkpoint=args.audio_checkpoint,
+                               vision_checkpoint=args.vision_checkpoint)  # fmt: skip
     info = agent.info
     row = f"{info['variant']} (stage {info['stage']}{', greedy' if args.greedy else ''})"
     folder = f"{info['variant']}-stage{info['stage']}{'-greedy' if args.greedy else ''}"
@@ -357,6 +358,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "repeatable; default random and oracle")  # fmt: skip
     p.add_argument("--greedy", action="store_true", help="trained agents take their most probable action "
                    "(default: sampled, as the reference evaluation)")  # fmt: skip
+    p.add_argument("--audio-checkpoint", default=None, help="the audio classifier of trained agents (default: the "
+                   "one their training config names)")  # fmt: skip
+    p.add_argument("--vision-checkpoint", default=None, help="the vision classifier of trained agents (likewise)")
     p.add_argument("--split", action="append", help="SH/HS, SH/US, UH/HS or UH/US (repeatable; default all four)")
     p.set_defaults(func=cmd_evaluate)
 

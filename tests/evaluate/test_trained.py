@@ -81,7 +81,7 @@ def test_greedy_actions_are_the_policys_most_probable(fake_checkpoints, small_wo
 def test_a_missing_classifier_names_the_option(tmp_path, fake_checkpoints):
     path = tmp_path / "last.pt"
     _checkpoint(path, fake_checkpoints)
-    with pytest.raises(FileNotFoundError, match="audio_checkpoint=.*nowhere.pt"):
+    with pytest.raises(FileNotFoundError, match="audio_checkpoint=.*nowhere.pt.*--audio-checkpoint"):
         load_trained_agent(path, audio_checkpoint=str(tmp_path / "nowhere.pt"))
     with pytest.raises(FileNotFoundError, match="does not exist"):
         load_trained_agent(tmp_path / "absent.pt")

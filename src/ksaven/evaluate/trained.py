@@ -106,8 +106,9 @@ def _classifier(path: str | None, option: str, source: Path) -> str | None:
     if path is None:
         return None
     if not Path(path).exists():
-        raise FileNotFoundError(f"{option}={path} (from {source}'s config) does not exist; pass {option}=... to "
-                                f"point at the classifier that run used")  # fmt: skip
+        raise FileNotFoundError(f"{option}={path} (from {source}'s config) does not exist; relative paths are "
+                                f"read from the current folder: run from the folder the training ran in, or give "
+                                f"{option} (--{option.replace('_', '-')} on the command line)")  # fmt: skip
     return path
 
 

@@ -11,6 +11,7 @@
     ksaven dataset vision                  the vision classifier's filtered image set
     ksaven render map --house 1            a top-down map; render sound-map: what the agent hears where
     ksaven render curves RUN [RUN ...]     learning curves of training runs
+    ksaven render difficulty RESULTS       success by geodesic distance, from `ksaven evaluate`'s output
     ksaven splits                          list the house, object, clip and episode splits
 
 Every command takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven), ``--seed`` and
@@ -227,6 +228,14 @@ def cmd_render_curves(args) -> int:
     return 0
 
 
+def cmd_render_difficulty(args) -> int:
+    from ksaven.evaluate.figures import read_evaluation, success_by_distance
+
+    out = args.out or os.path.join(args.results, "success_by_distance.png")
+    print(success_by_distance(read_evaluation(args.results), out))
+    return 0
+
+
 def cmd_render_map(args) -> int:
     from ksaven.world.plotting import plot_top_down
 
@@ -388,6 +397,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--smooth", type=int, default=5, help="updates the training curves are averaged over (5)")
     p.add_argument("--out", default=os.path.join("ksaven_runs", "curves.png"), help="the PNG (ksaven_runs/curves.png)")
     p.set_defaults(func=cmd_render_curves)
+    p = render.add_parser("difficulty", help="success by geodesic distance, per split and agent, from `ksaven evaluate`'s output")
+    p.add_argument("results", help="the --out folder of a `ksaven evaluate` run")
+    p.add_argument("--out", default=None, help="the PNG (default: <results>/success_by_distance.png)")
+    p.set_defaults(func=cmd_render_difficulty)
     p = render.add_parser("map", help="a top-down map of a house: regions, walls, doors, objects")
     _common(p)
     p.add_argument("--house", required=True, help="house index or id (house_007)")

@@ -30,3 +30,20 @@ def test_curves_are_drawn_for_several_runs_and_a_folder_without_logs_is_named(tm
         learning_curves([tmp_path / "nothing"], tmp_path / "x.png")
     assert cli.main(["render", "curves", str(tmp_path / "a"), "--out", str(tmp_path / "c.png")]) == 0
     assert (tmp_path / "c.png").exists()
+
+
+def test_success_by_distance_from_an_evaluation_folder(tmp_path, small_world, test_episodes):
+    from ksaven.evaluate import evaluate, make_agent
+    from ksaven.evaluate.figures import read_evaluation, success_by_distance
+
+    for name in ("random", "oracle"):
+        evaluate(make_agent(name), test_episodes["SH/HS"], world=small_world, num_envs=8, progress=False,
+                 jsonl=tmp_path / "res" / name / "sh_hs.jsonl", tag={"agent": name})  # fmt: skip
+    table = read_evaluation(tmp_path / "res")
+    assert sorted(table) == ["oracle", "random"] and len(table["oracle"]["SH/HS"]) == 40
+    out = success_by_distance(table, tmp_path / "d.png")
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    assert cli.main(["render", "difficulty", str(tmp_path / "res")]) == 0
+    assert (tmp_path / "res" / "success_by_distance.png").exists()
+    with pytest.raises(FileNotFoundError, match="no per-episode results"):
+        read_evaluation(tmp_path / "empty")

@@ -1,10 +1,14 @@
-"""Figures of training runs: learning curves from the logs ``ksaven.train`` writes.
+"""Figures of training runs and evaluations: learning curves from the logs ``ksaven.train`` writes, and
+success by episode difficulty from the evaluator's per-episode results.
 
 ``learning_curves([run_dir, ...])`` reads each run's TorchRL CSV logs (``<run>/logs/scalars/<group>/<name>.csv``,
 one ``frames,value`` row per update) and draws reward, success (training episodes and the periodic val
 evaluation), the location loss and the policy's entropy against frames, one line per run, into a PNG
 (matplotlib's Agg backend: no display needed). A resumed run's rows continue the same files; rows are
 ordered by frame and a frame logged twice keeps its last value.
+
+``success_by_distance(table, out)`` bins episodes by their geodesic distance to the goal and draws each
+agent's success rate per bin with its 95% bootstrap interval, one panel per split.
 """
 
 from __future__ import annotations
@@ -83,3 +87,77 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+#: Geodesic-distance bin edges (metres) of the success-by-difficulty figure; episodes start over 4 m away.
+DISTANCE_BINS = (4.0, 6.0, 8.0, 10.0, 12.0, 15.0, float("inf"))
+
+
+def success_by_distance(table: dict[str, dict[str, list]], out: str | os.PathLike, *,
+                        bins: tuple[float, ...] = DISTANCE_BINS) -> Path:  # fmt: skip
+    """Success rate by the episodes' geodesic distance to the goal, one panel per split and one line per agent,
+    with 95% bootstrap intervals, into the PNG ``out``. ``table`` is ``{agent: {split: [EpisodeResult]}}``
+    (e.g. read back from ``ksaven evaluate``'s JSONL with :func:`read_evaluation`). Returns ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ksaven import ontology
+    from ksaven.evaluate.stats import mean_interval
+
+    present = {s for by_split in table.values() for s in by_split}
+    splits = [s for s in ontology.TEST_SPLITS if s in present] + sorted(present - set(ontology.TEST_SPLITS))
+    if not splits:
+        raise ValueError("no episode results to draw")
+    edges = np.asarray(bins, dtype=float)
+    labels = [f"{lo:.0f}–{hi:.0f}" if np.isfinite(hi) else f"> {lo:.0f}" for lo, hi in zip(edges[:-1], edges[1:])]
+    fig, axes = plt.subplots(1, len(splits), figsize=(3.8 * len(splits), 3.4), sharey=True, constrained_layout=True,
+                             squeeze=False)  # fmt: skip
+    for ax, split in zip(axes[0], splits):
+        for k, (agent, by_split) in enumerate(table.items()):
+            results = by_split.get(split)
+            if not results:
+                continue
+            distance = np.array([r.geodesic_distance for r in results])
+            success = np.array([r.success for r in results]) * 100.0
+            x, y, low, high = [], [], [], []
+            for i in range(len(labels)):
+                chosen = success[(distance >= edges[i]) & (distance < edges[i + 1])]
+                if len(chosen):
+                    ci = mean_interval(chosen)
+                    x.append(i + 0.08 * (k - (len(table) - 1) / 2))
+                    y.append(ci.mean)
+                    low.append(ci.mean - ci.low)
+                    high.append(ci.high - ci.mean)
+            ax.errorbar(x, y, yerr=[low, high], marker="o", capsize=3, label=agent)
+        ax.set_xticks(range(len(labels)), labels, rotation=30)
+        ax.set_title(split)
+        ax.set_xlabel("geodesic distance to the goal (m)")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success rate (%)")
+    axes[0][-1].legend(fontsize=7)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def read_evaluation(directory: str | os.PathLike) -> dict[str, dict[str, list]]:
+    """``{agent: {split: [EpisodeResult]}}`` from an output folder of ``ksaven evaluate`` (``<agent>/<split>.jsonl``)."""
+    from ksaven import ontology
+    from ksaven.evaluate.evaluator import read_results
+
+    directory = Path(directory)
+    names = {ontology.split_file_name(s): s for s in ontology.EPISODE_SPLITS}
+    table: dict[str, dict[str, list]] = {}
+    for path in sorted(directory.glob("*/*.jsonl")):
+        split = names.get(path.stem)
+        results = read_results(path)
+        if split is not None and results:
+            table.setdefault(path.parent.name, {})[split] = results
+    if not table:
+        raise FileNotFoundError(f"no per-episode results (<agent>/<split>.jsonl) in {directory}; pass the --out "
+                                "folder of a `ksaven evaluate` run")  # fmt: skip
+    return table

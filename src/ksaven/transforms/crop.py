@@ -11,8 +11,8 @@ not depend on; the maths is ``ksaven.modules.encoders.centre_crop``, the same sl
 Examples:
     >>> import torch
     >>> from tensordict import TensorDict
-    >>> td = TensorDict({"rgb": torch.zeros(2, 3, 128, 128, dtype=torch.uint8)}, batch_size=[2])
-    >>> CentreCrop(64, in_keys=["rgb"])(td)["rgb"].shape
+    >>> td = TensorDict({keys.RGB: torch.zeros(2, 3, 128, 128, dtype=torch.uint8)}, batch_size=[2])
+    >>> CentreCrop(64, in_keys=[keys.RGB])(td)[keys.RGB].shape
     torch.Size([2, 3, 64, 64])
 """
 

@@ -35,19 +35,22 @@ def summarize(results, intervals: bool = False) -> dict[str, float]:
     return out
 
 
+def _number(value: float, column: str) -> str:
+    return f"{value:.{2 if column == 'DTG' else 1}f}"
+
+
 def _cell(s: dict | None, column: str, spread: bool) -> str:
     if s is None:
         return ""
-    digits = 2 if column == "DTG" else 1
-    text = f"{s[column]:.{digits}f}"
+    text = _number(s[column], column)
     if spread and f"{column} low" in s and s[f"{column} low"] != s[f"{column} high"]:  # no spread: the mean alone
-        text += f" [{s[f'{column} low']:.{digits}f}, {s[f'{column} high']:.{digits}f}]"
+        text += f" [{_number(s[f'{column} low'], column)}, {_number(s[f'{column} high'], column)}]"
     return text
 
 
 def _bound(s: dict | None, column: str, which: str) -> str:
     value = None if s is None else s.get(f"{column} {which}")
-    return "" if value is None else f"{value:.{2 if column == 'DTG' else 1}f}"
+    return "" if value is None else _number(value, column)
 
 
 def _splits(table: dict[str, dict[str, dict]]) -> list[str]:

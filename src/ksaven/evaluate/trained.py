@@ -130,8 +130,7 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     memory = int(config.get("memory_size", 1)) if stage == 2 else 1
     agent = TrainedAgent(net, audio_checkpoint=audio, vision_checkpoint=vision, memory_size=memory, greedy=greedy,
                          seed=seed)  # fmt: skip
-    agent.info = {"checkpoint": str(path), "variant": state["variant"], "stage": stage, "frames": int(state.get("frames", 0)),
-                  "greedy": bool(greedy), "seed": int(seed)}  # fmt: skip
+    agent.info.update(checkpoint=str(path), stage=stage, frames=int(state.get("frames", 0)))
     return agent
 
 

@@ -274,6 +274,11 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     return {"frames": frames, "updates": updates, **summary}
 
 
+def _base_env(collector):
+    """The env under the collector's transforms (the one with ``snapshot``/``restore``)."""
+    return getattr(collector.env, "base_env", collector.env)
+
+
 def collection_state(collector) -> dict:
     """What resuming needs to collect exactly as the uninterrupted run would have: the env's snapshot (episodes,
     positions, generators), the collector's carried tensordict (the last observation and the policy's state:
@@ -283,8 +288,7 @@ def collection_state(collector) -> dict:
     there and has no public way to set it (``Collector.state_dict`` holds the transforms' parameters and the
     counters, not the episode in progress); a test resumes a run and compares it with the uninterrupted one.
     """
-    base = collector.env.base_env if hasattr(collector.env, "base_env") else collector.env
-    return {"env": to_checkpoint_data(base.snapshot()), "carrier": collector._carrier.to_dict(),
+    return {"env": to_checkpoint_data(_base_env(collector).snapshot()), "carrier": collector._carrier.to_dict(),
             "torch_rng": torch.get_rng_state()}  # fmt: skip
 
 
@@ -293,8 +297,7 @@ def restore_collection(collector, state: dict) -> None:
     :func:`collection_state` found its predecessor."""
     from tensordict import TensorDict
 
-    base = collector.env.base_env if hasattr(collector.env, "base_env") else collector.env
-    base.restore(from_checkpoint_data(state["env"]))
+    _base_env(collector).restore(from_checkpoint_data(state["env"]))
     carrier = collector._carrier
     saved = TensorDict(state["carrier"], batch_size=carrier.batch_size, device=carrier.device)
     missing = set(carrier.keys(True, True)) - set(saved.keys(True, True))  # (it also holds the last step's outputs)

@@ -1,7 +1,10 @@
 """Training throughput of stage 1 and stage 2 of ``savi`` and ``ksaven``: frames/s of the whole PPO loop
 (collection + GAE + update) on the real env pipeline, where the time goes (env, transforms, policy
 inference, GAE, update), the same network's forward + backward frames/s on synthetic inputs of the same
-shapes, and the bytes a rollout stores per collected frame.
+shapes, and the bytes stored per collected frame: what the PPO epochs keep
+(``ksaven.train.rollout.compact_rollout``: the root keys, the stage-2 memory as one entry a step), and, for
+comparison, the collector's batch before it (root and "next", the whole memory each step read), which
+lives until GAE has run.
 
 Targets (the training issue): the pipeline reaches at least 50% of the model-only rate in stage 1 and 80% in
 stage 2; under 100 KB stored per frame in stage 2. Untrained classifier checkpoints stand in for the
@@ -34,6 +37,7 @@ from ksaven.sensors.vision import ViewCache
 from ksaven.train.env import make_agent_env
 from ksaven.train.policy import build_network, make_actor_critic
 from ksaven.train.ppo import PPOConfig, train_ppo
+from ksaven.train.rollout import compact_rollout
 from ksaven.train.stage2 import freeze_for_stage2
 from ksaven.world import World
 
@@ -88,16 +92,22 @@ def env_rate(make_env, steps: int) -> float:
     return steps * n / (time.perf_counter() - start)
 
 
-def collected_batch(make_env, net, memory_size: int):
-    """One batch of 64 frames collected by ``net``'s policy, and that policy."""
+def collected_batch(make_env, net, memory_size: int, frames: int):
+    """One batch of ``frames`` frames (an update's) collected by ``net``'s policy, and that policy."""
     from torchrl.collectors import Collector
 
     modules = make_actor_critic(net, memory_size)
-    collector = Collector(make_env(), modules.policy, frames_per_batch=64, total_frames=64,
+    collector = Collector(make_env(), modules.policy, frames_per_batch=frames, total_frames=frames,
                           auto_register_policy_transforms=False)  # fmt: skip
     batch = next(iter(collector))
     collector.shutdown()
     return batch, modules.policy
+
+
+def stored_bytes(batch) -> int:
+    """Bytes of what the PPO epochs keep of ``batch``."""
+    frames, window = compact_rollout(batch)
+    return frames.bytes() + (0 if window is None else window.numel() * window.element_size())
 
 
 def policy_seconds_per_frame(batch, policy) -> float:
@@ -131,7 +141,7 @@ def run(args, variant: str, stage: int, audio, vision, world, root: Path) -> dic
                         stage=stage)  # fmt: skip
     seconds = time.perf_counter() - start
     per_frame = {k: summary[f"time/{k}_s"] / args.frames for k in ("collect", "gae", "update")}
-    batch, policy = collected_batch(make_env, build_network(variant, d_model=args.d_model, heads=4), memory)
+    batch, policy = collected_batch(make_env, build_network(variant, d_model=args.d_model, heads=4), memory, args.frames)
     policy_s = policy_seconds_per_frame(batch, policy)
     transforms_s = max(1 / with_transforms - 1 / env_only, 0.0)  # both with random actions
     env_s = max(per_frame["collect"] - policy_s - transforms_s, 0.0)  # the rest of the collection
@@ -140,7 +150,8 @@ def run(args, variant: str, stage: int, audio, vision, world, root: Path) -> dic
         "model": model_only(variant, args.d_model, args.frames // args.minibatches, memory),
         "split": {"env": env_s, "transforms": transforms_s, "policy inference": policy_s, "GAE": per_frame["gae"],
                   "update": per_frame["update"]},
-        "bytes": batch.bytes() / batch.numel(),
+        "bytes": stored_bytes(batch) / batch.numel(),
+        "collected_bytes": batch.bytes() / batch.numel(),
     }  # fmt: skip
 
 
@@ -177,7 +188,8 @@ def main() -> None:
                 print(f"  pipeline {r['pipeline']:.0f} frames/s; model only (forward + backward) {r['model']:.0f} "
                       f"frames/s; ratio {100 * r['pipeline'] / r['model']:.0f}% (target >= {target}%)")  # fmt: skip
                 print(f"  where the time goes: {split}")
-                print(f"  stored per collected frame: {r['bytes'] / 1024:.0f} KB (target < 100 KB in stage 2)")
+                print(f"  stored per collected frame: {r['bytes'] / 1024:.0f} KB (target < 100 KB in stage 2); "
+                      f"the collector's batch before GAE: {r['collected_bytes'] / 1024:.0f} KB")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -1,8 +1,9 @@
 """PPO for the SMT agents with TorchRL: a collector, GAE, ``ClipPPOLoss`` plus the location predictor's losses.
 
 Each update collects ``frames_per_batch`` frames with TorchRL's ``Collector`` (the policy in inference mode,
-its state carried by primers), computes advantages with ``GAE``, and runs ``epochs`` passes of ``minibatches``
-shuffled minibatches of frames through
+its state carried by primers), computes advantages with ``GAE``, keeps what the losses read
+(:func:`ksaven.train.rollout.compact_rollout`: the root keys, and the stage-2 memory as one entry a step), and
+runs ``epochs`` passes of ``minibatches`` shuffled minibatches of frames through
 
     ClipPPOLoss (clip 0.2, value 0.5, entropy 0.05; SAVi's settings; one pass of the shared network, see
                  SharedNetworkPPOLoss)
@@ -49,6 +50,7 @@ from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
 from ksaven.train import distributed
 from ksaven.train.policy import make_actor_critic
+from ksaven.train.rollout import compact_rollout, minibatch
 
 
 @dataclasses.dataclass
@@ -149,6 +151,17 @@ class SharedNetworkPPOLoss(ClipPPOLoss):
         return out
 
 
+def rollout_record(batch) -> dict[str, float]:
+    """The training scalars read from a collected batch: mean reward, and the success and SPL of the episodes
+    that ended in it."""
+    done = batch[keys.NEXT, keys.DONE].reshape(-1)
+    record = {"train/reward": batch[keys.NEXT, keys.REWARD].mean().item()}
+    if done.any():
+        record["train/success"] = batch[keys.NEXT, keys.METRICS, keys.SUCCESS].reshape(-1)[done].float().mean().item()
+        record["train/spl"] = batch[keys.NEXT, keys.METRICS, keys.SPL].reshape(-1)[done].float().mean().item()
+    return record
+
+
 def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *, resume: bool = False,
               progress: bool = True, run_config: dict | None = None, memory_size: int = 1,
               stage: int = 1, evaluation: Callable[[torch.nn.Module], dict[str, float]] | None = None) -> dict:  # fmt: skip
@@ -234,13 +247,14 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             with torch.no_grad():
                 gae(batch)
             t_gae = time.perf_counter()
-            flat = batch.reshape(-1)
-            size = max(1, len(flat) // config.minibatches)
-            record = {}
+            record = rollout_record(batch)
+            steps = batch.shape[-1]
+            frames_kept, window = compact_rollout(batch)  # what the epochs read: no "next", one memory entry a step
+            del batch
+            size = max(1, len(frames_kept) // config.minibatches)
             for _ in range(config.epochs):
-                for index in torch.randperm(len(flat)).split(size):
-                    minibatch = flat[index].clone()
-                    losses = dict(loss_module(minibatch))
+                for index in torch.randperm(len(frames_kept)).split(size):
+                    losses = dict(loss_module(minibatch(frames_kept, window, index, steps)))
                     total = sum(weights.get(k, 1.0) * v for k, v in losses.items() if k.startswith("loss_"))
                     bad = [k for k, v in losses.items() if k.startswith("loss_") and not torch.isfinite(v)]
                     if distributed.any_rank(bool(bad), ctx):
@@ -257,11 +271,6 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             frames += per_update
             updates += 1
             collector.update_policy_weights_()
-            done = batch[keys.NEXT, keys.DONE].reshape(-1)
-            record["train/reward"] = batch[keys.NEXT, keys.REWARD].mean().item()
-            if done.any():
-                record["train/success"] = batch[keys.NEXT, keys.METRICS, keys.SUCCESS].reshape(-1)[done].float().mean().item()
-                record["train/spl"] = batch[keys.NEXT, keys.METRICS, keys.SPL].reshape(-1)[done].float().mean().item()
             record["time/collect_s"] = t0 - collect_from  # env, transforms and policy inference
             record["time/gae_s"] = t_gae - t0
             record["time/update_s"] = time.perf_counter() - t_gae  # the PPO epochs

@@ -15,16 +15,16 @@ from ksaven.modules.variants import variant
 from ksaven.sensors import default_sensors
 from ksaven.train.env import agent_transforms
 from ksaven.train.policy import make_actor_critic
-from ksaven.train.rollout import compact_rollout, memory_at, memory_window, minibatch
+from ksaven.train.rollout import collected_values, compact_rollout, memory_at, memory_window, minibatch
 from ksaven.world import World
 
-SLOTS, ENVS, STEPS = 4, 2, 15
+SLOTS, ENVS, STEPS = 3, 2, 15
 
 
 @pytest.fixture(scope="module")
 def collected(fake_checkpoints):
-    """Two stage-2 rollouts of 2 envs x 15 steps (episodes of at most 6 steps, so several end in each) with a
-    memory of 4 entries, and the actor that collected them."""
+    """Two stage-2 rollouts of 2 envs x 15 steps (episodes of at most 4 steps, so several end in each) with a
+    memory of 3 entries, and the actor-critic that collected them."""
     audio, vision = fake_checkpoints
     graph, emb = KnowledgeGraph.from_tables(), load_node_embeddings()
     torch.manual_seed(0)
@@ -32,7 +32,7 @@ def collected(fake_checkpoints):
                          GraphEncoderNetwork.from_graph(graph, emb, scored="objects"), d_model=32, heads=4,
                          location_width=4)  # fmt: skip
     net.entry.requires_grad_(False)
-    base = SemanticAudioVisualNavEnv(ENVS, world=World(num_houses=6), sensors=default_sensors(), max_steps=6)
+    base = SemanticAudioVisualNavEnv(ENVS, world=World(num_houses=6), sensors=default_sensors(), max_steps=4)
     env = TransformedEnv(base, agent_transforms(ENVS, audio_checkpoint=audio, vision_checkpoint=vision,
                                                 memory=(SLOTS, net.spec.entry_dim), gen_v=net.entry.gen_v))  # fmt: skip
     modules = make_actor_critic(net, memory_size=SLOTS)
@@ -40,7 +40,7 @@ def collected(fake_checkpoints):
                           auto_register_policy_transforms=False)  # fmt: skip
     batches = [batch.clone() for batch in collector]
     collector.shutdown()
-    return batches, modules.actor
+    return batches, modules
 
 
 def test_the_window_gives_every_frame_the_memory_it_read(collected):
@@ -58,14 +58,14 @@ def test_the_window_gives_every_frame_the_memory_it_read(collected):
 
 
 def test_log_probs_recompute_exactly_from_the_compact_rollout(collected):
-    batches, actor = collected
+    batches, modules = collected
     batch = batches[1]
     frames, window = compact_rollout(batch)
     index = torch.randperm(ENVS * STEPS, generator=torch.Generator().manual_seed(1))[:20]
     shuffled = minibatch(frames, window, index, STEPS)
     assert keys.NEXT not in shuffled.keys()
     with torch.no_grad():
-        dist = actor.get_dist(shuffled.exclude(keys.LOGITS, keys.STATE_VALUE))
+        dist = modules.actor.get_dist(shuffled.exclude(keys.LOGITS, keys.STATE_VALUE))
     torch.testing.assert_close(dist.log_prob(shuffled[keys.ACTION]), shuffled[keys.ACTION_LOG_PROB], atol=1e-6, rtol=1e-6)
 
 
@@ -82,3 +82,18 @@ def test_the_compact_rollout_is_smaller_and_without_a_memory_it_only_drops_next(
 def test_memory_window_checks_shapes():
     with pytest.raises(ValueError, match=r"\[N, T, S, E\]"):
         memory_window(torch.zeros(2, 3, 4), torch.zeros(2, 3, 4))
+
+
+
+def test_the_collected_values_are_the_critics_on_every_root_and_next_observation(collected):
+    """Episodes end inside the rollout by truncation (max_steps 4) and by Stop: shifting the collected values
+    and the critic's pass over the terminal observations give the critic's value of every observation."""
+    batches, modules = collected
+    for batch in batches:
+        assert batch[keys.NEXT, keys.TRUNCATED][:, :-1].any()
+        with torch.no_grad():
+            root = modules.critic(batch.clone())[keys.STATE_VALUE]
+            after = modules.critic(batch[keys.NEXT].clone())[keys.STATE_VALUE]
+        values = collected_values(batch.clone(), modules.critic)
+        torch.testing.assert_close(values[keys.STATE_VALUE], root, atol=1e-5, rtol=1e-5)
+        torch.testing.assert_close(values[keys.NEXT, keys.STATE_VALUE], after, atol=1e-5, rtol=1e-5)

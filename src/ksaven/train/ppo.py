@@ -1,7 +1,8 @@
 """PPO for the SMT agents with TorchRL: a collector, GAE, ``ClipPPOLoss`` plus the location predictor's losses.
 
 Each update collects ``frames_per_batch`` frames with TorchRL's ``Collector`` (the policy in inference mode,
-its state carried by primers), computes advantages with ``GAE``, keeps what the losses read
+its state carried by primers), computes advantages with ``GAE`` (from the values the collecting pass computed,
+:func:`ksaven.train.rollout.collected_values`), keeps what the losses read
 (:func:`ksaven.train.rollout.compact_rollout`: the root keys, and the stage-2 memory as one entry a step), and
 runs ``epochs`` passes of ``minibatches`` shuffled minibatches of frames through
 
@@ -50,7 +51,7 @@ from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
 from ksaven.train import distributed
 from ksaven.train.policy import make_actor_critic
-from ksaven.train.rollout import compact_rollout, minibatch
+from ksaven.train.rollout import collected_values, compact_rollout, minibatch
 
 
 @dataclasses.dataclass
@@ -185,7 +186,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     modules = make_actor_critic(net, memory_size)
     loss_module = SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, clip_epsilon=config.clip_epsilon,
                                        entropy_coeff=config.entropy_coef, critic_coeff=config.value_coef)  # fmt: skip
-    gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=modules.critic, deactivate_vmap=True)
+    gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=None)  # values: collected_values
     locator = list(net.locator.parameters()) if hasattr(net, "locator") else []  # in module order: the optimiser's state must load into the same slots
     ids = {id(p) for p in locator}
     optimizer = torch.optim.Adam(
@@ -245,7 +246,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         for batch in collector:
             t0 = time.perf_counter()
             with torch.no_grad():
-                gae(batch)
+                gae(collected_values(batch, modules.critic))
             t_gae = time.perf_counter()
             record = rollout_record(batch)
             steps = batch.shape[-1]

@@ -1,4 +1,5 @@
-"""What the PPO epochs keep of a collected rollout, and the stage-2 memory rebuilt from one entry a step.
+"""What the PPO update reads of a collected rollout: the values GAE needs, taken from the collecting pass
+(:func:`collected_values`), and the frames the epochs keep, the stage-2 memory rebuilt from one entry a step.
 
 A collected batch ``[N envs, T steps]`` holds each observation twice (the root and ``"next"``) and, in stage 2,
 the whole scene memory ``[S, E]`` each step read: at the paper's S = 150 that is 80 KB a frame in float16,
@@ -73,3 +74,31 @@ def minibatch(frames: TensorDictBase, window: torch.Tensor | None, index: torch.
     if window is not None:
         out.set(keys.MEMORY, memory_at(window, index, steps))
     return out
+
+
+def collected_values(batch: TensorDictBase, critic) -> TensorDictBase:
+    """Write the ``state_value`` and ``("next", "state_value")`` GAE reads, from the values the collecting
+    policy already computed (``value_estimate``, the same network's value head on the same inputs).
+
+    The next observation of step ``t`` is the root of step ``t + 1`` (observation and carried state) wherever
+    no episode ended at ``t``, so its value is the next step's; ``critic`` runs only on the next observations
+    of the rollout's last step and of the steps where an episode ended (its terminal observation, whose value
+    GAE needs when the episode was truncated). This replaces GAE's two passes of the critic over the whole
+    rollout (root and "next") with one over a few frames; ``tests/train/test_rollout.py`` checks every value
+    equals the critic's on that observation.
+
+    It also keeps the next step's own state: ``GAE`` with a value network marks the next observation of an
+    episode's first step as a start too (``next is_init |= is_init``, so that an RNN run over the sequence
+    separates trajectories), which for this network, whose state comes with each frame, would clear the
+    memory and the belief the next step actually reads.
+    """
+    value = batch[keys.VALUE_ESTIMATE]
+    ended = batch[keys.NEXT, keys.DONE].reshape(batch.shape).clone()
+    ended[..., -1] = True
+    next_value = torch.cat([value[:, 1:], torch.zeros_like(value[:, :1])], dim=1)
+    with torch.no_grad():
+        terminal = critic(batch[keys.NEXT][ended].clone())
+    next_value[ended] = terminal[keys.STATE_VALUE].to(next_value.dtype)
+    batch.set(keys.STATE_VALUE, value)
+    batch.set((keys.NEXT, keys.STATE_VALUE), next_value)
+    return batch

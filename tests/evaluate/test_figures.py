@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from ksaven import cli
-from ksaven.evaluate.figures import learning_curves, read_scalar
+from ksaven.checkpoints import save_checkpoint
+from ksaven.evaluate.figures import learning_curves, read_scalar, start_frames
 
 
 def _log(run, name, rows):
@@ -31,6 +32,28 @@ def test_curves_are_drawn_for_several_runs_and_a_folder_without_logs_is_named(tm
     assert cli.main(["render", "curves", str(tmp_path / "a"), "--out", str(tmp_path / "c.png")]) == 0
     assert (tmp_path / "c.png").exists()
 
+
+
+def test_a_stage2_run_is_drawn_from_where_its_stage1_checkpoint_ended(tmp_path, monkeypatch):
+    import matplotlib.axes
+
+    stage1, stage2 = tmp_path / "stage1", tmp_path / "stage2"
+    save_checkpoint(stage1 / "last.pt", {"frames": 3200, "config": {}}, "ppo")
+    save_checkpoint(stage2 / "last.pt", {"frames": 800, "config": {"stage1_checkpoint": str(stage1 / "last.pt")}}, "ppo")
+    for run in (stage1, stage2):
+        _log(run, "train/reward", [(i * 400, 0.1 * i) for i in range(1, 3)])
+    assert (start_frames(stage1), start_frames(stage2), start_frames(tmp_path / "no_run")) == (0, 3200, 0)
+    drawn = {}
+    plot = matplotlib.axes.Axes.plot
+    monkeypatch.setattr(matplotlib.axes.Axes, "plot",
+                        lambda self, x, *a, label=None, **k: drawn.setdefault(label, list(x)) and plot(self, x, *a, label=label, **k))  # fmt: skip
+    learning_curves([stage1, stage2], tmp_path / "curves.png", labels=["one", "two"])
+    assert drawn["one"] == [400, 800] and drawn["two"] == [3600, 4000]
+    drawn.clear()
+    learning_curves([stage2], tmp_path / "curves.png", labels=["two"], continued=False)
+    assert drawn["two"] == [400, 800]
+    (stage1 / "last.pt").unlink()  # the stage-1 checkpoint is gone: drawn from 0
+    assert start_frames(stage2) == 0
 
 def test_success_by_distance_from_an_evaluation_folder(tmp_path, small_world, test_episodes):
     from ksaven.evaluate import evaluate, make_agent

@@ -4,7 +4,7 @@ success by episode difficulty from the evaluator's per-episode results.
 ``learning_curves([run_dir, ...])`` reads each run's TorchRL CSV logs (``<run>/logs/scalars/<group>/<name>.csv``,
 one ``frames,value`` row per update) and draws reward, success (training episodes and the periodic val
 evaluation), the location loss and the policy's entropy against frames, one line per run, into a PNG
-(matplotlib's Agg backend: no display needed). A resumed run's rows continue the same files; rows are
+(matplotlib's Agg backend: no display needed); a stage-2 run starts where its stage-1 checkpoint ended. A resumed run's rows continue the same files; rows are
 ordered by frame and a frame logged twice keeps its last value.
 
 ``success_by_distance(table, out)`` bins episodes by their geodesic distance to the goal and draws each
@@ -61,9 +61,25 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
     return np.convolve(padded, kernel, mode="valid")
 
 
-def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 5) -> Path:
+def start_frames(run: str | os.PathLike) -> int:
+    """Frames the run's network had trained on before the run began: for a stage-2 run, the frame count of the
+    ``stage1_checkpoint`` its ``last.pt`` records (0 if that file is no longer there); 0 for any other run."""
+    from ksaven.checkpoints import load_checkpoint
+
+    last = Path(run) / "last.pt"
+    if not last.exists():
+        return 0
+    config = load_checkpoint(last).get("config")
+    source = config.get("stage1_checkpoint") if isinstance(config, dict) else None
+    if not source or not Path(source).exists():
+        return 0
+    return int(load_checkpoint(source).get("frames", 0))
+
+
+def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 5, continued: bool = True) -> Path:
     """Draw the learning curves of ``runs`` (training output folders) into the PNG ``out``; training scalars
-    are smoothed over ``smooth`` updates. Returns ``out``."""
+    are smoothed over ``smooth`` updates. With ``continued``, a stage-2 run is drawn from its stage-1
+    checkpoint's frame count (:func:`start_frames`), so it carries on from its stage 1's curve. Returns ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -75,15 +91,17 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
         raise FileNotFoundError(f"no training logs (logs/scalars/) in {', '.join(missing)}; pass the out_dir of a "
                                 "recipes/stage1.py or stage2.py run with ppo.logger=csv")  # fmt: skip
     labels = list(labels) if labels is not None else [r.name for r in runs]
+    offsets = [start_frames(r) if continued else 0 for r in runs]
     fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 3.4), constrained_layout=True)
     for ax, (title, series) in zip(axes, PANELS):
-        for run, label, color in zip(runs, labels, plt.rcParams["axes.prop_cycle"].by_key()["color"] * 4):
+        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"] * 4
+        for run, label, color, offset in zip(runs, labels, colors, offsets):
             for (name, kind), style in zip(series, ("-", "o--")):
                 frames, values = read_scalar(run, name)
                 if len(frames) == 0:
                     continue
                 y = values if name.startswith("eval/") else _smooth(values, smooth)
-                ax.plot(frames, y, style, color=color, label=f"{label} ({kind})" if len(series) > 1 else label,
+                ax.plot(frames + offset, y, style, color=color, label=f"{label} ({kind})" if len(series) > 1 else label,
                         markersize=3)  # fmt: skip
         ax.set_title(title)
         ax.set_xlabel("frames")

@@ -55,6 +55,7 @@ def memory_at(window: torch.Tensor, index: torch.Tensor, steps: int) -> torch.Te
         steps: T, the rollout's length.
     """
     slots = window.shape[1] - steps
+    index = index.to(window.device)  # minibatch indices are drawn on the CPU; the rollout may be on a GPU
     n, t = index.div(steps, rounding_mode="floor"), index.remainder(steps)
     return window[n.unsqueeze(-1), t.unsqueeze(-1) + torch.arange(slots, device=window.device)]
 

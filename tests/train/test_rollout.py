@@ -7,14 +7,9 @@ from torchrl.envs import TransformedEnv
 
 from ksaven import keys
 from ksaven.envs import SemanticAudioVisualNavEnv
-from ksaven.kg import KnowledgeGraph
-from ksaven.kg.embeddings import load_node_embeddings
-from ksaven.modules.actor_critic import SMTActorCritic
-from ksaven.modules.gen import GraphEncoderNetwork
-from ksaven.modules.variants import variant
 from ksaven.sensors import default_sensors
 from ksaven.train.env import agent_transforms
-from ksaven.train.policy import make_actor_critic
+from ksaven.train.policy import build_network, make_actor_critic
 from ksaven.train.rollout import collected_values, compact_rollout, memory_at, memory_window, minibatch
 from ksaven.world import World
 
@@ -26,11 +21,8 @@ def collected(fake_checkpoints):
     """Two stage-2 rollouts of 2 envs x 15 steps (episodes of at most 4 steps, so several end in each) with a
     memory of 3 entries, and the actor-critic that collected them."""
     audio, vision = fake_checkpoints
-    graph, emb = KnowledgeGraph.from_tables(), load_node_embeddings()
     torch.manual_seed(0)
-    net = SMTActorCritic(variant("ksaven"), GraphEncoderNetwork.from_graph(graph, emb, scored="all"),
-                         GraphEncoderNetwork.from_graph(graph, emb, scored="objects"), d_model=32, heads=4,
-                         location_width=4)  # fmt: skip
+    net = build_network("ksaven", d_model=32, heads=4, location_width=4)
     net.entry.requires_grad_(False)
     base = SemanticAudioVisualNavEnv(ENVS, world=World(num_houses=6), sensors=default_sensors(), max_steps=4)
     env = TransformedEnv(base, agent_transforms(ENVS, audio_checkpoint=audio, vision_checkpoint=vision,

@@ -4,8 +4,9 @@ success by episode difficulty from the evaluator's per-episode results.
 ``learning_curves([run_dir, ...])`` reads each run's TorchRL CSV logs (``<run>/logs/scalars/<group>/<name>.csv``,
 one ``frames,value`` row per update) and draws reward, success (training episodes and the periodic val
 evaluation), the location loss and the policy's entropy against frames, one line per run, into a PNG
-(matplotlib's Agg backend: no display needed); a stage-2 run starts where its stage-1 checkpoint ended. A resumed run's rows continue the same files; rows are
-ordered by frame and a frame logged twice keeps its last value.
+(matplotlib's Agg backend: no display needed); a stage-2 run starts where its stage-1 checkpoint ended. A
+resumed run's rows continue the same files; rows are ordered by frame and a frame logged twice keeps its
+last value.
 
 ``success_by_distance(table, out)`` bins episodes by their geodesic distance to the goal and draws each
 agent's success rate per bin with its 95% bootstrap interval, one panel per split.
@@ -92,9 +93,9 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
                                 "recipes/stage1.py or stage2.py run with ppo.logger=csv")  # fmt: skip
     labels = list(labels) if labels is not None else [r.name for r in runs]
     offsets = [start_frames(r) if continued else 0 for r in runs]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"] * 4
     fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 3.4), constrained_layout=True)
     for ax, (title, series) in zip(axes, PANELS):
-        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"] * 4
         for run, label, color, offset in zip(runs, labels, colors, offsets):
             for (name, kind), style in zip(series, ("-", "o--")):
                 frames, values = read_scalar(run, name)

@@ -116,3 +116,22 @@ def test_labelled_checkpoints_of_one_variant_get_rows_of_their_own(tmp_path, fak
     assert sorted(p.name for p in (tmp_path / "res").iterdir() if p.is_dir()) == ["savi_paper", "savi_strict"]
     assert cli.main([*argv[:-4], "--agent", "a/b=x.pt", "--out", "res"]) == 2
     assert "must be non-empty and have no '/'" in capsys.readouterr().err
+
+
+def test_a_muted_checkpoint_is_a_row_of_its_own_that_hears_nothing(tmp_path, fake_checkpoints, monkeypatch, capsys):
+    from ksaven import cli
+    from ksaven.evaluate.recipe import load_agent
+    from ksaven.transforms import MuteAudio
+
+    _checkpoint(tmp_path / "last.pt", fake_checkpoints, "savi")
+    agent, row, folder, info = load_agent(f"mute:{tmp_path / 'last.pt'}")
+    assert row == "savi (stage 1, audio zeroed)" and folder == "savi-stage1-mute" and info["muted"] is True
+    assert isinstance(agent.transform(2)[0], MuteAudio)
+    assert not isinstance(load_agent(str(tmp_path / "last.pt"))[0].transform(2)[0], MuteAudio)
+    monkeypatch.chdir(tmp_path)
+    argv = ["evaluate", "--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet", "--num-episodes", "2",
+            "--split", "SH/HS", "--agent", "last.pt", "--agent", "heard nothing=mute:last.pt",
+            "--out", "res"]  # fmt: skip
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "| savi (stage 1) |" in out and "| heard nothing |" in out

@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from ksaven.config import config_dict, load_config
 from ksaven.evaluate.recipe import EvaluateConfig
 
@@ -70,3 +72,13 @@ def test_bad_keys_and_comparisons_are_named_without_a_traceback(tmp_path):
     assert "Traceback" not in run.stderr and not (tmp_path / "a").exists()  # refused before anything ran
     run = recipe(*TINY, "compare=[random]", cwd=tmp_path)
     assert run.returncode == 2 and "compare takes two of the agents" in run.stderr
+
+
+def test_a_comparison_may_name_a_checkpoint_by_its_label():
+    from ksaven.evaluate.recipe import _pairs
+
+    agents = ["random", "near=runs/a/last.pt"]
+    assert _pairs([["near", "random"]], agents) == [("near=runs/a/last.pt", "random")]
+    assert _pairs([["near=runs/a/last.pt", "random"]], agents) == [("near=runs/a/last.pt", "random")]
+    with pytest.raises(ValueError, match=r"\['far'\] is not among the evaluated agents"):
+        _pairs([["far", "random"]], agents)

@@ -54,12 +54,16 @@ class Evaluation:
     out: Path
 
 
+MUTE = "mute:"  # an agent name's prefix: the checkpoint's agent with its audio zeroed
+
+
 def load_agent(name: str, *, seed: int = 0, greedy: bool = False, audio_checkpoint: str | None = None,
                vision_checkpoint: str | None = None):  # fmt: skip
     """(agent, table row, output folder, resume tag) for ``random``, ``oracle`` or a training checkpoint.
 
     ``LABEL=PATH`` names a checkpoint's row and folder ``LABEL`` (default: its variant and stage), so runs of
-    one variant (the two protocols, ``families=shuffled``, other seeds) sit side by side in one table."""
+    one variant (the two protocols, ``families=shuffled``, other seeds) sit side by side in one table.
+    ``mute:PATH`` is the checkpoint's agent hearing nothing (its audio zeroed; row "..., audio zeroed")."""
     from ksaven.evaluate.agents import REFERENCE_AGENTS, make_agent
 
     label, sep, path = name.partition("=")
@@ -72,16 +76,17 @@ def load_agent(name: str, *, seed: int = 0, greedy: bool = False, audio_checkpoi
         return agent, label.strip(), label.strip().replace(" ", "_"), info
     if name in REFERENCE_AGENTS:
         return make_agent(name, seed=seed), name, name, {"agent": name, "agent_seed": seed}
-    if not (name.endswith(".pt") or Path(name).is_file()):
+    if not (name.endswith(".pt") or Path(name.removeprefix(MUTE)).is_file()):
         raise ValueError(f"unknown agent {name!r}; expected one of {tuple(REFERENCE_AGENTS)} or a checkpoint file "
                          f"(the last.pt of recipes/stage1.py or stage2.py)")  # fmt: skip
     from ksaven.evaluate.trained import load_trained_agent
 
-    agent = load_trained_agent(name, greedy=greedy, seed=seed, audio_checkpoint=audio_checkpoint,
-                               vision_checkpoint=vision_checkpoint)  # fmt: skip
+    mute = name.startswith(MUTE)
+    agent = load_trained_agent(name.removeprefix(MUTE), greedy=greedy, seed=seed, audio_checkpoint=audio_checkpoint,
+                               vision_checkpoint=vision_checkpoint, mute=mute)  # fmt: skip
     info = agent.info
-    row = f"{info['variant']} (stage {info['stage']}{', greedy' if greedy else ''})"
-    folder = f"{info['variant']}-stage{info['stage']}{'-greedy' if greedy else ''}"
+    row = f"{info['variant']} (stage {info['stage']}{', greedy' if greedy else ''}{', audio zeroed' if mute else ''})"
+    folder = f"{info['variant']}-stage{info['stage']}{'-greedy' if greedy else ''}{'-mute' if mute else ''}"
     return agent, row, folder, info
 
 
@@ -94,7 +99,9 @@ def _seed_list(agent_seeds) -> list[int]:
 
 
 def _pairs(compare, agents: list[str]) -> list[tuple[str, str]]:
-    pairs = [tuple(pair) for pair in compare]
+    """The ``compare`` pairs as agent names; an agent given as ``LABEL=PATH`` may be named by its label."""
+    labels = {a.partition("=")[0].strip(): a for a in agents if "=" in a}
+    pairs = [tuple(a if a in agents else labels.get(a, a) for a in pair) for pair in compare]
     for pair in pairs:
         if len(pair) != 2:
             raise ValueError(f"compare takes two agents, got {list(pair)}")

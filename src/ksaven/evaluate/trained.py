@@ -63,13 +63,14 @@ class TrainedAgent(TensorDictModuleBase):
         seed: seeds the sampled actions.
         families: the sounds the env plays (the sound library's families, as in training: ``"default"`` or
             ``"shuffled"``); the evaluator builds the default sensors with them.
+        mute: the agent hears nothing (its waveform zeroed, ``MuteAudio``): the control of what its ears give it.
     """
 
     sensors = None  # the default sensors, as in training
 
     def __init__(self, net: Network, *, audio_checkpoint: str | os.PathLike,
                  vision_checkpoint: str | os.PathLike | None = None, memory_size: int = 1, greedy: bool = False,
-                 seed: int = 0, families: str = "default"):  # fmt: skip
+                 seed: int = 0, families: str = "default", mute: bool = False):  # fmt: skip
         from ksaven.sensors.sounds import family_assignment
 
         super().__init__()
@@ -77,12 +78,13 @@ class TrainedAgent(TensorDictModuleBase):
         self.families = families
         self.net = net.eval()
         self.audio_checkpoint, self.vision_checkpoint = audio_checkpoint, vision_checkpoint
-        self.memory_size, self.greedy, self.seed = int(memory_size), bool(greedy), int(seed)
+        self.memory_size, self.greedy, self.seed, self.mute = int(memory_size), bool(greedy), int(seed), bool(mute)
         self.body = make_actor_critic(net, self.memory_size).actor.module[0]  # logits and the next state
         self.in_keys = [*self.body.in_keys, keys.EPISODE_ID]
         # what was evaluated (load_trained_agent adds the checkpoint); the default sounds leave it as it was
         self.info: dict = {"variant": net.spec.name, "memory_size": self.memory_size, "greedy": self.greedy,
-                           "seed": self.seed, **({"families": families} if families != "default" else {})}
+                           "seed": self.seed, **({"families": families} if families != "default" else {}),
+                           **({"muted": True} if self.mute else {})}  # fmt: skip
         self.out_keys = [keys.ACTION, *self.body.out_keys, (keys.NEXT, keys.PREV_ACTION)]
 
     def transform(self, num_envs: int):
@@ -91,7 +93,7 @@ class TrainedAgent(TensorDictModuleBase):
         memory = (self.memory_size, self.net.spec.entry_dim) if self.memory_size > 1 else None
         return agent_transforms(num_envs, audio_checkpoint=self.audio_checkpoint,
                                 vision_checkpoint=self.vision_checkpoint, recurrent_size=recurrent, memory=memory,
-                                gen_v=self.net.entry.gen_v if memory is not None else None)  # fmt: skip
+                                gen_v=self.net.entry.gen_v if memory is not None else None, mute=self.mute)  # fmt: skip
 
     @torch.no_grad()
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -126,9 +128,10 @@ def _classifier(path: str | None, option: str, source: Path) -> str | None:
 
 
 def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: int = 0,
-                       audio_checkpoint: str | None = None, vision_checkpoint: str | None = None) -> TrainedAgent:  # fmt: skip
+                       audio_checkpoint: str | None = None, vision_checkpoint: str | None = None,
+                       mute: bool = False) -> TrainedAgent:  # fmt: skip
     """The agent of a stage-1 or stage-2 checkpoint (``last.pt`` of ``recipes/stage1.py`` or ``stage2.py``);
-    the classifier checkpoints default to the ones its run used."""
+    the classifier checkpoints default to the ones its run used; ``mute``: it hears nothing (``MuteAudio``)."""
     from ksaven.modules.variants import variant
 
     path = Path(path)
@@ -142,7 +145,7 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     stage = int(state.get("stage", 1))
     memory = int(config.get("memory_size", 1)) if stage == 2 else 1
     agent = TrainedAgent(net, audio_checkpoint=audio, vision_checkpoint=vision, memory_size=memory, greedy=greedy,
-                         seed=seed, families=config.get("families", "default"))  # fmt: skip
+                         seed=seed, families=config.get("families", "default"), mute=mute)  # fmt: skip
     agent.info.update(checkpoint=str(path), stage=stage, frames=int(state.get("frames", 0)))
     return agent
 

@@ -25,7 +25,7 @@ from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
 from ksaven.sensors import default_sensors
 from ksaven.train.policy import policy_primers
-from ksaven.transforms import BinauralSpectrogram, CentreCrop, ClassifierScores, GraphEmbedding, ScoreBelief
+from ksaven.transforms import BinauralSpectrogram, CentreCrop, ClassifierScores, GraphEmbedding, MuteAudio, ScoreBelief
 from ksaven.world import World
 
 
@@ -37,13 +37,17 @@ def agent_transforms(
     recurrent_size: int = 0,
     memory: tuple[int, int] | None = None,
     gen_v=None,
+    mute: bool = False,
 ) -> Compose:
     """The transforms above, for an env of batch ``[num_envs]`` with the default sensors (the evaluator puts
     them behind its own env); ``recurrent_size`` primes the GRU state of the seq2seq baselines,
     ``memory = (S, E)`` the stage-2 memory; ``gen_v`` (stage 2, the stage-1 network's frozen GEN^v) adds
-    ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores."""
+    ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores.
+    ``mute`` zeroes the waveform first (``MuteAudio``: the control of an agent that hears nothing)."""
     audio = ClassifierScores(audio_checkpoint, keys.SPECTROGRAM, keys.AUDIO_SCORES)
     transforms = [BinauralSpectrogram(), ExcludeTransform(keys.AUDIO), audio, ScoreBelief()]
+    if mute:
+        transforms.insert(0, MuteAudio())
     if vision_checkpoint is not None:
         transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
         if gen_v is not None:

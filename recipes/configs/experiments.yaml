@@ -19,6 +19,12 @@ classifier_patience: 3
 stage1_frames: 32000
 stage2_frames: 9600     # the GRU baselines train stage 1 for stage1_frames + stage2_frames
 frames_per_batch: 1600
+epochs: 4               # stage 1's PPO: the small config's (stage 2 keeps SAVi's: 2 epochs of 2 minibatches at 2.5e-4)
+minibatches: 4
+lr: 0.0005
+curriculum:             # stage 1's: [until this fraction of its frames, starts within this many metres]
+  - [0.25, 6.0]
+  - [0.5, 10.0]
 num_envs: 16
 memory_size: 16
 max_steps: 500

@@ -18,6 +18,10 @@ classifier_patience: 4
 stage1_frames: 100000000
 stage2_frames: 200000000
 frames_per_batch: 2400   # 150 steps x 16 envs
+epochs: 2                # SAVi's PPO
+minibatches: 2
+lr: 0.00025
+curriculum: []           # the paper's starts throughout
 num_envs: 16
 memory_size: 150
 checkpoint_every: 50

@@ -1,5 +1,6 @@
 # Stage 1, the small config (the defaults of ksaven.train.stage1.Stage1Config): K-SAVEN with a narrow SMT
-# (d_model 64) and CNN encoders, 16 envs, 20k frames: a CPU run that checks the whole pipeline. It reads
+# (d_model 64) and CNN encoders, 16 envs, 128k frames (about 20 min on 2 CPU cores), four PPO epochs of four
+# minibatches at 5e-4, and training episodes that start near the goal early on (the curriculum). It reads
 # the checkpoints of recipes/pretrain_audio.py and recipes/pretrain_vision.py.
 out_dir: ksaven_runs/stage1
 variant: ksaven
@@ -20,14 +21,14 @@ model:
   location_width: 16
   hidden: 128
 ppo:
-  total_frames: 20000
+  total_frames: 128000
   frames_per_batch: 1600
-  epochs: 2
-  minibatches: 2
+  epochs: 4             # SAVi: 2 epochs of 2 minibatches at 2.5e-4 (the paper configs)
+  minibatches: 4
   clip_epsilon: 0.2
   value_coef: 0.5
   entropy_coef: 0.05
-  lr: 0.00025
+  lr: 0.0005
   eps: 1.0e-05
   max_grad_norm: 0.2
   gamma: 0.99
@@ -40,5 +41,8 @@ ppo:
   eval_episodes: 16
   seed: 0
   logger: csv
+  curriculum:           # [until this fraction of total_frames, start at most this many metres from the goal]
+    - [0.25, 6.0]
+    - [0.5, 10.0]       # then the paper's starts (more than 4 m, median 9 m)
   device: cpu           # cpu or cuda (the env steps on the CPU either way)
 

@@ -22,9 +22,9 @@ model:
   location_width: 16
   hidden: 128
 ppo:
-  total_frames: 20000
+  total_frames: 16000
   frames_per_batch: 1600
-  epochs: 2
+  epochs: 2             # SAVi's PPO: stage 2 fine-tunes (stage 1's 4 x 4 at 5e-4 undid what stage 1 learned)
   minibatches: 2
   clip_epsilon: 0.2
   value_coef: 0.5
@@ -42,5 +42,6 @@ ppo:
   eval_episodes: 16
   seed: 0
   logger: csv
+  curriculum: []        # the paper's starts throughout
   device: cpu           # cpu or cuda (the env steps on the CPU either way)
 

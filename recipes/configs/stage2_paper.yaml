@@ -11,6 +11,10 @@ model:
 ppo:
   total_frames: 200000000
   frames_per_batch: 2400   # 150 steps x 16 envs
+  epochs: 2                # SAVi's PPO (the small config trains 4 x 4 minibatches at 5e-4 instead)
+  minibatches: 2
+  lr: 0.00025
+  curriculum: []           # the paper's starts throughout
   checkpoint_every: 50
   eval_every: 50
   eval_episodes: 200

@@ -54,7 +54,7 @@ from pathlib import Path
 from ksaven import ontology
 from ksaven.modules.variants import VARIANTS
 from ksaven.sensors.sounds import FAMILY_MODES
-from ksaven.train.stage1 import AgentModelConfig
+from ksaven.train.stage1 import SMALL_CURRICULUM, AgentModelConfig
 
 #: The variants a grid can train, in the paper's order (random has no network: it is a reference row).
 TRAINABLE: tuple[str, ...] = tuple(name for name, spec in VARIANTS.items() if spec.policy != "random")
@@ -90,6 +90,13 @@ class ExperimentsConfig:
     stage1_frames: int = 32_000
     stage2_frames: int = 9_600  # the GRU baselines train stage 1 for stage1_frames + stage2_frames
     frames_per_batch: int = 1600  # frames a PPO update trains on
+    # stage 1's PPO: the small config's (ksaven.train.stage1.SMALL_PPO); stage 2 keeps SAVi's (2 epochs of 2
+    # minibatches at 2.5e-4), as recipes/stage2.py does
+    epochs: int = 4
+    minibatches: int = 4
+    lr: float = 5e-4
+    #: stage 1's start-distance curriculum ([until, max_geodesic] pairs, ksaven.train.curriculum); [] for none
+    curriculum: list[list[float]] = dataclasses.field(default_factory=lambda: [list(s) for s in SMALL_CURRICULUM])
     num_envs: int = 16  # training envs
     memory_size: int = 16  # stage 2's scene memory (the paper: 150)
     max_steps: int = 500  # actions before a training episode is truncated
@@ -246,14 +253,16 @@ def grid_configs(config: ExperimentsConfig) -> dict:
         common = dict(variant=cell.variant, num_envs=config.num_envs, max_steps=config.max_steps,
                       families=cell.families, **checkpoints, **world)  # fmt: skip
 
-        def ppo(frames: int) -> PPOConfig:
+        def ppo(frames: int, **stage1) -> PPOConfig:
             return PPOConfig(total_frames=frames, frames_per_batch=config.frames_per_batch, eval_every=0,
-                             checkpoint_every=config.checkpoint_every, seed=cell.seed,
-                             device=config.device)  # fmt: skip
+                             checkpoint_every=config.checkpoint_every, seed=cell.seed, device=config.device,
+                             **stage1)  # fmt: skip
 
         frames1 = config.stage1_frames + (0 if spec.policy == "smt" else config.stage2_frames)
         out[cell, 1] = Stage1Config(out_dir=str(directory / "stage1"), model=dataclasses.replace(config.model),
-                                    ppo=ppo(frames1), **common)  # fmt: skip
+                                    ppo=ppo(frames1, epochs=config.epochs, minibatches=config.minibatches, lr=config.lr,
+                                            curriculum=[list(stage) for stage in config.curriculum]),
+                                    **common)  # fmt: skip
         if spec.policy == "smt":
             out[cell, 2] = Stage2Config(out_dir=str(directory / "stage2"), memory_size=config.memory_size,
                                         stage1_checkpoint=str(directory / "stage1" / "last.pt"),

@@ -53,7 +53,7 @@ def step_configs(config: QuickstartConfig) -> dict:
     from ksaven.pretrain.loop import TrainConfig
     from ksaven.pretrain.vision import VisionDataConfig, VisionPretrainConfig
     from ksaven.train.ppo import PPOConfig
-    from ksaven.train.stage1 import Stage1Config
+    from ksaven.train.stage1 import SMALL_CURRICULUM, Stage1Config, small_ppo
     from ksaven.train.stage2 import Stage2Config
 
     root = Path(config.out_dir)
@@ -75,10 +75,12 @@ def step_configs(config: QuickstartConfig) -> dict:
     for variant in config.variants:
         ppo = dict(eval_every=0, checkpoint_every=5, frames_per_batch=config.frames_per_batch)  # the quickstart evaluates at the end, on the test splits
         out[variant, 1] = Stage1Config(out_dir=str(root / variant / "stage1"), variant=variant, num_envs=config.num_envs,
-                                       ppo=PPOConfig(total_frames=config.stage1_frames, **ppo), **checkpoints, **world)  # fmt: skip
+                                       ppo=small_ppo(config.stage1_frames, SMALL_CURRICULUM, **ppo), **checkpoints,
+                                       **world)  # fmt: skip
         out[variant, 2] = Stage2Config(out_dir=str(root / variant / "stage2"), variant=variant, num_envs=config.num_envs,
                                        stage1_checkpoint=str(root / variant / "stage1" / "last.pt"),
-                                       ppo=PPOConfig(total_frames=config.stage2_frames, **ppo), **checkpoints, **world)  # fmt: skip
+                                       ppo=PPOConfig(total_frames=config.stage2_frames, **ppo), **checkpoints,
+                                       **world)  # fmt: skip
     return out
 
 

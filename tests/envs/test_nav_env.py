@@ -202,3 +202,26 @@ def test_the_env_with_no_arguments_builds_the_default_world_lazily(tmp_path, mon
     assert env.world.num_houses == 85 and env.world.directory.is_relative_to(tmp_path)
     built = list((env.world.directory / "houses").glob("*.json.gz"))
     assert 1 <= len(built) < 85  # only the houses the first episodes needed
+
+
+def test_a_start_distance_cap_applies_to_new_episodes_survives_a_snapshot_and_lifts():
+    env = make_env(4, seed=2)
+    env.reset()
+    assert env.max_start_distance is None
+    env.limit_start_distance(5.0)
+    env.reset()
+    assert env.max_start_distance == 5.0 and all(ep.geodesic_distance <= 5.0 for ep in env.task.episodes)
+    env.set_seed(2)  # a re-seeded stream keeps the cap
+    env.reset()
+    assert all(ep.geodesic_distance <= 5.0 for ep in env.task.episodes)
+    restored = make_env(4, seed=2)
+    restored.restore(env.snapshot())
+    assert restored.max_start_distance == 5.0
+    restored.limit_start_distance(None)
+    seen = []
+    for _ in range(4):
+        restored.reset()
+        seen += [ep.geodesic_distance for ep in restored.task.episodes]
+    assert max(seen) > 5.0
+    with pytest.raises(ValueError, match="a fixed episode set; only sampled training episodes"):
+        make_env(2, episodes="SH/HS").limit_start_distance(6.0)

@@ -30,6 +30,7 @@ def test_the_default_yaml_is_the_dataclass_defaults():
     paper = load_config(ExperimentsConfig, RECIPES / "configs" / "experiments_paper.yaml")
     assert paper.stage1_frames + paper.stage2_frames == 300_000_000 and paper.memory_size == 150
     assert (paper.model.d_model, paper.num_episodes, paper.num_houses, paper.audio_width) == (256, 1000, 85, 64)
+    assert (paper.epochs, paper.minibatches, paper.lr, paper.curriculum) == (2, 2, 2.5e-4, [])  # SAVi's PPO
 
 
 def test_a_tiny_grid_trains_evaluates_tabulates_and_a_second_run_retrains_nothing(tmp_path, capsys):
@@ -45,6 +46,11 @@ def test_a_tiny_grid_trains_evaluates_tabulates_and_a_second_run_retrains_nothin
         state = load_checkpoint(cell / variant / "seed0" / f"stage{stage}" / "last.pt", "ppo")
         assert (state["variant"], state["stage"], state["frames"]) == (variant, stage, frames)
     assert not (cell / "audiogoal" / "seed0" / "stage2").exists()
+    trained = {stage: load_checkpoint(cell / "savi" / "seed0" / f"stage{stage}" / "last.pt", "ppo")["config"]["ppo"]
+               for stage in (1, 2)}  # fmt: skip
+    assert trained[1]["curriculum"] == [[0.25, 6.0], [0.5, 10.0]] and trained[2]["curriculum"] == []
+    assert (trained[1]["epochs"], trained[1]["minibatches"], trained[1]["lr"]) == (4, 4, 5e-4)  # the small PPO
+    assert (trained[2]["epochs"], trained[2]["minibatches"], trained[2]["lr"]) == (2, 2, 2.5e-4)  # SAVi's
     assert (root / "classifiers" / "audio-strict-default" / "report.md").exists()
     assert not (root / "classifiers" / "vision-strict").exists()  # no variant here has GEN^v
     for stage in (1, 2):  # savi's stage 1 is evaluated too, for the stages table

@@ -23,6 +23,11 @@ def test_the_default_yamls_are_the_dataclass_defaults():
     assert load_config(Stage1Config, RECIPES / "configs" / "stage1_paper.yaml").model.d_model == 256
     assert config_dict(load_config(Stage2Config, RECIPES / "configs" / "stage2.yaml")) == config_dict(Stage2Config())
     assert load_config(Stage2Config, RECIPES / "configs" / "stage2_paper.yaml").memory_size == 150
+    for schema, name in ((Stage1Config, "stage1_paper"), (Stage2Config, "stage2_paper")):  # SAVi's PPO
+        ppo = load_config(schema, RECIPES / "configs" / f"{name}.yaml").ppo
+        assert (ppo.epochs, ppo.minibatches, ppo.lr, ppo.curriculum) == (2, 2, 2.5e-4, []), name
+    assert Stage1Config().ppo.curriculum and not Stage2Config().ppo.curriculum
+    assert (Stage2Config().ppo.epochs, Stage2Config().ppo.lr) == (2, 2.5e-4)  # stage 2 fine-tunes with SAVi's PPO
 
 
 def test_stage2_without_a_stage1_checkpoint_is_named(tmp_path):

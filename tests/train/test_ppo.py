@@ -183,3 +183,28 @@ def test_the_training_device_comes_from_the_config(tmp_path, checkpoints):
             train_ppo(tiny_net(), env_factory(checkpoints), PPOConfig(total_frames=8, frames_per_batch=4,
                                                                       device="cuda"), tmp_path / "run", progress=False)  # fmt: skip
         assert not (tmp_path / "run").exists()
+
+
+def test_a_curriculum_caps_the_starts_of_the_first_updates_then_lifts(tmp_path, checkpoints, monkeypatch):
+    from ksaven.envs.sources import SampledEpisodes
+
+    drawn = []
+    episode = SampledEpisodes.episode
+
+    def spy(self, k):
+        ep = episode(self, k)
+        drawn.append((self.max_geodesic, ep.geodesic_distance))
+        return ep
+
+    monkeypatch.setattr(SampledEpisodes, "episode", spy)
+    config = PPOConfig(total_frames=64, frames_per_batch=16, logger="csv", curriculum=[[0.5, 5.0]])
+    train_ppo(tiny_net(), env_factory(checkpoints), config, tmp_path, progress=False)
+    capped = [d for cap, d in drawn if cap == 5.0]
+    free = [d for cap, d in drawn if cap is None]
+    assert capped and all(d <= 5.0 for d in capped)
+    assert free and max(free) > 5.0, "after half the frames the starts are the paper's again"
+    logged = (tmp_path / "logs" / "scalars" / "train" / "max_start_distance.csv").read_text().splitlines()
+    assert [line.split(",")[:2] for line in logged] == [["16", "5.0"], ["32", "5.0"]]
+    with pytest.raises(ValueError, match="caps starts at 2.0 m"):
+        train_ppo(tiny_net(), env_factory(checkpoints), PPOConfig(total_frames=16, curriculum=[[1.0, 2.0]]),
+                  tmp_path / "bad", progress=False)  # fmt: skip

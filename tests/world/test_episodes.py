@@ -126,3 +126,16 @@ def test_bad_episode_files_and_splits(tmp_path, small_world):
         EpisodeSampler(small_world, "US/HS")
     with pytest.raises(ValueError, match="unknown object split 'none'"):
         EpisodeSampler(small_world, "val", object_split="none")
+
+
+def test_a_start_distance_cap_keeps_the_rules_and_is_deterministic(small_world):
+    capped = EpisodeSampler(small_world, "train", seed=3, max_geodesic=6.0)
+    episodes = capped.episodes(30)
+    for ep in episodes:
+        _check_episode(small_world, ep, "train")
+        assert ep.geodesic_distance <= 6.0
+    assert EpisodeSampler(small_world, "train", seed=3, max_geodesic=6.0).episodes(30) == episodes
+    free = EpisodeSampler(small_world, "train", seed=3).episodes(30)
+    assert max(ep.geodesic_distance for ep in free) > 6.0  # the cap is what kept them near
+    with pytest.raises(ValueError, match=r"max_geodesic=3.5 m leaves no valid start.*more than 4.0 m"):
+        EpisodeSampler(small_world, "train", max_geodesic=3.5)

@@ -180,14 +180,32 @@ class SemanticAudioVisualNavEnv(EnvBase):
         """Re-seed the training-episode stream (and restart it); fixed episode sets restart from their first."""
         self.task.reseed(self.task.source.seed if seed is None else seed)
 
+    @property
+    def max_start_distance(self) -> float | None:
+        """The cap :meth:`limit_start_distance` set on the training episodes' start distance (None: none)."""
+        return getattr(self.task.source, "max_geodesic", None)
+
+    def limit_start_distance(self, max_geodesic: float | None) -> None:
+        """Training episodes started from now on start at most ``max_geodesic`` metres (geodesic) from the goal's
+        nearest viewpoint; None lifts the cap (the paper's sampler). For a curriculum
+        (``ksaven.train.curriculum``); the episodes in progress are left as they are."""
+        limit = getattr(self.task.source, "limit_start_distance", None)
+        if limit is None:
+            raise ValueError(f"this env runs {self.task.source!r}, a fixed episode set; only sampled training "
+                             "episodes (episodes=None or 'train') can have their start distance capped")  # fmt: skip
+        limit(max_geodesic)
+
     # ------------------------------------------------------------------ exact resume
     def snapshot(self) -> dict:
         """The whole env state (episodes, positions, step counts, generators, sensor state) as plain data."""
-        return {"task": self.task.snapshot(), "source_seed": self.task.source.seed}
+        return {"task": self.task.snapshot(), "source_seed": self.task.source.seed,
+                "max_geodesic": self.max_start_distance}
 
     def restore(self, state: dict) -> TensorDictBase:
         """Return to a :meth:`snapshot`; returns the observation tensordict of that moment."""
         if state["source_seed"] != self.task.source.seed:
             self._set_seed(state["source_seed"])
+        if state.get("max_geodesic") is not None or self.max_start_distance is not None:
+            self.limit_start_distance(state.get("max_geodesic"))
         self.task.restore(state["task"])
         return self._output(self._observations(), self._zero_metrics())

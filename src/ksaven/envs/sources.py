@@ -36,15 +36,32 @@ class SampledEpisodes:
     def split(self) -> str:
         return self.sampler.split.name
 
+    @property
+    def max_geodesic(self) -> float | None:
+        """The cap on the start's distance to the goal in metres (None: the paper's sampler)."""
+        return self.sampler.max_geodesic
+
     def episode(self, k: int) -> Episode:
         return self.sampler.episode(k)
 
     def with_seed(self, seed: int) -> SampledEpisodes:
+        return SampledEpisodes(self._sampler(seed, self.max_geodesic))
+
+    def limit_start_distance(self, max_geodesic: float | None) -> None:
+        """Episodes started from now on start at most ``max_geodesic`` m from the goal (None: no cap)."""
+        if max_geodesic != self.max_geodesic:
+            sampler = self._sampler(self.seed, max_geodesic)
+            sampler._goals, sampler._fields = self.sampler._goals, self.sampler._fields  # what it computed, kept
+            self.sampler = sampler
+
+    def _sampler(self, seed: int, max_geodesic: float | None) -> EpisodeSampler:
         s = self.sampler
-        return SampledEpisodes(EpisodeSampler(s.world, s.split.name, s.object_split.name, seed=seed, houses=s.houses))
+        return EpisodeSampler(s.world, s.split.name, s.object_split.name, seed=seed, houses=s.houses,
+                              max_geodesic=max_geodesic)  # fmt: skip
 
     def __repr__(self) -> str:
-        return f"SampledEpisodes(split={self.sampler.split.name!r}, seed={self.seed})"
+        cap = "" if self.max_geodesic is None else f", max_geodesic={self.max_geodesic}"
+        return f"SampledEpisodes(split={self.sampler.split.name!r}, seed={self.seed}{cap})"
 
 
 class FixedEpisodes:

@@ -18,6 +18,8 @@ run with the last good checkpoint kept and names the loss. Logs (TorchRL's CSV o
 ``train/`` and ``time/``; ``last.pt`` holds the weights, the optimiser, the frame count and the config.
 
 Every ``eval_every`` updates (and at the end) an evaluation on a fixed episode set is logged under ``eval/``.
+A ``curriculum`` caps how far from the goal the training episodes start early in the run
+(:mod:`ksaven.train.curriculum`; the cap in force is logged as ``train/max_start_distance``).
 
 ``last.pt`` is written every ``checkpoint_every`` updates, at the end, and when SIGTERM (or a first Ctrl-C)
 stops the run after the update in progress. Besides the weights, the optimiser, the frame count and the
@@ -50,6 +52,7 @@ from tqdm.auto import tqdm
 from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
 from ksaven.train import distributed
+from ksaven.train.curriculum import check_curriculum, start_distance_limit
 from ksaven.train.policy import make_actor_critic
 from ksaven.train.rollout import collected_values, compact_rollout, minibatch
 
@@ -78,6 +81,9 @@ class PPOConfig:
     eval_episodes: int = 16  # val episodes each evaluation runs
     seed: int = 0
     logger: str = "csv"
+    #: [until, max_geodesic] pairs: until that fraction of total_frames, training episodes start at most
+    #: max_geodesic metres from the goal (ksaven.train.curriculum); empty: the paper's starts throughout
+    curriculum: list[list[float]] = dataclasses.field(default_factory=list)
     device: str = "cpu"  # where the network trains: cpu, or cuda (under torchrun, each rank its LOCAL_RANK's GPU)
 
 
@@ -177,6 +183,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     from ksaven.pretrain.loop import make_logger
 
     directory = Path(directory)
+    check_curriculum(config.curriculum)
     device = training_device(config.device)
     ctx = distributed.setup(device.type)
     net.to(device)
@@ -212,6 +219,15 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     env = make_env()
     if ctx.enabled:
         env.set_seed(config.seed + ctx.rank)  # each rank its own episode stream
+
+    def limit_starts() -> float | None:  # the curriculum's cap on the episodes that start from now on
+        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
+        base = getattr(env, "base_env", env)
+        if config.curriculum or getattr(base, "max_start_distance", None) is not None:  # a restored env may be capped
+            base.limit_start_distance(cap)
+        return cap
+
+    cap = limit_starts()  # before the collector's first reset
     batches = -(-remaining // per_update)
     # the env steps on the CPU; on a GPU the collector moves its outputs to the policy and stores rollouts there
     devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
@@ -223,6 +239,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         ranks = collection.get("ranks", [collection])
         if len(ranks) == ctx.world_size:
             restore_collection(collector, ranks[ctx.rank])
+            cap = limit_starts()  # this config's curriculum, whatever the snapshot's was
         elif ctx.main:
             warnings.warn(f"{directory / 'last.pt'} was written by {len(ranks)} ranks, this run has "
                           f"{ctx.world_size}: weights and optimiser resume, episodes start afresh", stacklevel=2)  # fmt: skip
@@ -272,6 +289,9 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             frames += per_update
             updates += 1
             collector.update_policy_weights_()
+            if cap is not None:
+                record["train/max_start_distance"] = cap  # the cap on the episodes this batch started
+            cap = limit_starts()
             record["time/collect_s"] = t0 - collect_from  # env, transforms and policy inference
             record["time/gae_s"] = t_gae - t0
             record["time/update_s"] = time.perf_counter() - t_gae  # the PPO epochs

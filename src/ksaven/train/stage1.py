@@ -31,6 +31,21 @@ class AgentModelConfig:
     hidden: int = 128  # the GRU of the AudioGoal baselines
 
 
+#: The small config's PPO, for laptop budgets: four epochs of four minibatches at 5e-4 (SAVi's two of two at
+#: 2.5e-4, kept by the paper configs, learn too slowly for tens of thousands of frames;
+#: ``benchmarks/learning_diagnostic.py``).
+SMALL_PPO = dict(epochs=4, minibatches=4, lr=5e-4)
+#: The small config's start-distance curriculum (``ksaven.train.curriculum``): starts within 6 m for the first
+#: quarter of stage 1, within 10 m for the second, then the paper's.
+SMALL_CURRICULUM = [[0.25, 6.0], [0.5, 10.0]]
+
+
+def small_ppo(total_frames: int, curriculum=None, **overrides) -> PPOConfig:
+    """The small config's PPO settings (:data:`SMALL_PPO`) for a run of ``total_frames``."""
+    return PPOConfig(total_frames=total_frames, **{**SMALL_PPO, **overrides},
+                     curriculum=[list(stage) for stage in (curriculum or [])])  # fmt: skip
+
+
 @dataclasses.dataclass
 class Stage1Config:
     out_dir: str = "ksaven_runs/stage1"
@@ -43,7 +58,7 @@ class Stage1Config:
     num_houses: int = ontology.NUM_HOUSES
     families: str = "default"  # the env's sounds: default, or shuffled (the control; its audio classifier too)
     model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)
-    ppo: PPOConfig = dataclasses.field(default_factory=PPOConfig)
+    ppo: PPOConfig = dataclasses.field(default_factory=lambda: small_ppo(128_000, SMALL_CURRICULUM))
 
 
 def _checkpoint(path: str, option: str, recipe: str) -> str:

@@ -43,7 +43,9 @@ class Stage2Config:
     num_houses: int = ontology.NUM_HOUSES
     families: str = "default"  # the env's sounds: must be the stage-1 run's
     model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)  # must match stage 1's
-    ppo: PPOConfig = dataclasses.field(default_factory=PPOConfig)
+    #: SAVi's PPO (2 epochs of 2 minibatches at 2.5e-4): the small config's 4 x 4 at 5e-4, tried here, moved the
+    #: stage-1 policy too far (SR on SH/HS 6.2% after stage 1, 4.0% after 32k frames of stage 2; 6.5% with these)
+    ppo: PPOConfig = dataclasses.field(default_factory=lambda: PPOConfig(total_frames=16_000))
 
 
 def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:

@@ -5,7 +5,8 @@ offset, and how long it sounds. The sampler follows the paper: a random house of
 goal category among those present (then a random instance of it), a random start node and heading; the
 clip is drawn from the split's clips of that category, the offset uniformly, the duration from N(15, 9)
 clipped to [5, 500] and rounded to whole steps. A draw is rejected unless geodesic / Euclidean > 1.1 and
-geodesic > 4 m (both to the nearest viewpoint) and the start is not a viewpoint.
+geodesic > 4 m (both to the nearest viewpoint) and the start is not a viewpoint. A training curriculum may
+also cap the geodesic distance (``max_geodesic``); the test and validation sets never do.
 
 Episode ``k`` of a sampler is drawn from a generator seeded by ``(seed, split, k)`` alone, so it does
 not depend on the order episodes are asked for.
@@ -93,6 +94,9 @@ class EpisodeSampler:
         object_split: which objects are heard (``default``, ``seeded-1``, ...).
         seed: episode ``k`` comes from ``(seed, split, k)``.
         houses: restrict to these house indices (default: the split's houses).
+        max_geodesic: also reject starts farther than this from the nearest viewpoint, in metres (None: no
+            limit, the paper's sampler). For a curriculum of start distances in training
+            (``ksaven.train.curriculum``); the same ``(seed, split, k, max_geodesic)`` gives the same episode.
 
     Examples:
         >>> from ksaven.world import World, EpisodeSampler
@@ -102,7 +106,12 @@ class EpisodeSampler:
         (3, True, True)
     """
 
-    def __init__(self, world: World, split: str = "train", object_split: str = "default", seed: int = 0, houses=None):
+    def __init__(self, world: World, split: str = "train", object_split: str = "default", seed: int = 0, houses=None,
+                 max_geodesic: float | None = None):  # fmt: skip
+        if max_geodesic is not None and not max_geodesic > MIN_GEODESIC:
+            raise ValueError(f"max_geodesic={max_geodesic} m leaves no valid start: episodes start more than "
+                             f"{MIN_GEODESIC} m from the goal; give a larger limit, or None for none")  # fmt: skip
+        self.max_geodesic = None if max_geodesic is None else float(max_geodesic)
         self.world = world
         self.split = ontology.episode_split(split)
         self.object_split = ontology.object_split(object_split)
@@ -152,7 +161,8 @@ class EpisodeSampler:
                 d0 = float(dist[start])
                 euclid = float(np.linalg.norm(house.nav.positions[start] - house.nav.positions[nearest[start]]))
                 if np.isfinite(d0) and d0 > MIN_GEODESIC and d0 > MIN_GEODESIC_RATIO * euclid:
-                    break
+                    if self.max_geodesic is None or d0 <= self.max_geodesic:
+                        break
             else:
                 continue
             moves, turns = plan_counts(cost[start, heading])
@@ -174,7 +184,9 @@ class EpisodeSampler:
             )
         raise RuntimeError(
             f"no valid episode after {max_tries} draws in split {self.split.name!r} "
-            f"(houses {self.houses[:5]}..., categories {self.categories}); the houses may lack these objects"
+            f"(houses {self.houses[:5]}..., categories {self.categories}"
+            f"{'' if self.max_geodesic is None else f', starts within {self.max_geodesic} m'}); the houses may lack "
+            f"these objects{'' if self.max_geodesic is None else ', or starts that near them'}"
         )
 
     def episodes(self, count: int, start: int = 0, progress: bool = False) -> list[Episode]:

@@ -35,6 +35,7 @@ from ksaven.modules.variants import variant as variant_spec
 from ksaven.train.env import make_agent_env
 from ksaven.train.policy import build_network
 from ksaven.train.ppo import PPOConfig, train_ppo
+from ksaven.train.stage1 import SMALL_PPO
 from ksaven.world import World
 
 CELLS = (2, 0, slice(0, 2))  # GCC-PHAT channel, lags -32 and -31, first frame
@@ -83,8 +84,9 @@ def run(arm: str, args, world: World, directory: Path) -> list[tuple[int, float]
             env.append_transform(WriteGoalIntoSpectrogram())
         return env
 
-    config = PPOConfig(total_frames=args.frames, frames_per_batch=1600, epochs=4, minibatches=4, lr=5e-4,
-                       eval_every=0, checkpoint_every=1000)  # fmt: skip
+    # the small config's PPO, from the paper's starts (no curriculum): the two arms differ only in what they hear
+    config = PPOConfig(total_frames=args.frames, frames_per_batch=1600, eval_every=0, checkpoint_every=1000,
+                       **SMALL_PPO)  # fmt: skip
     start = time.perf_counter()
     summary = train_ppo(net, make_env, config, directory / arm, resume=True, progress=True)
     if "interrupted" in summary:

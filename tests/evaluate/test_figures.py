@@ -33,6 +33,16 @@ def test_curves_are_drawn_for_several_runs_and_a_folder_without_logs_is_named(tm
     assert (tmp_path / "c.png").exists()
 
 
+def test_the_phases_of_a_curriculum_are_read_from_its_logged_cap(tmp_path):
+    from ksaven.evaluate.figures import curriculum_phases
+
+    _log(tmp_path, "train/max_start_distance", [(100, 6.0), (200, 6.0), (300, 10.0), (400, 10.0), (500, 10.0)])
+    assert curriculum_phases(tmp_path) == [(100.0, 200.0, 6.0), (300.0, 500.0, 10.0)]
+    assert curriculum_phases(tmp_path / "none") == []
+    _log(tmp_path, "train/reward", [(i * 100, 0.1) for i in range(1, 8)])
+    assert learning_curves([tmp_path], tmp_path / "curves.png").exists()
+
+
 
 def test_a_stage2_run_is_drawn_from_where_its_stage1_checkpoint_ended(tmp_path, monkeypatch):
     import matplotlib.axes

@@ -77,10 +77,24 @@ def start_frames(run: str | os.PathLike) -> int:
     return int(load_checkpoint(source).get("frames", 0))
 
 
+def curriculum_phases(run: str | os.PathLike) -> list[tuple[float, float, float]]:
+    """``(first, last, cap)`` for each phase of a run's start-distance curriculum, from its logged
+    ``train/max_start_distance`` (the frames at the end of a phase's first and last updates; empty if none)."""
+    frames, caps = read_scalar(run, "train/max_start_distance")
+    phases: list[tuple[float, float, float]] = []
+    for frame, cap in zip(frames, caps):
+        if phases and phases[-1][2] == cap:
+            phases[-1] = (phases[-1][0], float(frame), float(cap))
+        else:
+            phases.append((float(frame), float(frame), float(cap)))
+    return phases
+
+
 def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 5, continued: bool = True) -> Path:
     """Draw the learning curves of ``runs`` (training output folders) into the PNG ``out``; training scalars
     are smoothed over ``smooth`` updates. With ``continued``, a stage-2 run is drawn from its stage-1
-    checkpoint's frame count (:func:`start_frames`), so it carries on from its stage 1's curve. Returns ``out``."""
+    checkpoint's frame count (:func:`start_frames`), so it carries on from its stage 1's curve. The phases of
+    a start-distance curriculum (:func:`curriculum_phases`) are shaded and labelled. Returns ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -104,6 +118,11 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
                 y = values if name.startswith("eval/") else _smooth(values, smooth)
                 ax.plot(frames + offset, y, style, color=color, label=f"{label} ({kind})" if len(series) > 1 else label,
                         markersize=3)  # fmt: skip
+        for run, offset in zip(runs, offsets):
+            for k, (first, last, cap) in enumerate(curriculum_phases(run)):
+                ax.axvspan(first + offset, last + offset, color="0.5", alpha=0.06 + 0.06 * (k % 2), lw=0)
+                ax.text(first + offset, 0.98, f" starts ≤ {cap:g} m", transform=ax.get_xaxis_transform(),
+                        fontsize=6, va="top", color="0.35")  # fmt: skip
         ax.set_title(title)
         ax.set_xlabel("frames")
         ax.grid(alpha=0.3)

@@ -45,19 +45,14 @@ class SampledEpisodes:
         return self.sampler.episode(k)
 
     def with_seed(self, seed: int) -> SampledEpisodes:
-        return SampledEpisodes(self._sampler(seed, self.max_geodesic))
+        s = self.sampler
+        return SampledEpisodes(EpisodeSampler(s.world, s.split.name, s.object_split.name, seed=seed, houses=s.houses,
+                                              max_geodesic=s.max_geodesic))  # fmt: skip
 
     def limit_start_distance(self, max_geodesic: float | None) -> None:
         """Episodes started from now on start at most ``max_geodesic`` m from the goal (None: no cap)."""
         if max_geodesic != self.max_geodesic:
-            sampler = self._sampler(self.seed, max_geodesic)
-            sampler._goals, sampler._fields = self.sampler._goals, self.sampler._fields  # what it computed, kept
-            self.sampler = sampler
-
-    def _sampler(self, seed: int, max_geodesic: float | None) -> EpisodeSampler:
-        s = self.sampler
-        return EpisodeSampler(s.world, s.split.name, s.object_split.name, seed=seed, houses=s.houses,
-                              max_geodesic=max_geodesic)  # fmt: skip
+            self.sampler = self.sampler.limited(max_geodesic)
 
     def __repr__(self) -> str:
         cap = "" if self.max_geodesic is None else f", max_geodesic={self.max_geodesic}"

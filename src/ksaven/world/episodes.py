@@ -124,6 +124,14 @@ class EpisodeSampler:
         self._goals: dict[int, dict[str, list[int]]] = {}
         self._fields: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
+    def limited(self, max_geodesic: float | None) -> EpisodeSampler:
+        """This sampler with starts capped at ``max_geodesic`` metres (None: no cap), sharing what it has
+        computed of the houses' goals and distances."""
+        out = EpisodeSampler(self.world, self.split.name, self.object_split.name, seed=self.seed, houses=self.houses,
+                             max_geodesic=max_geodesic)  # fmt: skip
+        out._goals, out._fields = self._goals, self._fields
+        return out
+
     def _goal_objects(self, house_index: int) -> dict[str, list[int]]:
         if house_index not in self._goals:
             house = self.world.house(house_index)
@@ -146,6 +154,7 @@ class EpisodeSampler:
     def episode(self, episode_id: int, max_tries: int = 1000) -> Episode:
         """Episode ``episode_id`` of this sampler (the same id always gives the same episode)."""
         rng = episode_rng(self.seed, self.split.name, episode_id, SAMPLING)
+        cap = np.inf if self.max_geodesic is None else self.max_geodesic
         for _ in range(max_tries):
             house_index = self.houses[int(rng.integers(len(self.houses)))]
             goals = self._goal_objects(house_index)
@@ -160,9 +169,8 @@ class EpisodeSampler:
                 heading = int(rng.integers(NUM_HEADINGS))
                 d0 = float(dist[start])
                 euclid = float(np.linalg.norm(house.nav.positions[start] - house.nav.positions[nearest[start]]))
-                if np.isfinite(d0) and d0 > MIN_GEODESIC and d0 > MIN_GEODESIC_RATIO * euclid:
-                    if self.max_geodesic is None or d0 <= self.max_geodesic:
-                        break
+                if np.isfinite(d0) and MIN_GEODESIC < d0 <= cap and d0 > MIN_GEODESIC_RATIO * euclid:
+                    break
             else:
                 continue
             moves, turns = plan_counts(cost[start, heading])

@@ -76,13 +76,13 @@ def load_agent(name: str, *, seed: int = 0, greedy: bool = False, audio_checkpoi
         return agent, label.strip(), label.strip().replace(" ", "_"), info
     if name in REFERENCE_AGENTS:
         return make_agent(name, seed=seed), name, name, {"agent": name, "agent_seed": seed}
-    if not (name.endswith(".pt") or Path(name.removeprefix(MUTE)).is_file()):
+    mute, checkpoint = name.startswith(MUTE), name.removeprefix(MUTE)
+    if not (checkpoint.endswith(".pt") or Path(checkpoint).is_file()):
         raise ValueError(f"unknown agent {name!r}; expected one of {tuple(REFERENCE_AGENTS)} or a checkpoint file "
-                         f"(the last.pt of recipes/stage1.py or stage2.py)")  # fmt: skip
+                         f"(the last.pt of recipes/stage1.py or stage2.py), or mute:<checkpoint>")  # fmt: skip
     from ksaven.evaluate.trained import load_trained_agent
 
-    mute = name.startswith(MUTE)
-    agent = load_trained_agent(name.removeprefix(MUTE), greedy=greedy, seed=seed, audio_checkpoint=audio_checkpoint,
+    agent = load_trained_agent(checkpoint, greedy=greedy, seed=seed, audio_checkpoint=audio_checkpoint,
                                vision_checkpoint=vision_checkpoint, mute=mute)  # fmt: skip
     info = agent.info
     row = f"{info['variant']} (stage {info['stage']}{', greedy' if greedy else ''}{', audio zeroed' if mute else ''})"

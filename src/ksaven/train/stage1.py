@@ -31,9 +31,9 @@ class AgentModelConfig:
     hidden: int = 128  # the GRU of the AudioGoal baselines
 
 
-#: The small config's PPO, for laptop budgets: four epochs of four minibatches at 5e-4 (SAVi's two of two at
-#: 2.5e-4, kept by the paper configs, learn too slowly for tens of thousands of frames;
-#: ``benchmarks/learning_diagnostic.py``).
+#: The small config's PPO, for laptop budgets: four epochs of four minibatches at 5e-4, the settings with which
+#: ``benchmarks/learning_diagnostic.py``'s agent learns in 32k frames once it knows where the goal is (SAVi's
+#: two of two at 2.5e-4, kept by the paper configs, have not been tried with the curriculum).
 SMALL_PPO = dict(epochs=4, minibatches=4, lr=5e-4)
 #: The small config's start-distance curriculum (``ksaven.train.curriculum``): starts within 6 m for the first
 #: quarter of stage 1, within 10 m for the second, then the paper's.

@@ -222,7 +222,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
 
     def limit_starts() -> float | None:  # the curriculum's cap on the episodes that start from now on
         cap = start_distance_limit(config.curriculum, frames, config.total_frames)
-        base = getattr(env, "base_env", env)
+        base = _base_env(env)
         if config.curriculum or getattr(base, "max_start_distance", None) is not None:  # a restored env may be capped
             base.limit_start_distance(cap)
         return cap
@@ -332,9 +332,9 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     return {"frames": frames, "updates": updates, **summary}
 
 
-def _base_env(collector):
-    """The env under the collector's transforms (the one with ``snapshot``/``restore``)."""
-    return getattr(collector.env, "base_env", collector.env)
+def _base_env(env):
+    """The env under ``env``'s transforms (the one with ``snapshot``/``restore`` and ``limit_start_distance``)."""
+    return getattr(env, "base_env", env)
 
 
 def collection_state(collector) -> dict:
@@ -346,7 +346,7 @@ def collection_state(collector) -> dict:
     there and has no public way to set it (``Collector.state_dict`` holds the transforms' parameters and the
     counters, not the episode in progress); a test resumes a run and compares it with the uninterrupted one.
     """
-    state = {"env": to_checkpoint_data(_base_env(collector).snapshot()), "carrier": collector._carrier.to_dict(),
+    state = {"env": to_checkpoint_data(_base_env(collector.env).snapshot()), "carrier": collector._carrier.to_dict(),
              "torch_rng": torch.get_rng_state()}  # fmt: skip
     if torch.cuda.is_available() and torch.cuda.is_initialized():  # a policy on a GPU samples from its generator
         state["cuda_rng"] = torch.cuda.get_rng_state()
@@ -358,7 +358,7 @@ def restore_collection(collector, state: dict) -> None:
     :func:`collection_state` found its predecessor."""
     from tensordict import TensorDict
 
-    _base_env(collector).restore(from_checkpoint_data(state["env"]))
+    _base_env(collector.env).restore(from_checkpoint_data(state["env"]))
     carrier = collector._carrier
     saved = TensorDict(state["carrier"], batch_size=carrier.batch_size, device=carrier.device)
     missing = set(carrier.keys(True, True)) - set(saved.keys(True, True))  # (it also holds the last step's outputs)

@@ -123,3 +123,29 @@ def test_the_sensor_plays_a_users_wav_clips(tmp_path, world):
     sensors = [s for s in default_sensors() if not isinstance(s, (AudioSensor, VisionSensor))] + [AudioSensor(sounds)]
     td = _env(world, episodes, num_envs=2, sensors=sensors).reset()
     assert td[keys.AUDIO].shape == (2, 2, 16000) and td[keys.AUDIO].abs().amax() > 0
+
+
+def test_the_batched_sensor_hears_what_render_computes_row_by_row(world):
+    """Every miss of a step shares one FFT call; a row of the batch must still be exactly its own sound,
+    with the ears swapped at headings 2 and 3, from cold caches, from warm ones, and for two rows that ask
+    for the same spectra in one step."""
+    episodes = build_episode_set(world, "val", num_episodes=4)
+    episodes.episodes = [episodes.episodes[0], episodes.episodes[0], *episodes.episodes[1:3]]  # rows 0, 1 alike
+    sensor = AudioSensor()
+    env = _env(world, episodes, num_envs=4, sensors=[*default_sensors()[:3], sensor])
+    td, headings, checked = env.reset(), set(), 0
+    for _ in range(3):
+        task = env.task
+        for row in np.nonzero(task.sound_on(np.arange(4)))[0]:
+            episode = task.episodes[row]
+            expected, ratio = AudioSensor().render(  # a fresh sensor: its own caches, one row at a time
+                int(task.house_index[row]), task.house(row), episode.goal_object, int(task.node[row]),
+                int(task.heading[row]), episode.object_category, episode.clip, episode.offset + int(task.t[row]),
+            )  # fmt: skip
+            torch.testing.assert_close(td[keys.AUDIO][row], torch.from_numpy(expected), rtol=1e-4, atol=1e-7)
+            checked += 1
+            assert td[keys.DRR][row, 0].item() == pytest.approx(ratio, rel=1e-6)
+            headings.add(int(task.heading[row]))
+        td = env.step_and_maybe_reset(td.set(keys.ACTION, torch.tensor([TURN_LEFT, TURN_LEFT, 1, TURN_LEFT])))[1]
+    assert torch.equal(td[keys.AUDIO][0], td[keys.AUDIO][1])
+    assert checked >= 8 and headings & {0, 1} and headings & {2, 3}  # both ear orders were checked

@@ -14,7 +14,8 @@ the source is silent.
 
 The convolution is a product of spectra with ``torch.fft`` at a power-of-two size (32768 >= 16000 + 8191),
 batched over the rows that sound. Impulse-response spectra are cached per (house, object, node, heading
-parity) in a least-recently-used cache bounded in bytes; clip-window spectra likewise.
+parity) in a least-recently-used cache bounded in bytes; clip-window spectra likewise. A step's misses are
+transformed together, in one FFT call (see ``AudioSensor._spectra``).
 
 Examples:
     >>> from ksaven.envs import SemanticAudioVisualNavEnv
@@ -70,38 +71,77 @@ class AudioSensor(Sensor):
         self.rir_spectra = SpectrumCache(rir_cache_bytes)
         self.clip_spectra = SpectrumCache(clip_cache_bytes)
 
-    def _rir_spectrum(self, house_index: int, house, obj: int, node: int, parity: int) -> tuple[torch.Tensor, float]:
-        """complex64 [2, F] spectrum of the response at heading ``parity`` (0 or 1), and its DRR."""
-        key = (house_index, obj, node, parity)
-        hit = self.rir_spectra.get(key)
-        if hit is None:
-            if house_index not in self._models:
-                self._models[house_index] = AcousticModel(house, seed=self.seed)
-            rir = self._models[house_index].rir(obj, node, parity)
-            hit = (torch.fft.rfft(torch.from_numpy(rir), n=FFT_SIZE), drr(rir))
-            self.rir_spectra.put(key, hit, nbytes=2 * _BINS * 8)
-        return hit
+    def _spectra(self, rirs: list[tuple], clips: list[tuple]) -> tuple[list[tuple[torch.Tensor, float]], list]:
+        """Cached spectra, the missing ones computed together.
 
-    def _clip_spectrum(self, category: str, clip: int, second: int) -> torch.Tensor:
-        """complex64 [F]: spectrum of the clip's samples from RIR_LENGTH - 1 before ``second`` to its end."""
-        period = self._periods.get((category, clip))
-        if period is None:
-            period = self._periods[category, clip] = self.sounds.clip_seconds(category, clip)
-        key = (category, clip, second % period)
-        hit = self.clip_spectra.get(key)
-        if hit is None:
-            before = self.sounds.second(category, clip, (second - 1) % period)[SAMPLE_RATE - (RIR_LENGTH - 1) :]
-            window = np.concatenate([before, self.sounds.second(category, clip, second % period)])
-            hit = torch.fft.rfft(torch.from_numpy(np.ascontiguousarray(window, dtype=np.float32)), n=FFT_SIZE)
+        ``rirs``: (house_index, house, obj, node, parity) requests -> (complex64 [2, F] spectrum of the response
+        at heading ``parity`` (0 or 1), its DRR); ``clips``: (category, clip, second) requests -> complex64 [F]
+        spectrum of the clip's samples from RIR_LENGTH - 1 before ``second`` to its end.
+
+        Every miss of a step goes through ONE ``torch.fft.rfft`` call: on CPU (MKL) a 32768-point transform
+        costs ~430 µs of set-up per call and ~35 µs per extra row (2-core Xeon), so one call per miss was most
+        of the sensor's time.
+        """
+        rir_out: list = [None] * len(rirs)
+        clip_out: list = [None] * len(clips)
+        rir_missing: dict[tuple, list[int]] = {}
+        clip_missing: dict[tuple, list[int]] = {}
+        houses = {}
+        for i, (house_index, house, obj, node, parity) in enumerate(rirs):
+            key = (house_index, obj, node, parity)
+            if key in rir_missing or (hit := self.rir_spectra.get(key)) is None:
+                rir_missing.setdefault(key, []).append(i)
+                houses[house_index] = house
+            else:
+                rir_out[i] = hit
+        for i, (category, clip, second) in enumerate(clips):
+            period = self._periods.get((category, clip))
+            if period is None:
+                period = self._periods[category, clip] = self.sounds.clip_seconds(category, clip)
+            key = (category, clip, second % period)
+            if key in clip_missing or (hit := self.clip_spectra.get(key)) is None:
+                clip_missing.setdefault(key, []).append(i)
+            else:
+                clip_out[i] = hit
+        if not rir_missing and not clip_missing:
+            return rir_out, clip_out
+        window_length = SAMPLE_RATE + RIR_LENGTH - 1
+        signals = np.zeros((2 * len(rir_missing) + len(clip_missing), window_length), dtype=np.float32)
+        ratios = []
+        for j, (house_index, obj, node, parity) in enumerate(rir_missing):
+            if house_index not in self._models:
+                self._models[house_index] = AcousticModel(houses[house_index], seed=self.seed)
+            rir = self._models[house_index].rir(obj, node, parity)
+            signals[2 * j : 2 * j + 2, :RIR_LENGTH] = rir
+            ratios.append(drr(rir))
+        offset = 2 * len(rir_missing)
+        for j, (category, clip, second) in enumerate(clip_missing):
+            period = self._periods[category, clip]
+            signals[offset + j, : RIR_LENGTH - 1] = self.sounds.second(category, clip, (second - 1) % period)[
+                SAMPLE_RATE - (RIR_LENGTH - 1) :
+            ]
+            signals[offset + j, RIR_LENGTH - 1 :] = self.sounds.second(category, clip, second)
+        spectra = torch.fft.rfft(torch.from_numpy(signals), n=FFT_SIZE)
+        for j, (key, requests) in enumerate(rir_missing.items()):
+            hit = (spectra[2 * j : 2 * j + 2].clone(), ratios[j])  # a copy: a cached view would pin the batch
+            self.rir_spectra.put(key, hit, nbytes=2 * _BINS * 8)
+            for i in requests:
+                rir_out[i] = hit
+        for j, (key, requests) in enumerate(clip_missing.items()):
+            hit = spectra[offset + j].clone()
             self.clip_spectra.put(key, hit, nbytes=_BINS * 8)
-        return hit
+            for i in requests:
+                clip_out[i] = hit
+        return rir_out, clip_out
 
     def render(self, house_index: int, house, obj: int, node: int, heading: int, category: str, clip: int, second: int):
         """One second of what a receiver at (``node``, ``heading``) hears of ``category``'s clip ``clip`` at
         ``second`` sounding from object ``obj``: (audio float32 [2, 16000], DRR). For data sets; the sensor
         computes the same thing, batched."""
-        spectrum, ratio = self._rir_spectrum(house_index, house, obj, node, heading % 2)
-        y = torch.fft.irfft(spectrum * self._clip_spectrum(category, clip, second), n=FFT_SIZE)
+        [(spectrum, ratio)], [window] = self._spectra(
+            [(house_index, house, obj, node, heading % 2)], [(category, clip, second)]
+        )
+        y = torch.fft.irfft(spectrum * window, n=FFT_SIZE)
         y = y[:, RIR_LENGTH - 1 : RIR_LENGTH - 1 + SAMPLE_RATE]
         return (y.flip(0) if heading >= 2 else y).numpy(), ratio
 
@@ -111,17 +151,26 @@ class AudioSensor(Sensor):
         ratio = np.zeros((len(rows), 1), dtype=np.float32)
         sounding = np.nonzero(task.sound_on(rows))[0]
         if len(sounding):
+            chosen = rows[sounding]
+            episodes = [task.episodes[int(row)] for row in chosen]
+            heading = task.heading[chosen]
+            rirs, windows = self._spectra(
+                [
+                    (int(task.house_index[row]), task.house(int(row)), ep.goal_object, int(task.node[row]), int(h) % 2)
+                    for row, ep, h in zip(chosen, episodes, heading)
+                ],
+                [
+                    (episode.object_category, episode.clip, episode.offset + int(task.t[row]))
+                    for row, episode in zip(chosen, episodes)
+                ],
+            )
             product = torch.empty(len(sounding), 2, _BINS, dtype=torch.complex64)
-            for j, i in enumerate(sounding):
-                row = int(rows[i])
-                episode = task.episodes[row]
-                spectrum, ratio[i, 0] = self._rir_spectrum(
-                    int(task.house_index[row]), task.house(row), episode.goal_object, int(task.node[row]),
-                    int(task.heading[row]) % 2,
-                )
-                window = self._clip_spectrum(episode.object_category, episode.clip, episode.offset + int(task.t[row]))
-                # headings 2 and 3 hear headings 0 and 1 with the ears swapped
-                torch.mul(spectrum.flip(0) if task.heading[row] >= 2 else spectrum, window, out=product[j])
+            for j, ((spectrum, direct_ratio), window) in enumerate(zip(rirs, windows)):
+                torch.mul(spectrum, window, out=product[j])
+                ratio[sounding[j], 0] = direct_ratio
             y = torch.fft.irfft(product, n=FFT_SIZE)
-            audio[sounding] = y[..., RIR_LENGTH - 1 : RIR_LENGTH - 1 + SAMPLE_RATE].numpy()
+            # headings 2 and 3 hear headings 0 and 1 with the ears swapped
+            ears = torch.from_numpy(np.where(heading[:, None] >= 2, [1, 0], [0, 1]))
+            heard = y[torch.arange(len(sounding))[:, None], ears, RIR_LENGTH - 1 : RIR_LENGTH - 1 + SAMPLE_RATE]
+            audio[sounding] = heard.numpy()
         return {keys.AUDIO: audio, keys.DRR: ratio}

@@ -176,8 +176,8 @@ class _Generator:
         info = np.array([self.draw(i) for i in range(start, stop)], dtype=np.int32).reshape(-1, len(_INFO))
         spectrogram = np.empty((len(info), *SHAPE), dtype=np.float16)
         for block in range(0, len(info), 64):
-            audio = np.stack([
-                sensor.render(int(h), self.world.house(int(h)), int(o), int(n), int(d), ontology.OBJECTS[c], int(k), int(s))[0]
+            audio, _ = sensor.render_many([
+                (int(h), self.world.house(int(h)), int(o), int(n), int(d), ontology.OBJECTS[c], int(k), int(s))
                 for h, o, n, d, k, s, c in info[block : block + 64]
             ])  # fmt: skip
             spectrogram[block : block + 64] = binaural_spectrogram(torch.from_numpy(audio))[0].numpy()

@@ -137,13 +137,31 @@ class AudioSensor(Sensor):
     def render(self, house_index: int, house, obj: int, node: int, heading: int, category: str, clip: int, second: int):
         """One second of what a receiver at (``node``, ``heading``) hears of ``category``'s clip ``clip`` at
         ``second`` sounding from object ``obj``: (audio float32 [2, 16000], DRR). For data sets; the sensor
-        computes the same thing, batched."""
-        [(spectrum, ratio)], [window] = self._spectra(
-            [(house_index, house, obj, node, heading % 2)], [(category, clip, second)]
+        computes the same thing, batched (:meth:`render_many`)."""
+        audio, ratio = self.render_many([(house_index, house, obj, node, heading, category, clip, second)])
+        return audio[0], float(ratio[0])
+
+    def render_many(self, requests: list[tuple]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`render` for many receivers at once: ``requests`` are its arguments, a tuple each.
+
+        Returns:
+            audio: float32 [len(requests), 2, 16000]; ratio: float32 [len(requests)], the DRRs.
+
+        One inverse FFT call for the batch and one forward call for its cache misses: a 32768-point
+        transform per call costs far more than one more row (see :meth:`_spectra`).
+        """
+        rirs, windows = self._spectra(
+            [(index, house, obj, node, heading % 2) for index, house, obj, node, heading, *_ in requests],
+            [(category, clip, second) for *_, category, clip, second in requests],
         )
-        y = torch.fft.irfft(spectrum * window, n=FFT_SIZE)
-        y = y[:, RIR_LENGTH - 1 : RIR_LENGTH - 1 + SAMPLE_RATE]
-        return (y.flip(0) if heading >= 2 else y).numpy(), ratio
+        product = torch.empty(len(requests), 2, _BINS, dtype=torch.complex64)
+        for j, ((spectrum, _), window) in enumerate(zip(rirs, windows)):
+            torch.mul(spectrum, window, out=product[j])
+        y = torch.fft.irfft(product, n=FFT_SIZE)
+        # headings 2 and 3 hear headings 0 and 1 with the ears swapped
+        ears = torch.tensor([[1, 0] if request[4] >= 2 else [0, 1] for request in requests]).reshape(-1, 2)
+        heard = y[torch.arange(len(requests))[:, None], ears, RIR_LENGTH - 1 : RIR_LENGTH - 1 + SAMPLE_RATE]
+        return heard.numpy(), np.array([ratio for _, ratio in rirs], dtype=np.float32)
 
     def observe(self, task, rows):
         rows = np.asarray(rows)
@@ -151,26 +169,13 @@ class AudioSensor(Sensor):
         ratio = np.zeros((len(rows), 1), dtype=np.float32)
         sounding = np.nonzero(task.sound_on(rows))[0]
         if len(sounding):
-            chosen = rows[sounding]
-            episodes = [task.episodes[int(row)] for row in chosen]
-            heading = task.heading[chosen]
-            rirs, windows = self._spectra(
-                [
-                    (int(task.house_index[row]), task.house(int(row)), ep.goal_object, int(task.node[row]), int(h) % 2)
-                    for row, ep, h in zip(chosen, episodes, heading)
-                ],
-                [
-                    (episode.object_category, episode.clip, episode.offset + int(task.t[row]))
-                    for row, episode in zip(chosen, episodes)
-                ],
-            )
-            product = torch.empty(len(sounding), 2, _BINS, dtype=torch.complex64)
-            for j, ((spectrum, direct_ratio), window) in enumerate(zip(rirs, windows)):
-                torch.mul(spectrum, window, out=product[j])
-                ratio[sounding[j], 0] = direct_ratio
-            y = torch.fft.irfft(product, n=FFT_SIZE)
-            # headings 2 and 3 hear headings 0 and 1 with the ears swapped
-            ears = torch.from_numpy(np.where(heading[:, None] >= 2, [1, 0], [0, 1]))
-            heard = y[torch.arange(len(sounding))[:, None], ears, RIR_LENGTH - 1 : RIR_LENGTH - 1 + SAMPLE_RATE]
-            audio[sounding] = heard.numpy()
+            requests = []
+            for row in rows[sounding]:
+                row = int(row)
+                episode = task.episodes[row]
+                requests.append((
+                    int(task.house_index[row]), task.house(row), episode.goal_object, int(task.node[row]),
+                    int(task.heading[row]), episode.object_category, episode.clip, episode.offset + int(task.t[row]),
+                ))  # fmt: skip
+            audio[sounding], ratio[sounding, 0] = self.render_many(requests)
         return {keys.AUDIO: audio, keys.DRR: ratio}

@@ -171,9 +171,11 @@ def test_a_partial_reset_computes_only_the_reset_rows():
     # called directly, the rows not reset are left zero (EnvBase keeps their old values)
     t = BinauralSpectrogram()
     audio = audio_batch(4)
+    audio[3] = 0  # a reset row that is silent
     out = t._reset(TensorDict({keys.RESET: mask}, [4]), TensorDict({keys.AUDIO: audio}, [4]))
-    assert (out[keys.SPECTROGRAM][[0, 2]] == 0).all()
+    assert (out[keys.SPECTROGRAM][[0, 2]] == 0).all() and not out[keys.SILENT][[0, 2]].any()
     torch.testing.assert_close(out[keys.SPECTROGRAM][[1, 3]], binaural_spectrogram(audio[[1, 3]])[0])
+    assert out[keys.SILENT][[1, 3]].flatten().tolist() == [False, True]
 
 
 def test_excluding_the_audio_after_it():

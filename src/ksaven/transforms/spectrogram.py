@@ -17,7 +17,6 @@ from torchrl.envs.transforms import Transform
 from ksaven import keys
 from ksaven.transforms.functional import (
     binaural_spectrogram,
-    is_silent,
     mel_filterbank,
     spectrogram_shape,
     stft_window,
@@ -125,8 +124,9 @@ class BinauralSpectrogram(Transform):
         rows = mask.reshape(audio.shape[:-2])
         spectrogram, silent = self._apply_transform(audio[rows])
         spectrogram = spectrogram.new_zeros((*audio.shape[:-2], *self.shape)).index_put_((rows,), spectrogram)
+        silent = silent.new_zeros((*audio.shape[:-2], 1)).index_put_((rows,), silent)
         tensordict_reset.set(self.out_keys[0], spectrogram)
-        tensordict_reset.set(self.out_keys[1], is_silent(audio))
+        tensordict_reset.set(self.out_keys[1], silent)
         return tensordict_reset
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:

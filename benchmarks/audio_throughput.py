@@ -16,10 +16,12 @@ import numpy as np
 import torch
 from torchrl.envs import TransformedEnv
 
+from ksaven import ontology
 from ksaven.envs import SemanticAudioVisualNavEnv
 from ksaven.runtime import tune_allocator
 from ksaven.sensors import AudioSensor, default_sensors
 from ksaven.sensors.acoustics import AcousticModel
+from ksaven.sensors.sounds import SoundLibrary
 from ksaven.transforms import BinauralSpectrogram
 from ksaven.world import World
 
@@ -104,6 +106,18 @@ def main() -> None:
             rate, share = env_rate(env, args.steps)
             rates[always, name] = rate
             print(f"env steps/s at N = {n}, random walk, {case}, {name}: {rate:,.0f} ({share:.0%} of steps sounding)")
+
+    # A training run makes each clip once and then replays it for hours; the figures above include making the
+    # clips the first episodes play (a fresh library per env). This one starts with every train clip made.
+    library, start = SoundLibrary(), time.perf_counter()
+    clips = [(c, k) for c in ontology.OBJECTS for k in ontology.clip_indices("train")]
+    for category, clip in clips:
+        library.clip(category, clip)
+    print(f"every train clip made: {len(clips)} clips in {time.perf_counter() - start:.1f} s")
+    warm = [AudioSensor(library) if isinstance(s, AudioSensor) else s for s in default_sensors()]
+    rate, share = env_rate(make(warm, spectrogram=True), args.steps)
+    print(f"env steps/s at N = {n}, random walk, the task's sound durations, audio + spectrogram, every train clip "
+          f"already made: {rate:,.0f} ({share:.0%} of steps sounding)")
 
     audio = torch.randn(n, 2, 16000) * 0.05
     transform = BinauralSpectrogram()

@@ -188,13 +188,11 @@ def mean_pool_frames(x: torch.Tensor, time_pool: int) -> torch.Tensor:
     """
     if x.is_complex():  # pooled as interleaved reals: complex reductions are slower
         pooled = mean_pool_frames(torch.view_as_real(x).flatten(-2), time_pool)
-        return torch.view_as_complex(pooled.unflatten(-1, (-1, 2)))
-    num_frames = x.shape[-2]
-    full = num_frames // time_pool
-    pooled = x[..., : full * time_pool, :].unflatten(-2, (full, time_pool)).sum(-2).div_(time_pool)
-    if num_frames == full * time_pool:
-        return pooled
-    return torch.cat([pooled, x[..., full * time_pool :, :].mean(-2, keepdim=True)], dim=-2)
+        return torch.view_as_complex(pooled.contiguous().unflatten(-1, (-1, 2)))
+    # avg_pool1d in ceil mode averages a shorter last group over the frames it has; on the transposed view it
+    # is about twice as fast here as summing groups and concatenating the last one.
+    pooled = torch.nn.functional.avg_pool1d(x.reshape(-1, *x.shape[-2:]).transpose(-1, -2), time_pool, ceil_mode=True)
+    return pooled.transpose(-1, -2).reshape(*x.shape[:-2], pooled.shape[-1], x.shape[-1])
 
 
 def log_mel(

@@ -148,4 +148,6 @@ def test_the_batched_sensor_hears_what_render_computes_row_by_row(world):
             headings.add(int(task.heading[row]))
         td = env.step_and_maybe_reset(td.set(keys.ACTION, torch.tensor([TURN_LEFT, TURN_LEFT, 1, TURN_LEFT])))[1]
     assert torch.equal(td[keys.AUDIO][0], td[keys.AUDIO][1])
+    audio, ratio = sensor.render_many([])
+    assert audio.shape == (0, 2, 16000) and ratio.shape == (0,)
     assert checked >= 8 and headings & {0, 1} and headings & {2, 3}  # both ear orders were checked

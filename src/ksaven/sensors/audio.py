@@ -150,6 +150,8 @@ class AudioSensor(Sensor):
         One inverse FFT call for the batch and one forward call for its cache misses: a 32768-point
         transform per call costs far more than one more row (see :meth:`_spectra`).
         """
+        if not requests:  # MKL refuses an empty transform
+            return np.zeros((0, 2, SAMPLE_RATE), dtype=np.float32), np.zeros(0, dtype=np.float32)
         rirs, windows = self._spectra(
             [(index, house, obj, node, heading % 2) for index, house, obj, node, heading, *_ in requests],
             [(category, clip, second) for *_, category, clip, second in requests],

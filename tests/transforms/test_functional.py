@@ -126,11 +126,13 @@ def test_power_spectrum_is_squared_magnitude():
     torch.testing.assert_close(F.power_spectrum(stft), stft.abs().square())
 
 
-@pytest.mark.parametrize("num_frames", [101, 100, 3])
-def test_mean_pool_frames_is_ceil_mode_average_pooling(num_frames):
-    x = torch.randn(2, num_frames, 5)
-    expected = torch.nn.functional.avg_pool1d(x.transpose(1, 2), 4, ceil_mode=True).transpose(1, 2)
-    torch.testing.assert_close(F.mean_pool_frames(x, 4), expected)
+@pytest.mark.parametrize("num_frames", [101, 100, 3, 1])
+@pytest.mark.parametrize("time_pool", [1, 4, 7])
+def test_mean_pool_frames_is_ceil_mode_average_pooling(num_frames, time_pool):
+    x = torch.randn(2, 3, num_frames, 5)
+    groups = [x[..., i : i + time_pool, :].mean(-2) for i in range(0, num_frames, time_pool)]  # the last may be short
+    torch.testing.assert_close(F.mean_pool_frames(x, time_pool), torch.stack(groups, dim=-2))
+    torch.testing.assert_close(F.mean_pool_frames(x[0, 0], time_pool), torch.stack(groups, dim=-2)[0, 0])  # no batch
     z = torch.randn(2, num_frames, 5, dtype=torch.complex64)
     torch.testing.assert_close(F.mean_pool_frames(z, 4).real, F.mean_pool_frames(z.real, 4))
     torch.testing.assert_close(F.mean_pool_frames(z, 4).imag, F.mean_pool_frames(z.imag, 4))

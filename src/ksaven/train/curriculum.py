@@ -9,8 +9,10 @@ Why: an agent that hears the goal must also learn to Stop on a viewpoint by itse
 starts (median 9 m here) a young policy almost never reaches one, so the +10 of a success is almost never
 seen. Starts within 6 m make successes common early (the random walk's automatic-Stop success on them is ~3x
 its rate from the paper's starts), and the approach learned there carries over as the cap is lifted. Measured
-on 2 CPU cores (`README.md`, "Training"): K-SAVEN's stage 1 reached SH/HS SR 6.2% with it (128k frames) and
-0.5% without it (150k frames, the same network and PPO settings).
+on 2 CPU cores (`README.md`, "Training"): K-SAVEN's stage 1 (training seed 0) reached SH/HS SR 6.2% with it
+(128k frames) and 0.5% without it (150k frames, the same network and PPO settings); with training seed 1 the
+curriculum run's stage 2 reached 4.7%, the random walk's level (4.2%), so the gain in success is not reliable
+at this scale.
 
 Examples:
     >>> start_distance_limit([[0.25, 6.0], [0.5, 10.0]], frames=0, total_frames=1000)

@@ -13,7 +13,7 @@ policy; the transforms' share is the difference between the env with and without
 random actions); the env's share is the rest of the collection time.
 
     python benchmarks/train_throughput.py [--variants savi ksaven] [--stages 1 2] [--envs 16] [--frames 1600]
-                                          [--d-model 64] [--memory 150]
+                                          [--d-model 64] [--memory 150] [--workers 1]
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from ksaven.modules.variants import variant as variant_spec
 from ksaven.runtime import tune_allocator
 from ksaven.sensors import default_sensors
 from ksaven.sensors.vision import ViewCache
-from ksaven.train.env import make_agent_env
+from ksaven.train.env import frozen_copy, make_agent_env
 from ksaven.train.policy import build_network, make_actor_critic
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.rollout import compact_rollout
@@ -127,29 +127,32 @@ def run(args, variant: str, stage: int, audio, vision, world, root: Path) -> dic
     if stage == 2:
         freeze_for_stage2(net)
     spec = variant_spec(variant)
-    make_env = functools.partial(make_agent_env, args.envs, audio_checkpoint=audio,
+    make_env = functools.partial(make_agent_env, args.envs // args.workers, audio_checkpoint=audio,
                                  vision_checkpoint=vision if spec.gen_v else None, world=world,
                                  memory=(memory, entry) if stage == 2 else None,
-                                 gen_v=net.entry.gen_v if stage == 2 else None)  # fmt: skip
+                                 gen_v=frozen_copy(net.entry.gen_v) if stage == 2 else None)  # fmt: skip
     base = functools.partial(SemanticAudioVisualNavEnv, args.envs, world=world, sensors=default_sensors())
     steps = max(20, args.frames // args.envs // 2)
-    env_only, with_transforms = env_rate(base, steps), env_rate(make_env, steps)
+    if args.workers == 1:
+        env_only, with_transforms = env_rate(base, steps), env_rate(make_env, steps)
     config = PPOConfig(total_frames=args.frames * args.updates, frames_per_batch=args.frames, epochs=args.epochs,
-                       minibatches=args.minibatches, eval_every=0, logger="")  # fmt: skip
-    start = time.perf_counter()
+                       minibatches=args.minibatches, eval_every=0, logger="", collector_workers=args.workers)  # fmt: skip
     summary = train_ppo(net, make_env, config, root / f"{variant}-{stage}", progress=False, memory_size=memory,
                         stage=stage)  # fmt: skip
-    seconds = time.perf_counter() - start
     per_frame = {k: summary[f"time/{k}_s"] / args.frames for k in ("collect", "gae", "update")}
-    batch, policy = collected_batch(make_env, build_network(variant, d_model=args.d_model, heads=4), memory, args.frames)
-    policy_s = policy_seconds_per_frame(batch, policy)
-    transforms_s = max(1 / with_transforms - 1 / env_only, 0.0)  # both with random actions
-    env_s = max(per_frame["collect"] - policy_s - transforms_s, 0.0)  # the rest of the collection
+    batch, policy = collected_batch(make_env, build_network(variant, d_model=args.d_model, heads=4), memory,
+                                    args.frames // args.workers)  # fmt: skip
+    if args.workers == 1:
+        policy_s = policy_seconds_per_frame(batch, policy)
+        transforms_s = max(1 / with_transforms - 1 / env_only, 0.0)  # both with random actions
+        env_s = max(per_frame["collect"] - policy_s - transforms_s, 0.0)  # the rest of the collection
+        split = {"env": env_s, "transforms": transforms_s, "policy inference": policy_s}
+    else:  # the workers' env, transforms and policy run in parallel: only the wall time of collection is known
+        split = {f"collection ({args.workers} workers)": per_frame["collect"]}
     return {
-        "variant": variant, "stage": stage, "memory": memory, "pipeline": summary["frames"] / seconds,
+        "variant": variant, "stage": stage, "memory": memory, "pipeline": summary["time/frames_per_s"],
         "model": model_only(variant, args.d_model, args.frames // args.minibatches, memory),
-        "split": {"env": env_s, "transforms": transforms_s, "policy inference": policy_s, "GAE": per_frame["gae"],
-                  "update": per_frame["update"]},
+        "split": {**split, "GAE": per_frame["gae"], "update": per_frame["update"]},
         "bytes": stored_bytes(batch) / batch.numel(),
         "collected_bytes": batch.bytes() / batch.numel(),
     }  # fmt: skip
@@ -167,11 +170,13 @@ def main() -> None:
     parser.add_argument("--d-model", type=int, default=64)
     parser.add_argument("--houses", type=int, default=12)
     parser.add_argument("--memory", type=int, default=150, help="the stage-2 memory size")
+    parser.add_argument("--workers", type=int, default=1, help="collector processes (ppo.collector_workers)")
     args = parser.parse_args()
     tune_allocator()
     torch.manual_seed(0)
     print(f"{args.envs} envs, {args.frames} frames an update, {args.epochs} epochs x {args.minibatches} minibatches, "
-          f"d_model {args.d_model}, stage-2 memory {args.memory}, {torch.get_num_threads()} threads")  # fmt: skip
+          f"d_model {args.d_model}, stage-2 memory {args.memory}, {torch.get_num_threads()} threads, "
+          f"{args.workers} collector worker(s)")  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         audio, vision = checkpoints(Path(tmp))
         world = World(num_houses=args.houses)

@@ -45,4 +45,5 @@ ppo:
     - [0.25, 6.0]
     - [0.5, 10.0]       # then the paper's starts (more than 4 m, median 9 m)
   device: cpu           # cpu or cuda (the env steps on the CPU either way)
+  collector_workers: 1  # >1: TorchRL MultiSyncCollector processes sharing num_envs (on 2 cores, +5-8%)
 

@@ -44,4 +44,5 @@ ppo:
   logger: csv
   curriculum: []        # the paper's starts throughout
   device: cpu           # cpu or cuda (the env steps on the CPU either way)
+  collector_workers: 1  # >1: TorchRL MultiSyncCollector processes sharing num_envs (on 2 cores, +5-8%)
 

@@ -1,6 +1,7 @@
 """A few PPO updates of a tiny K-SAVEN on the real env pipeline: finite losses, learning parameters, resume."""
 
 import functools
+from dataclasses import replace as dataclasses_replace
 
 import pytest
 import torch
@@ -208,3 +209,52 @@ def test_a_curriculum_caps_the_starts_of_the_first_updates_then_lifts(tmp_path, 
     with pytest.raises(ValueError, match="caps starts at 2.0 m"):
         train_ppo(tiny_net(), env_factory(checkpoints), PPOConfig(total_frames=16, curriculum=[[1.0, 2.0]]),
                   tmp_path / "bad", progress=False)  # fmt: skip
+
+
+def test_collector_workers_collect_with_the_weights_of_the_last_update(tmp_path, checkpoints):
+    """Two MultiSyncCollector workers: with one epoch of one minibatch, each update's PPO ratio is exactly 1
+    only if the workers sampled the batch with the weights the previous update left."""
+    import csv
+
+    net = tiny_net()
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    config = PPOConfig(total_frames=48, frames_per_batch=16, epochs=1, minibatches=1, lr=1e-2, logger="csv",
+                       collector_workers=2, curriculum=[[0.5, 5.0]])  # fmt: skip
+    summary = train_ppo(net, env_factory(checkpoints), config, tmp_path, progress=False)
+    assert summary["frames"] == 48 and summary["updates"] == 3
+    assert any(not torch.equal(v, before[k]) for k, v in net.state_dict().items())
+    scalars = tmp_path / "logs" / "scalars" / "train"
+    for name in ("max_ratio", "mean_ratio"):
+        ratios = [float(row[1]) for row in csv.reader((scalars / f"{name}.csv").open())]
+        assert len(ratios) == 3 and ratios == pytest.approx([1.0] * 3, abs=1e-4), name
+    assert [row[1] for row in csv.reader((scalars / "max_start_distance.csv").open())] == ["5.0", "5.0"]
+    state = load_checkpoint(tmp_path / "last.pt", "ppo")
+    assert state["collection"] == {"workers": 2}
+    with pytest.warns(UserWarning, match="episodes start afresh"):
+        summary = train_ppo(tiny_net(), env_factory(checkpoints), dataclasses_replace(config, total_frames=64),
+                            tmp_path, resume=True, progress=False)  # fmt: skip
+    assert summary["frames"] == 64
+
+
+def test_collector_workers_must_be_a_positive_whole_number(tmp_path, checkpoints):
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="ppo.collector_workers"):
+            train_ppo(tiny_net(), env_factory(checkpoints), PPOConfig(total_frames=16, collector_workers=bad),
+                      tmp_path, progress=False)  # fmt: skip
+
+
+def test_on_workers_calls_every_workers_env_and_names_a_failure(checkpoints):
+    from torchrl.collectors import MultiSyncCollector
+
+    from ksaven.train.ppo import on_workers
+
+    collector = MultiSyncCollector([env_factory(checkpoints)] * 2, None, frames_per_batch=8, total_frames=8,
+                                   cat_results=0, use_buffers=True)  # fmt: skip
+    try:
+        assert on_workers(collector, "env.base_env.max_start_distance") == [None, None]
+        on_workers(collector, "env.base_env.limit_start_distance", 5.0)
+        assert on_workers(collector, "env.base_env.max_start_distance") == [5.0, 5.0]
+        with pytest.raises(RuntimeError, match="worker 0 failed in env.base_env.no_such_method"):
+            on_workers(collector, "env.base_env.no_such_method")
+    finally:
+        collector.shutdown()

@@ -68,3 +68,15 @@ def test_stage2_names_what_is_wrong(stage1, tmp_path):
     with pytest.raises(ValueError, match="does not fit model"):
         run_stage2(stage2_config(stage1, tmp_path / "d", model=AgentModelConfig(d_model=32, heads=2, location_width=4)),
                    progress=False)  # fmt: skip
+
+
+def test_stage2_collects_with_worker_processes_and_names_a_bad_split(stage1, tmp_path):
+    """Stage 2's env factory carries the frozen GEN^v to the MultiSyncCollector's workers (its own copy: the
+    policy's own module reaches them as meta tensors)."""
+    ppo = dataclasses.replace(TINY_PPO, total_frames=32, collector_workers=2)
+    summary = run_stage2(stage2_config(stage1, tmp_path / "w", num_envs=4, ppo=ppo), progress=False)
+    assert summary["frames"] == 32 and torch.isfinite(torch.tensor(summary["train/loss_objective"]))
+    with pytest.raises(ValueError, match="num_envs=3 cannot be shared by ppo.collector_workers=2"):
+        run_stage2(stage2_config(stage1, tmp_path / "x", num_envs=3, ppo=ppo), progress=False)
+    with pytest.raises(ValueError, match="ppo.frames_per_batch=16 is not a whole number of steps of num_envs=6"):
+        run_stage2(stage2_config(stage1, tmp_path / "y", num_envs=6, ppo=ppo), progress=False)

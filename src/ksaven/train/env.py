@@ -83,3 +83,23 @@ def make_agent_env(
     return TransformedEnv(base, agent_transforms(num_envs, audio_checkpoint=audio_checkpoint,
                                                  vision_checkpoint=vision_checkpoint, recurrent_size=recurrent_size,
                                                  memory=memory, gen_v=gen_v))  # fmt: skip
+
+
+def frozen_copy(module):
+    """A copy of ``module`` (stage 2's GEN^v) for an env factory, sharing no tensors with the policy: TorchRL's
+    MultiSyncCollector ships the policy to its workers as meta tensors, which would reach a factory holding the
+    policy's own module (``Cannot copy out of meta tensor``)."""
+    return None if module is None else copy.deepcopy(module).requires_grad_(False)
+
+
+def worker_num_envs(num_envs: int, workers: int, frames_per_batch: int) -> int:
+    """The episode slots of each collector worker's env when ``num_envs`` are shared by ``workers`` processes
+    (``ppo.collector_workers``): ``num_envs / workers``, so a batch holds the same rollouts however it is
+    collected. A ValueError names the setting to change when they do not divide."""
+    if num_envs % workers:
+        raise ValueError(f"num_envs={num_envs} cannot be shared by ppo.collector_workers={workers}: choose a "
+                         f"num_envs divisible by it")  # fmt: skip
+    if frames_per_batch % num_envs:
+        raise ValueError(f"ppo.frames_per_batch={frames_per_batch} is not a whole number of steps of num_envs="
+                         f"{num_envs} envs: choose a multiple of {num_envs}")  # fmt: skip
+    return num_envs // workers

@@ -1,7 +1,8 @@
 """PPO for the SMT agents with TorchRL: a collector, GAE, ``ClipPPOLoss`` plus the location predictor's losses.
 
 Each update collects ``frames_per_batch`` frames with TorchRL's ``Collector`` (the policy in inference mode,
-its state carried by primers), computes advantages with ``GAE`` (from the values the collecting pass computed,
+its state carried by primers; with ``collector_workers`` W > 1, a ``MultiSyncCollector`` of W processes, each
+stepping its own batched env of one W-th of the slots on one thread, the batches concatenated), computes advantages with ``GAE`` (from the values the collecting pass computed,
 :func:`ksaven.train.rollout.collected_values`), keeps what the losses read
 (:func:`ksaven.train.rollout.compact_rollout`: the root keys, and the stage-2 memory as one entry a step), and
 runs ``epochs`` passes of ``minibatches`` shuffled minibatches of frames through
@@ -24,7 +25,9 @@ A ``curriculum`` caps how far from the goal the training episodes start early in
 ``last.pt`` is written every ``checkpoint_every`` updates, at the end, and when SIGTERM (or a first Ctrl-C)
 stops the run after the update in progress. Besides the weights, the optimiser, the frame count and the
 config it holds the collection state (:func:`collection_state`): ``resume=True`` continues from it as the
-uninterrupted run would have, losing at most the updates since the last checkpoint.
+uninterrupted run would have, losing at most the updates since the last checkpoint. With collector workers
+the envs live in the workers' processes and their episodes in progress are not saved: a resumed run restarts
+them (and warns), so it is not the uninterrupted run exactly.
 
 ``device`` places the network, the rollouts, GAE and the update (``cpu`` or ``cuda``); the env and its
 transforms step on the CPU and the collector moves their outputs to the policy.
@@ -85,6 +88,9 @@ class PPOConfig:
     #: max_geodesic metres from the goal (ksaven.train.curriculum); empty: the paper's starts throughout
     curriculum: list[list[float]] = dataclasses.field(default_factory=list)
     device: str = "cpu"  # where the network trains: cpu, or cuda (under torchrun, each rank its LOCAL_RANK's GPU)
+    #: processes that collect (TorchRL's MultiSyncCollector, one batched env of num_envs / workers slots each,
+    #: one torch thread each); 1: TorchRL's Collector in the training process
+    collector_workers: int = 1
 
 
 def training_device(name: str) -> torch.device:
@@ -177,13 +183,14 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     prime it). Parameters with ``requires_grad=False`` (stage 2's frozen parts) are not optimised.
     ``evaluation(net)`` (e.g. :class:`ksaven.evaluate.trained.PeriodicEvaluation`) runs every
     ``config.eval_every`` updates and at the end; its scalars are logged. Returns a summary."""
-    from torchrl.collectors import Collector
+    from torchrl.collectors import Collector, MultiSyncCollector
     from torchrl.objectives.value import GAE
 
     from ksaven.pretrain.loop import make_logger
 
     directory = Path(directory)
     check_curriculum(config.curriculum)
+    workers = check_workers(config.collector_workers)
     device = training_device(config.device)
     ctx = distributed.setup(device.type)
     net.to(device)
@@ -216,33 +223,60 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     if remaining <= 0:
         return {"frames": frames, "updates": updates}
     per_update = config.frames_per_batch * ctx.world_size  # frames an update trains on, all ranks together
-    env = make_env()
-    if ctx.enabled:
-        env.set_seed(config.seed + ctx.rank)  # each rank its own episode stream
-
-    def limit_starts() -> float | None:  # the curriculum's cap on the episodes that start from now on
-        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
-        base = _base_env(env)
-        if config.curriculum or getattr(base, "max_start_distance", None) is not None:  # a restored env may be capped
-            base.limit_start_distance(cap)
-        return cap
-
-    cap = limit_starts()  # before the collector's first reset
     batches = -(-remaining // per_update)
     # the env steps on the CPU; on a GPU the collector moves its outputs to the policy and stores rollouts there
     devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
-    collector = Collector(env, modules.policy, frames_per_batch=config.frames_per_batch,
-                          total_frames=batches * config.frames_per_batch, auto_register_policy_transforms=False,
-                          **devices)  # fmt: skip
+    common = dict(frames_per_batch=config.frames_per_batch, total_frames=batches * config.frames_per_batch,
+                  auto_register_policy_transforms=False, **devices)  # fmt: skip
+    if workers == 1:
+        env = make_env()
+        if ctx.enabled:
+            env.set_seed(config.seed + ctx.rank)  # each rank its own episode stream
+
+        def cap_starts(cap: float | None) -> None:
+            base = _base_env(env)
+            if config.curriculum or getattr(base, "max_start_distance", None) is not None:  # a restored env may be capped
+                base.limit_start_distance(cap)
+
+        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
+        cap_starts(cap)  # before the collector's first reset
+        collector = Collector(env, modules.policy, **common)
+    else:  # each worker process builds its own env from make_env and runs the policy on one thread
+        collector = MultiSyncCollector([make_env] * workers, modules.policy, cat_results=0, use_buffers=True,
+                                       num_threads=torch.get_num_threads(), num_sub_threads=1, **common)  # fmt: skip
+
+        def cap_starts(cap: float | None) -> None:
+            if config.curriculum:
+                on_workers(collector, "env.base_env.limit_start_distance", cap)
+
+        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
+        cap_starts(cap)
+        # each worker its own episode stream (TorchRL chains the seeds from worker to worker); this resets the
+        # envs, so the first episodes are drawn under the cap
+        collector.set_seed(config.seed + ctx.rank)
+
+    def limit_starts() -> float | None:  # the curriculum's cap on the episodes that start from now on
+        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
+        cap_starts(cap)
+        return cap
+
     collection = (state or {}).get("collection") if resume else None
     if collection is not None:
         ranks = collection.get("ranks", [collection])
-        if len(ranks) == ctx.world_size:
+        unsaved = "ppo.collector_workers > 1, whose episodes in progress are not saved"
+        if len(ranks) != ctx.world_size:
+            why = f"was written by {len(ranks)} ranks, this run has {ctx.world_size}"
+        elif workers > 1:
+            why = f"is resumed with {unsaved}"
+        elif "env" not in ranks[ctx.rank]:
+            why = f"was written with {unsaved}"
+        else:
+            why = None
             restore_collection(collector, ranks[ctx.rank])
             cap = limit_starts()  # this config's curriculum, whatever the snapshot's was
-        elif ctx.main:
-            warnings.warn(f"{directory / 'last.pt'} was written by {len(ranks)} ranks, this run has "
-                          f"{ctx.world_size}: weights and optimiser resume, episodes start afresh", stacklevel=2)  # fmt: skip
+        if why and ctx.main:
+            warnings.warn(f"{directory / 'last.pt'} {why}: weights, optimiser and frame count resume, episodes "
+                          "start afresh", stacklevel=2)  # fmt: skip
 
     def checkpoint():
         distributed.check_in_sync(net, ctx)
@@ -345,7 +379,11 @@ def collection_state(collector) -> dict:
     The carried tensordict is the collector's ``_carrier``: TorchRL 0.14 keeps the state between batches
     there and has no public way to set it (``Collector.state_dict`` holds the transforms' parameters and the
     counters, not the episode in progress); a test resumes a run and compares it with the uninterrupted one.
+    With several collector workers (``ppo.collector_workers``) the envs live in other processes and only the
+    worker count is kept: a resumed run restarts their episodes.
     """
+    if not hasattr(collector, "_carrier"):  # a MultiSyncCollector
+        return {"workers": collector.num_workers}
     state = {"env": to_checkpoint_data(_base_env(collector.env).snapshot()), "carrier": collector._carrier.to_dict(),
              "torch_rng": torch.get_rng_state()}  # fmt: skip
     if torch.cuda.is_available() and torch.cuda.is_initialized():  # a policy on a GPU samples from its generator
@@ -369,6 +407,32 @@ def restore_collection(collector, state: dict) -> None:
     torch.set_rng_state(state["torch_rng"])
     if "cuda_rng" in state and torch.cuda.is_available():
         torch.cuda.set_rng_state(state["cuda_rng"])
+
+
+def check_workers(workers) -> int:
+    """``ppo.collector_workers`` as a positive int, or a ValueError naming it."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"ppo.collector_workers={workers!r}; expected a whole number >= 1 (1: collect in the "
+                         "training process)")  # fmt: skip
+    return workers
+
+
+def on_workers(collector, path: str, *args) -> list:
+    """Call ``path`` (e.g. ``"env.base_env.limit_start_distance"``, resolved on each worker's inner
+    ``Collector``) with ``args`` in every worker process of a ``MultiSyncCollector``, between batches; returns
+    their results in worker order. TorchRL 0.14 sends such calls itself (its ``"cascade_execute"`` message,
+    answered by every worker's loop) but offers no public method that reaches all workers, so this sends it."""
+    for pipe in collector.pipes:
+        pipe.send(((path, args, {}), "cascade_execute"))
+    results = []
+    for index, pipe in enumerate(collector.pipes):
+        result, message = collector._recv_and_check(pipe, worker_idx=index)
+        if message != "cascade_execute":
+            raise RuntimeError(f"collector worker {index} answered {message!r} to {path}")
+        if isinstance(result, Exception):
+            raise RuntimeError(f"collector worker {index} failed in {path}: {result!r}") from result
+        results.append(result)
+    return results
 
 
 class _StopRequest:

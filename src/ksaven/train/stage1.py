@@ -85,7 +85,7 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
     """Train stage 1 of ``config.variant`` (see the module docstring); returns the training summary."""
     from ksaven.modules.variants import variant
     from ksaven.sensors.sounds import family_assignment
-    from ksaven.train.env import make_agent_env
+    from ksaven.train.env import make_agent_env, worker_num_envs
     from ksaven.train.policy import build_network
     from ksaven.world import World
 
@@ -96,7 +96,8 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     world = World(config.world_seed, config.num_houses)
-    make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
+    slots = worker_num_envs(config.num_envs, config.ppo.collector_workers, config.ppo.frames_per_batch)
+    make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=world, seed=config.ppo.seed, max_steps=config.max_steps,
                                  recurrent_size=config.model.hidden if spec.policy == "gru" else 0,
                                  families=config.families)  # fmt: skip

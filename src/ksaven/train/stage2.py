@@ -61,7 +61,7 @@ def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:
 def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = True) -> dict:
     """Train stage 2 of ``config.variant`` from ``config.stage1_checkpoint``; returns the training summary."""
     from ksaven.modules.variants import variant
-    from ksaven.train.env import make_agent_env
+    from ksaven.train.env import frozen_copy, make_agent_env, worker_num_envs
     from ksaven.train.policy import build_network
     from ksaven.world import World
 
@@ -91,9 +91,10 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     world = World(config.world_seed, config.num_houses)
-    make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
+    slots = worker_num_envs(config.num_envs, config.ppo.collector_workers, config.ppo.frames_per_batch)
+    make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=world, seed=config.ppo.seed, max_steps=config.max_steps,
-                                 memory=(config.memory_size, spec.entry_dim), gen_v=net.entry.gen_v,
+                                 memory=(config.memory_size, spec.entry_dim), gen_v=frozen_copy(net.entry.gen_v),
                                  families=config.families)  # fmt: skip
     evaluation = periodic_evaluation(config, world, audio, vision, config.memory_size)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,

@@ -22,7 +22,7 @@ model:
   location_width: 16
   hidden: 128
 ppo:
-  total_frames: 16000
+  total_frames: 48000   # 16k did not win back what the switch to a 16-entry memory costs (README)
   frames_per_batch: 1600
   epochs: 2             # SAVi's PPO: stage 2 fine-tunes (stage 1's 4 x 4 at 5e-4 undid what stage 1 learned)
   minibatches: 2

@@ -44,8 +44,10 @@ class Stage2Config:
     families: str = "default"  # the env's sounds: must be the stage-1 run's
     model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)  # must match stage 1's
     #: SAVi's PPO (2 epochs of 2 minibatches at 2.5e-4): the small config's 4 x 4 at 5e-4, tried here, moved the
-    #: stage-1 policy too far (SR on SH/HS 6.2% after stage 1, 4.0% after 32k frames of stage 2; 6.5% with these)
-    ppo: PPOConfig = dataclasses.field(default_factory=lambda: PPOConfig(total_frames=16_000))
+    #: stage-1 policy too far (SR on SH/HS 6.2% after stage 1, 4.0% after 32k frames of stage 2; 6.5% with these).
+    #: 48k frames: the switch to a 16-entry memory alone costs most of stage 1's SR, and 16k frames did not win
+    #: it back (SH/HS SR of training seeds 0 and 1: 6.5 and 4.7 after 16k frames, 8.5 and 8.0 after 48k; README)
+    ppo: PPOConfig = dataclasses.field(default_factory=lambda: PPOConfig(total_frames=48_000))
 
 
 def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:

@@ -10,9 +10,8 @@ starts (median 9 m here) a young policy almost never reaches one, so the +10 of 
 seen. Starts within 6 m make successes common early (the random walk's automatic-Stop success on them is ~3x
 its rate from the paper's starts), and the approach learned there carries over as the cap is lifted. Measured
 on 2 CPU cores (`README.md`, "Training"): K-SAVEN's stage 1 (training seed 0) reached SH/HS SR 6.2% with it
-(128k frames) and 0.5% without it (150k frames, the same network and PPO settings); with training seed 1 the
-curriculum run's stage 2 reached 4.7%, the random walk's level (4.2%), so the gain in success is not reliable
-at this scale.
+(128k frames) and 0.5% without it (150k frames, the same network and PPO settings); training seed 1's stage 1
+reached 6.9%, and after stage 2's 48k frames seeds 0 and 1 reach 8.5% and 8.0% (the random walk: 4.2%).
 
 Examples:
     >>> start_distance_limit([[0.25, 6.0], [0.5, 10.0]], frames=0, total_frames=1000)

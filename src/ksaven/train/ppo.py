@@ -228,6 +228,12 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
     common = dict(frames_per_batch=config.frames_per_batch, total_frames=batches * config.frames_per_batch,
                   auto_register_policy_transforms=False, **devices)  # fmt: skip
+
+    def limit_starts() -> float | None:  # the curriculum's cap on the episodes that start from now on
+        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
+        cap_starts(cap)  # the branch below defines how the cap reaches the envs
+        return cap
+
     if workers == 1:
         env = make_env()
         if ctx.enabled:
@@ -238,8 +244,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             if config.curriculum or getattr(base, "max_start_distance", None) is not None:  # a restored env may be capped
                 base.limit_start_distance(cap)
 
-        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
-        cap_starts(cap)  # before the collector's first reset
+        cap = limit_starts()  # before the collector's first reset
         collector = Collector(env, modules.policy, **common)
     else:  # each worker process builds its own env from make_env and runs the policy on one thread
         collector = MultiSyncCollector([make_env] * workers, modules.policy, cat_results=0, use_buffers=True,
@@ -249,16 +254,10 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             if config.curriculum:
                 on_workers(collector, "env.base_env.limit_start_distance", cap)
 
-        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
-        cap_starts(cap)
+        cap = limit_starts()
         # each worker its own episode stream (TorchRL chains the seeds from worker to worker); this resets the
         # envs, so the first episodes are drawn under the cap
         collector.set_seed(config.seed + ctx.rank)
-
-    def limit_starts() -> float | None:  # the curriculum's cap on the episodes that start from now on
-        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
-        cap_starts(cap)
-        return cap
 
     collection = (state or {}).get("collection") if resume else None
     if collection is not None:

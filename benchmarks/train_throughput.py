@@ -136,7 +136,8 @@ def run(args, variant: str, stage: int, audio, vision, world, root: Path) -> dic
     if args.workers == 1:
         env_only, with_transforms = env_rate(base, steps), env_rate(make_env, steps)
     config = PPOConfig(total_frames=args.frames * args.updates, frames_per_batch=args.frames, epochs=args.epochs,
-                       minibatches=args.minibatches, eval_every=0, logger="", collector_workers=args.workers)  # fmt: skip
+                       minibatches=args.minibatches, eval_every=0, logger="",
+                       collector_workers=args.workers)  # fmt: skip
     summary = train_ppo(net, make_env, config, root / f"{variant}-{stage}", progress=False, memory_size=memory,
                         stage=stage)  # fmt: skip
     per_frame = {k: summary[f"time/{k}_s"] / args.frames for k in ("collect", "gae", "update")}

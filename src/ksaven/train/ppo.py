@@ -2,7 +2,8 @@
 
 Each update collects ``frames_per_batch`` frames with TorchRL's ``Collector`` (the policy in inference mode,
 its state carried by primers; with ``collector_workers`` W > 1, a ``MultiSyncCollector`` of W processes, each
-stepping its own batched env of one W-th of the slots on one thread, the batches concatenated), computes advantages with ``GAE`` (from the values the collecting pass computed,
+stepping its own batched env of one W-th of the slots on one thread, the batches concatenated), computes
+advantages with ``GAE`` (from the values the collecting pass computed,
 :func:`ksaven.train.rollout.collected_values`), keeps what the losses read
 (:func:`ksaven.train.rollout.compact_rollout`: the root keys, and the stage-2 memory as one entry a step), and
 runs ``epochs`` passes of ``minibatches`` shuffled minibatches of frames through
@@ -241,7 +242,8 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
 
         def cap_starts(cap: float | None) -> None:
             base = _base_env(env)
-            if config.curriculum or getattr(base, "max_start_distance", None) is not None:  # a restored env may be capped
+            # a restored env may be capped even when this run has no curriculum
+            if config.curriculum or getattr(base, "max_start_distance", None) is not None:
                 base.limit_start_distance(cap)
 
         cap = limit_starts()  # before the collector's first reset

@@ -1,6 +1,6 @@
 # The experiment grid, laptop-sized (the defaults of ksaven.experiments.ExperimentsConfig): every trainable
 # variant of the paper's Tables 1 and 2, one training seed, the strict protocol, the default sounds, at the
-# quickstart's scale per cell (12 houses, 32k + 9.6k frames, 100 episodes per test split). Several seeds make
+# quickstart's scale per cell (12 houses, 32k + 38.4k frames, 100 episodes per test split). Several seeds make
 # each row the mean over seeds; a second protocol or families=[default, shuffled] adds the side-by-side tables.
 out_dir: ksaven_runs/experiments
 variants: [audiogoal, audioobjectgoal, savi, ksaven-gen-b, ksaven-gen-v, ksaven-both-gens, ksaven-both-gens-drr-delta, ksaven]
@@ -17,7 +17,7 @@ vision_epochs: 6
 vision_width: 16
 classifier_patience: 3
 stage1_frames: 32000
-stage2_frames: 9600     # the GRU baselines train stage 1 for stage1_frames + stage2_frames
+stage2_frames: 38400    # the GRU baselines train stage 1 for stage1_frames + stage2_frames
 frames_per_batch: 1600
 epochs: 4               # stage 1's PPO: the small config's (stage 2 keeps SAVi's: 2 epochs of 2 minibatches at 2.5e-4)
 minibatches: 4

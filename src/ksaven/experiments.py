@@ -88,7 +88,7 @@ class ExperimentsConfig:
     classifier_patience: int = 3  # epochs without a better validation loss before a classifier stops
     # the agents (recipes/stage1.py, recipes/stage2.py)
     stage1_frames: int = 32_000
-    stage2_frames: int = 9_600  # the GRU baselines train stage 1 for stage1_frames + stage2_frames
+    stage2_frames: int = 38_400  # the GRU baselines train stage 1 for stage1_frames + stage2_frames
     frames_per_batch: int = 1600  # frames a PPO update trains on
     # stage 1's PPO: the small config's (ksaven.train.stage1.SMALL_PPO); stage 2 keeps SAVi's (2 epochs of 2
     # minibatches at 2.5e-4), as recipes/stage2.py does

@@ -39,7 +39,7 @@ class QuickstartConfig:
     audio_epochs: int = 4
     vision_epochs: int = 6
     stage1_frames: int = 32_000
-    stage2_frames: int = 9_600
+    stage2_frames: int = 38_400
     num_envs: int = 16  # training envs
     frames_per_batch: int = 1600  # frames a PPO update trains on (100 steps of the 16 envs)
     eval_envs: int = 32  # evaluation episodes run at once

@@ -105,13 +105,13 @@ def test_settings_cells_and_step_configs_of_a_larger_grid(tmp_path):
     assert len(grid) == 3 * 2 * 2 and grid[0] == Cell("audiogoal", 0, "strict", "default")  # the paper's order
     configs = grid_configs(config)
     shuffled = configs[Cell("ksaven", 1, "strict", "shuffled"), 2]
-    assert (shuffled.families, shuffled.ppo.seed, shuffled.ppo.total_frames) == ("shuffled", 1, 9_600)
+    assert (shuffled.families, shuffled.ppo.seed, shuffled.ppo.total_frames) == ("shuffled", 1, 38_400)
     assert shuffled.audio_checkpoint == str(tmp_path / "classifiers" / "audio-strict-shuffled" / "best.pt")
     assert shuffled.vision_checkpoint == str(tmp_path / "classifiers" / "vision-strict" / "best.pt")
     cell = tmp_path / "cells" / "strict-shuffled" / "ksaven" / "seed1"
     assert shuffled.stage1_checkpoint == str(cell / "stage1" / "last.pt") and shuffled.out_dir == str(cell / "stage2")
     paper = configs[Cell("audiogoal", 0, "paper", "default"), 1]
-    assert paper.audio_checkpoint.endswith("audio-paper-default/best.pt") and paper.ppo.total_frames == 32_000 + 9_600
+    assert paper.audio_checkpoint.endswith("audio-paper-default/best.pt") and paper.ppo.total_frames == 32_000 + 38_400
     assert (Cell("audiogoal", 0, "paper", "default"), 2) not in configs
     assert configs["pretrain_audio", "strict", "shuffled"].data.families == "shuffled"
     assert configs["pretrain_vision", "paper"].data.protocol == "paper" and ("pretrain_audio", "paper", "shuffled") not in configs

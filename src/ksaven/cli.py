@@ -315,7 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     q = QuickstartConfig()
     p = sub.add_parser("quickstart", help="the whole pipeline at a small scale: world, classifiers, savi and ksaven "
-                                          "trained in two stages, evaluation on the four splits (about 30 min)")  # fmt: skip
+                                          "trained in two stages, evaluation on the four splits (about 16 min)")  # fmt: skip
     p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
     p.add_argument("--seed", type=int, default=q.seed, help=f"world seed ({q.seed})")
     p.add_argument("--num-houses", type=int, default=q.num_houses, help=f"houses in the world ({q.num_houses})")

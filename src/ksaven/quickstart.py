@@ -10,8 +10,9 @@ builds: the recipes' small configs with the quickstart's world and frame budgets
 complete is skipped (a pretraining's ``report.md``, a training run's frame count in ``last.pt``); an
 interrupted one resumes (pretraining and PPO from ``last.pt``, evaluation from its per-episode JSONL).
 
-The default scale (:class:`QuickstartConfig`) fits in about half an hour on 2 CPU cores. At that scale the
-agents train on tens of thousands of frames, where the paper trains on 300 M: the table says how far that gets.
+The default scale (:class:`QuickstartConfig`) runs in about 16 minutes on 2 CPU cores. At that scale the agents
+train on tens of thousands of frames, where the paper trains on 300 M: the table says how far that gets (the
+README shows what it reached).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ seen. Starts within 6 m make successes common early (the random walk's automatic
 its rate from the paper's starts), and the approach learned there carries over as the cap is lifted. Measured
 on 2 CPU cores (`README.md`, "Training"): K-SAVEN's stage 1 (training seed 0) reached SH/HS SR 6.2% with it
 (128k frames) and 0.5% without it (150k frames, the same network and PPO settings); training seed 1's stage 1
-reached 6.9%, and after stage 2's 48k frames seeds 0 and 1 reach 8.5% and 8.0% (the random walk: 4.2%).
+reached 6.9%, and after stage 2's 48k frames seeds 0 to 3 reach 8.5, 8.0, 6.8 and 12.9% (the random walk: 4.2%).
 
 Examples:
     >>> start_distance_limit([[0.25, 6.0], [0.5, 10.0]], frames=0, total_frames=1000)

@@ -384,7 +384,9 @@ def binaural_spectrogram(
     spectrogram = rows.new_zeros((rows.shape[0], *shape))
     sounding = (~silent).reshape(-1).nonzero().reshape(-1)
     if len(sounding):  # silence is all zeros by definition: only sounding rows are computed
-        spectrogram[sounding] = torch.cat([features(block) for block in rows[sounding].split(rows_per_block)])
+        # near-equal blocks of at most rows_per_block: a lone last row costs ~1.5x a row of a block of 3 or 4
+        blocks = rows[sounding].tensor_split(-(-len(sounding) // rows_per_block))
+        spectrogram[sounding] = torch.cat([features(block) for block in blocks])
     return spectrogram.reshape(*batch, *shape), silent
 
 

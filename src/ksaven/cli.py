@@ -350,9 +350,10 @@ def build_parser() -> argparse.ArgumentParser:
     _eval_options(p, out=os.path.join("ksaven_runs", "evaluate"))
     p.add_argument("--agent", action="append",
                    help="random, oracle, or a training checkpoint (last.pt of recipes/stage1.py or stage2.py), as "
-                        "LABEL=PATH to name its row (e.g. 'ksaven shuffled=runs/b/last.pt'), or mute:PATH for that "
-                        "agent with its audio zeroed (the control: what does it get from its ears?); repeatable; "
-                        "default random and oracle")  # fmt: skip
+                        "LABEL=PATH to name its row (e.g. 'ksaven shuffled=runs/b/last.pt'), LABEL=PATH1,PATH2,... for "
+                        "one row over several training seeds' checkpoints (mean and two-level interval over them), "
+                        "or mute:PATH for that agent with its audio zeroed (the control: what does it get from its "
+                        "ears?); repeatable; default random and oracle")  # fmt: skip
     p.add_argument("--greedy", action="store_true", help="trained agents take their most probable action "
                    "(default: sampled, as the reference evaluation)")  # fmt: skip
     p.add_argument("--audio-checkpoint", default=None, help="the audio classifier of trained agents (default: the "

@@ -13,9 +13,9 @@ from ksaven.train.policy import build_network
 MODEL = {"d_model": 16, "heads": 2, "location_width": 4, "hidden": 16}
 
 
-def _checkpoint(path, fake_checkpoints, variant="ksaven", stage=1, memory_size=1):
+def _checkpoint(path, fake_checkpoints, variant="ksaven", stage=1, memory_size=1, weights_seed=1):
     audio, vision = fake_checkpoints
-    torch.manual_seed(1)
+    torch.manual_seed(weights_seed)
     net = build_network(variant, **MODEL)
     config = {"variant": variant, "model": MODEL, "audio_checkpoint": str(audio), "vision_checkpoint": str(vision),
               "memory_size": memory_size}  # fmt: skip
@@ -135,3 +135,49 @@ def test_a_muted_checkpoint_is_a_row_of_its_own_that_hears_nothing(tmp_path, fak
     assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "| savi (stage 1) |" in out and "| heard nothing |" in out
+
+
+def test_checkpoints_of_several_training_seeds_make_one_row(tmp_path, fake_checkpoints, monkeypatch, capsys):
+    import json
+
+    import numpy as np
+
+    from ksaven import cli
+    from ksaven.evaluate.figures import read_evaluation
+
+    for k in range(2):  # two "training seeds": other weights, the same variant
+        _checkpoint(tmp_path / f"s{k}.pt", fake_checkpoints, "savi", weights_seed=10 + k)
+    monkeypatch.chdir(tmp_path)
+    common = ["evaluate", "--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet", "--num-episodes", "4",
+              "--split", "SH/HS", "--out", "res"]  # fmt: skip
+    argv = [*common, "--agent", "random", "--agent", "savi=s0.pt,s1.pt", "--agent", "one=s0.pt", "--agent", "two=s1.pt",
+            "--compare", "savi", "random"]  # fmt: skip
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "| savi |" in out and "mean over its 2 training runs (s0.pt, s1.pt)" in out
+    runs = read_evaluation(tmp_path / "res")
+    assert {"savi/train0", "savi/train1", "one", "two", "random"} <= set(runs)
+    # each training run of the row is that checkpoint evaluated on its own
+    assert [r.path for r in runs["savi/train0"]["SH/HS"]] == [r.path for r in runs["one"]["SH/HS"]]
+    assert [r.path for r in runs["savi/train1"]["SH/HS"]] == [r.path for r in runs["two"]["SH/HS"]]
+    assert [r.path for r in runs["one"]["SH/HS"]] != [r.path for r in runs["two"]["SH/HS"]]
+    saved = json.loads((tmp_path / "res" / "table.json").read_text())
+    assert saved["training_runs"] == {"savi": ["s0.pt", "s1.pt"]}
+    table = saved["table"]
+    dtg = [np.mean([r.distance_to_goal for r in runs[k]["SH/HS"]]) for k in ("one", "two")]
+    assert dtg[0] != pytest.approx(dtg[1])
+    assert table["savi"]["SH/HS"]["DTG"] == pytest.approx(np.mean(dtg))  # the mean over the runs' means
+    assert table["savi"]["SH/HS"]["DTG low"] < table["savi"]["SH/HS"]["DTG high"]
+    assert "savi - random" in (tmp_path / "res" / "comparison.md").read_text()
+    assert cli.main(argv) == 0  # resumed: every run's results are read back
+    capsys.readouterr()
+
+    for bad, message in (("s0.pt,s1.pt", "need a label naming their row: LABEL=PATH1,PATH2"),
+                         ("savi=s0.pt,,s1.pt", "an empty checkpoint between commas"),
+                         ("savi=s0.pt,s0.pt", "given more than once")):  # fmt: skip
+        assert cli.main([*common, "--agent", bad]) == 2
+        assert message in capsys.readouterr().err
+    _checkpoint(tmp_path / "k.pt", fake_checkpoints, "ksaven")
+    assert cli.main([*common, "--agent", "mixed=s0.pt,k.pt", "--out", "res2"]) == 2
+    assert "ksaven stage 1, savi stage 1" in capsys.readouterr().err
+    assert not (tmp_path / "res2").exists()  # refused before anything ran

@@ -192,14 +192,17 @@ def success_by_distance(table: dict[str, dict[str, list]], out: str | os.PathLik
 
 def read_evaluation(directory: str | os.PathLike) -> dict[str, dict[str, list]]:
     """``{agent: {split: [EpisodeResult]}}`` from an output folder of ``ksaven evaluate`` (``<agent>/<split>.jsonl``;
-    an evaluation of several agent seeds writes ``<agent>/seed<k>/<split>.jsonl``, read as agent ``<agent>/seed<k>``)."""
+    an evaluation of several agent seeds writes ``<agent>/seed<k>/<split>.jsonl``, read as agent ``<agent>/seed<k>``,
+    and one of several training runs ``<agent>/train<k>/[seed<j>/]<split>.jsonl``, read as
+    ``<agent>/train<k>[/seed<j>]``)."""
     from ksaven import ontology
     from ksaven.evaluate.evaluator import read_results
 
     directory = Path(directory)
     names = {ontology.split_file_name(s): s for s in ontology.EPISODE_SPLITS}
     table: dict[str, dict[str, list]] = {}
-    for path in sorted([*directory.glob("*/*.jsonl"), *directory.glob("*/seed*/*.jsonl")]):
+    patterns = ("*/*.jsonl", "*/seed*/*.jsonl", "*/train*/*.jsonl", "*/train*/seed*/*.jsonl")
+    for path in sorted(p for pattern in patterns for p in directory.glob(pattern)):
         split = names.get(path.stem)
         results = read_results(path)
         if split is not None and results:

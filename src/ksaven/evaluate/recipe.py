@@ -3,10 +3,12 @@
 :func:`evaluate_agents` runs agents (``random``, ``oracle`` or training checkpoints) on episode sets of the
 test splits, for one or several agent seeds, and writes under ``out``:
 
-* ``<agent>/<split>.jsonl`` per-episode results (with several seeds, ``<agent>/seed<k>/<split>.jsonl``), which a
-  rerun resumes from: finished episodes are not run again;
+* ``<agent>/<split>.jsonl`` per-episode results (with several seeds, ``<agent>/seed<k>/<split>.jsonl``; for the
+  ``k``-th checkpoint of an agent given as ``LABEL=PATH1,PATH2,...``, ``<LABEL>/train<k>/...``), which a rerun
+  resumes from: finished episodes are not run again;
 * ``table.md``, ``table.csv``, ``table.tex``: a row per agent, a column group per split, each cell ``mean [95%
-  interval]`` (over episodes for one seed; over seeds and episodes, a two-level bootstrap, for several);
+  interval]`` (over episodes for one run; over runs and episodes, a two-level bootstrap, for several: agent
+  seeds, or the checkpoints of ``LABEL=PATH1,PATH2,...``, one per training seed, or both);
 * ``table.json``: the same summaries as data, each seed's own summary included;
 * ``comparison.md``, for each ``compare`` pair ``(a, b)``: the paired difference ``a - b`` on the same episodes
   per split, with its interval.
@@ -45,13 +47,16 @@ class EvaluateConfig:
 @dataclasses.dataclass
 class Evaluation:
     """What :func:`evaluate_agents` wrote: ``table`` ``{row: {split: summary}}``, ``comparison`` ``{"a - b":
-    {split: difference}}``, ``results`` ``{(agent, split): [results of each seed]}``."""
+    {split: difference}}``, ``results`` ``{(agent, split): [results of each run]}`` (runs: each training run
+    of the agent, then each agent seed), ``training_runs`` ``{row: [checkpoint, ...]}`` for the agents given as
+    ``LABEL=PATH1,PATH2,...``."""
 
     table: dict[str, dict[str, dict]]
     comparison: dict[str, dict[str, dict]]
     results: dict[tuple[str, str], list[list]]
     seeds: list[int]
     out: Path
+    training_runs: dict[str, list[str]] = dataclasses.field(default_factory=dict)
 
 
 MUTE = "mute:"  # an agent name's prefix: the checkpoint's agent with its audio zeroed
@@ -88,6 +93,31 @@ def load_agent(name: str, *, seed: int = 0, greedy: bool = False, audio_checkpoi
     row = f"{info['variant']} (stage {info['stage']}{', greedy' if greedy else ''}{', audio zeroed' if mute else ''})"
     folder = f"{info['variant']}-stage{info['stage']}{'-greedy' if greedy else ''}{'-mute' if mute else ''}"
     return agent, row, folder, info
+
+
+def training_runs(name: str) -> list[str]:
+    """The agents of one table row: ``[name]``, or for ``LABEL=PATH1,PATH2,...`` (checkpoints of one agent from
+    several training seeds) ``["LABEL=PATH1", "LABEL=PATH2", ...]``, whose results the row aggregates.
+
+    Examples:
+        >>> training_runs("ksaven=runs/s0/last.pt,runs/s1/last.pt")
+        ['ksaven=runs/s0/last.pt', 'ksaven=runs/s1/last.pt']
+        >>> training_runs("random")
+        ['random']
+    """
+    label, sep, paths = name.partition("=")
+    if not sep or "," not in paths:
+        if "," in name:
+            raise ValueError(f"agent {name!r}: checkpoints of several training seeds need a label naming their row: "
+                             f"LABEL=PATH1,PATH2 (e.g. 'ksaven={name}')")  # fmt: skip
+        return [name]
+    parts = [p.strip() for p in paths.split(",")]
+    if not all(parts):
+        raise ValueError(f"agent {name!r}: an empty checkpoint between commas; give LABEL=PATH1,PATH2,...")
+    repeated = sorted({p for p in parts if parts.count(p) > 1})
+    if repeated:
+        raise ValueError(f"agent {name!r}: {repeated} given more than once; each training seed's checkpoint once")
+    return [f"{label}={p}" for p in parts]
 
 
 def _seed_list(agent_seeds) -> list[int]:
@@ -132,6 +162,7 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
         ontology.episode_split(split)
     seeds = _seed_list(agent_seeds)
     pairs = _pairs(compare, agents)  # every check before anything runs
+    members = {name: training_runs(name) for name in agents}
     world.build(progress=progress)
     out = Path(out)
     table: dict[str, dict] = {}
@@ -141,18 +172,26 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
         episodes = load_or_build_episode_set(world, split, num_episodes=num_episodes, object_split=object_split,
                                              seed=episode_seed)  # fmt: skip
         for name in agents:
+            grouped = len(members[name]) > 1
+            loaded = [(k, seed, *load_agent(member, seed=seed, greedy=greedy, audio_checkpoint=audio_checkpoint,
+                                            vision_checkpoint=vision_checkpoint))
+                      for k, member in enumerate(members[name]) for seed in seeds]  # fmt: skip
+            kinds = {(tag.get("variant", tag.get("agent")), tag.get("stage")) for *_, tag in loaded}
+            if len(kinds) > 1:
+                found = ", ".join(f"{v} stage {s}" for v, s in sorted(kinds, key=str))
+                raise ValueError(f"agent {name!r}: its checkpoints are of {found}; a row over training seeds "
+                                 "takes checkpoints of one variant and stage (give the others rows of their own)")
             runs = []
-            several = len(seeds) > 1
-            for seed in seeds:
-                agent, row, folder, tag = load_agent(name, seed=seed, greedy=greedy, audio_checkpoint=audio_checkpoint,
-                                                     vision_checkpoint=vision_checkpoint)  # fmt: skip
-                directory = out / folder / f"seed{seed}" if several else out / folder
-                description = f"{row} {split}{f' seed {seed}' if several else ''}"
+            for k, seed, agent, row, folder, tag in loaded:
+                directory = out / folder / f"train{k}" if grouped else out / folder
+                directory = directory / f"seed{seed}" if len(seeds) > 1 else directory
+                description = f"{row} {split}{f' run {k}' if grouped else ''}{f' seed {seed}' * (len(seeds) > 1)}"
                 runs.append(evaluate(agent, episodes, world=world, num_envs=num_envs, progress=progress, tag=tag,
                                      jsonl=directory / f"{ontology.split_file_name(split)}.jsonl",
                                      description=description))  # fmt: skip
-            rows[name] = row
+            rows[name] = loaded[0][3]
             results[name, split] = runs
+            several = len(runs) > 1
             table.setdefault(row, {})[split] = summarize_seeds(runs) if several else summarize(runs[0], intervals=True)
     comparison: dict[str, dict] = {}
     for a, b in pairs:
@@ -163,24 +202,35 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
     out.mkdir(parents=True, exist_ok=True)
     for fmt, suffix in (("markdown", "md"), ("csv", "csv"), ("latex", "tex")):
         (out / f"table.{suffix}").write_text(format_table(table, fmt) + "\n")
-    (out / "table.json").write_text(json.dumps({"agent_seeds": seeds, "table": table}, indent=1) + "\n")
+    groups = {rows[name]: [m.partition("=")[2] for m in runs] for name, runs in members.items() if len(runs) > 1}
+    (out / "table.json").write_text(json.dumps({"agent_seeds": seeds, "training_runs": groups, "table": table},
+                                               indent=1) + "\n")  # fmt: skip
     if comparison:
-        (out / "comparison.md").write_text(_comparison_text(comparison, seeds) + "\n")
-    return Evaluation(table, comparison, results, seeds, out)
+        (out / "comparison.md").write_text(_comparison_text(comparison, seeds, groups) + "\n")
+    return Evaluation(table, comparison, results, seeds, out, groups)
 
 
-def _seeds_note(seeds: list[int]) -> str:
-    return (f"Each row is the mean over agent seeds {', '.join(map(str, seeds))} of each seed's mean; the 95% interval "
-            "resamples seeds and episodes (a two-level bootstrap).")  # fmt: skip
+def _seeds_note(seeds: list[int], groups: dict | None = None) -> str:
+    """What a row of several runs is the mean of, or '' when every row is one run."""
+    notes = []
+    if len(seeds) > 1:
+        notes.append(f"Each row is the mean over agent seeds {', '.join(map(str, seeds))} of each seed's mean")
+    for row, paths in (groups or {}).items():
+        notes.append(f"'{row}' is the mean over its {len(paths)} training runs ({', '.join(paths)})"
+                     + (", each with every agent seed" if len(seeds) > 1 else ""))  # fmt: skip
+    if not notes:
+        return ""
+    return "; ".join(notes) + "; the 95% interval resamples the runs and the episodes (a two-level bootstrap)."
 
 
-def _comparison_text(comparison: dict, seeds: list[int]) -> str:
+def _comparison_text(comparison: dict, seeds: list[int], groups: dict | None = None) -> str:
     from ksaven.evaluate.tables import format_table
 
     text = ("Paired differences, first agent minus second, on the same episodes: mean [95% bootstrap interval]; "
             "SR, SPL, SNA and SWS in percentage points, DTG in metres.")  # fmt: skip
-    if len(seeds) > 1:
-        text += " " + _seeds_note(seeds).replace("Each row", "Each agent")
+    note = _seeds_note(seeds, groups)
+    if note:
+        text += " " + note.replace("Each row", "Each agent")
     return f"{text}\n\n{format_table(comparison, 'markdown')}"
 
 
@@ -189,10 +239,11 @@ def print_evaluation(evaluation: Evaluation) -> None:
     from ksaven.evaluate.tables import format_table
 
     print(format_table(evaluation.table, "markdown"))
-    if len(evaluation.seeds) > 1:
-        print(f"\n{_seeds_note(evaluation.seeds)}")
+    note = _seeds_note(evaluation.seeds, evaluation.training_runs)
+    if note:
+        print(f"\n{note}")
     if evaluation.comparison:
-        print(f"\n{_comparison_text(evaluation.comparison, evaluation.seeds)}")
+        print(f"\n{_comparison_text(evaluation.comparison, evaluation.seeds, evaluation.training_runs)}")
     print(f"\nper-episode results and tables: {evaluation.out.resolve()}")
 
 

@@ -53,6 +53,7 @@ from pathlib import Path
 
 from ksaven import ontology
 from ksaven.modules.variants import VARIANTS
+from ksaven.quickstart import QuickstartConfig as _Quickstart
 from ksaven.sensors.sounds import FAMILY_MODES
 from ksaven.train.stage1 import SMALL_CURRICULUM, AgentModelConfig
 
@@ -69,7 +70,8 @@ ORACLE_ROW = "Oracle (reference)"
 @dataclasses.dataclass
 class ExperimentsConfig:
     """The grid and its scale (``recipes/configs/experiments.yaml`` mirrors these defaults, a laptop-sized
-    grid; ``experiments_paper.yaml`` is the paper's scale, for GPUs)."""
+    grid whose cells have the quickstart's scale, taken from ``QuickstartConfig``; ``experiments_paper.yaml`` is
+    the paper's scale, for GPUs)."""
 
     out_dir: str = "ksaven_runs/experiments"
     variants: list[str] = dataclasses.field(default_factory=lambda: list(TRAINABLE))  # Tables 1 and 2
@@ -77,19 +79,19 @@ class ExperimentsConfig:
     protocols: list[str] = dataclasses.field(default_factory=lambda: ["strict"])  # the first is the main one
     families: list[str] = dataclasses.field(default_factory=lambda: ["default"])  # default, shuffled (the control)
     world_seed: int = 0
-    num_houses: int = 12  # the paper: 85 (every fifth house of a smaller world is unseen)
+    num_houses: int = _Quickstart.num_houses  # the paper: 85 (every fifth house of a smaller world is unseen)
     # the classifiers (recipes/pretrain_audio.py, recipes/pretrain_vision.py)
-    audio_spectrograms: int = 4000  # training spectrograms; val, test and unheard sets a quarter of it each
-    audio_epochs: int = 4
+    audio_spectrograms: int = _Quickstart.audio_spectrograms  # training spectrograms; val, test and unheard sets a quarter of it each
+    audio_epochs: int = _Quickstart.audio_epochs
     audio_width: int = 32  # first-stage channels of the ResNet-18 (the paper's: 64)
     audio_workers: int = 2  # processes generating spectrograms (0: in this one)
-    vision_epochs: int = 6
+    vision_epochs: int = _Quickstart.vision_epochs
     vision_width: int = 16
     classifier_patience: int = 3  # epochs without a better validation loss before a classifier stops
     # the agents (recipes/stage1.py, recipes/stage2.py)
-    stage1_frames: int = 32_000
-    stage2_frames: int = 38_400  # the GRU baselines train stage 1 for stage1_frames + stage2_frames
-    frames_per_batch: int = 1600  # frames a PPO update trains on
+    stage1_frames: int = _Quickstart.stage1_frames
+    stage2_frames: int = _Quickstart.stage2_frames  # the GRU baselines train stage 1 for stage1_frames + stage2_frames
+    frames_per_batch: int = _Quickstart.frames_per_batch  # frames a PPO update trains on
     # stage 1's PPO: the small config's (ksaven.train.stage1.SMALL_PPO); stage 2 keeps SAVi's (2 epochs of 2
     # minibatches at 2.5e-4), as recipes/stage2.py does
     epochs: int = 4
@@ -97,7 +99,7 @@ class ExperimentsConfig:
     lr: float = 5e-4
     #: stage 1's start-distance curriculum ([until, max_geodesic] pairs, ksaven.train.curriculum); [] for none
     curriculum: list[list[float]] = dataclasses.field(default_factory=lambda: [list(s) for s in SMALL_CURRICULUM])
-    num_envs: int = 16  # training envs
+    num_envs: int = _Quickstart.num_envs  # training envs
     memory_size: int = 16  # stage 2's scene memory (the paper: 150)
     max_steps: int = 500  # actions before a training episode is truncated
     checkpoint_every: int = 5  # PPO updates between checkpoints (and one at the end)
@@ -105,8 +107,8 @@ class ExperimentsConfig:
     model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)
     # the evaluation
     splits: list[str] = dataclasses.field(default_factory=lambda: list(ontology.TEST_SPLITS))
-    num_episodes: int = 100  # per split (the paper: 1000)
-    eval_envs: int = 32  # evaluation episodes run at once
+    num_episodes: int = _Quickstart.num_episodes  # per split (the paper: 1000)
+    eval_envs: int = _Quickstart.eval_envs  # evaluation episodes run at once
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,9 +1,14 @@
 """Hearing throughput on one core: impulse responses/s, audio env steps/s, spectrogram transforms/s, and
 where an env step's time goes with audio and the spectrogram.
 
-Target: the env with audio and the spectrogram transform over 3,000 steps/s at N = 32.
+Target: the env with audio and the spectrogram transform over 3,000 steps/s at N = 32. Two envs are measured:
+the hearing env (the foundation's sensors, pose, category, episode id and goal, plus audio) and the default
+env (those and the rendered views, rgb + depth). Both put the spectrogram after the sensors and drop the raw
+waveform afterwards, as the training pipeline does (``ksaven.train.env``). Every clip the training episodes
+play is made before the timing (a run makes each once, then replays it for hours); that cost is printed on its
+own. Each figure is the best of ``--repeats`` runs after a warm-up: this VM's speed varies by +-25%.
 
-    python benchmarks/audio_throughput.py [--steps 400] [--houses 12]
+    python benchmarks/audio_throughput.py [--steps 300] [--houses 12] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -14,12 +19,12 @@ import time
 
 import numpy as np
 import torch
-from torchrl.envs import TransformedEnv
+from torchrl.envs import Compose, ExcludeTransform, TransformedEnv
 
-from ksaven import ontology
+from ksaven import keys, ontology
 from ksaven.envs import SemanticAudioVisualNavEnv
 from ksaven.runtime import tune_allocator
-from ksaven.sensors import AudioSensor, default_sensors
+from ksaven.sensors import AudioSensor, VisionSensor, default_sensors
 from ksaven.sensors.acoustics import AcousticModel
 from ksaven.sensors.sounds import SoundLibrary
 from ksaven.transforms import BinauralSpectrogram
@@ -67,8 +72,9 @@ def env_rate(env, steps: int, seed: int = 0) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=400, help="batched steps per env measurement")
+    parser.add_argument("--steps", type=int, default=300, help="batched steps per env measurement")
     parser.add_argument("--houses", type=int, default=12)
+    parser.add_argument("--repeats", type=int, default=3, help="runs per figure; the best is printed")
     args = parser.parse_args()
     tune_allocator()
     torch.set_num_threads(1)
@@ -77,7 +83,8 @@ def main() -> None:
     rng = np.random.default_rng(0)
 
     house = world.house(1)
-    calls = [(int(rng.integers(len(house.objects))), int(rng.integers(house.nav.num_nodes)), int(rng.integers(4))) for _ in range(300)]
+    calls = [(int(rng.integers(len(house.objects))), int(rng.integers(house.nav.num_nodes)), int(rng.integers(4)))
+             for _ in range(300)]  # fmt: skip
 
     def rirs():
         model = AcousticModel(house)  # nothing cached
@@ -86,38 +93,40 @@ def main() -> None:
 
     print(f"impulse responses/s (uncached paths): {per_second(rirs, len(calls)):,.0f}")
 
-    n = 32
-    base = [s for s in default_sensors() if not isinstance(s, AudioSensor)]
-
-    def make(sensors=None, spectrogram=False, always=False):
-        env = SemanticAudioVisualNavEnv(n, world=world, sensors=sensors)
-        if always:
-            env.task.source = AlwaysSounding(env.task.source)
-        return TransformedEnv(env, BinauralSpectrogram()) if spectrogram else env
-
-    rates = {}
-    for always in (False, True):
-        case = "sound on every step" if always else "the task's sound durations"
-        for name, env in (
-            ("without audio", make(base, always=always)),
-            ("with audio", make(always=always)),
-            ("audio + spectrogram", make(spectrogram=True, always=always)),
-        ):
-            rate, share = env_rate(env, args.steps)
-            rates[always, name] = rate
-            print(f"env steps/s at N = {n}, random walk, {case}, {name}: {rate:,.0f} ({share:.0%} of steps sounding)")
-
-    # A training run makes each clip once and then replays it for hours; the figures above include making the
-    # clips the first episodes play (a fresh library per env). This one starts with every train clip made.
     library, start = SoundLibrary(), time.perf_counter()
     clips = [(c, k) for c in ontology.OBJECTS for k in ontology.clip_indices("train")]
     for category, clip in clips:
         library.clip(category, clip)
-    print(f"every train clip made: {len(clips)} clips in {time.perf_counter() - start:.1f} s")
-    warm = [AudioSensor(library) if isinstance(s, AudioSensor) else s for s in default_sensors()]
-    rate, share = env_rate(make(warm, spectrogram=True), args.steps)
-    print(f"env steps/s at N = {n}, random walk, the task's sound durations, audio + spectrogram, every train clip "
-          f"already made: {rate:,.0f} ({share:.0%} of steps sounding)")
+    print(f"every train clip made: {len(clips)} clips in {time.perf_counter() - start:.1f} s (not in the figures "
+          f"below)")  # fmt: skip
+
+    n = 32
+
+    def make(vision: bool, audio: bool, spectrogram: bool, always: bool):
+        sensors = [AudioSensor(library) if isinstance(s, AudioSensor) else s for s in default_sensors()
+                   if (vision or not isinstance(s, VisionSensor)) and (audio or not isinstance(s, AudioSensor))]
+        env = SemanticAudioVisualNavEnv(n, world=world, sensors=sensors)  # fmt: skip
+        if always:
+            env.task.source = AlwaysSounding(env.task.source)
+        transforms = [BinauralSpectrogram(), ExcludeTransform(keys.AUDIO)] if spectrogram else []
+        return TransformedEnv(env, Compose(*transforms))
+
+    def best_rate(env) -> tuple[float, float]:
+        env_rate(env, args.steps // 2)  # warm-up: the views' pages, the caches, the allocator
+        runs = [env_rate(env, args.steps, seed=k + 1) for k in range(args.repeats)]
+        return max(r for r, _ in runs), float(np.mean([share for _, share in runs]))
+
+    stages = (("without audio", False, False), ("with audio", True, False), ("audio + spectrogram", True, True))
+    rates = {}
+    for vision in (False, True):
+        env_name = "default env (+ rgb, depth)" if vision else "hearing env"
+        for always in (False, True):
+            case = "sound on every step" if always else "the task's sound durations"
+            for name, audio, spectrogram in stages:
+                rate, share = best_rate(make(vision, audio, spectrogram, always))
+                rates[vision, always, name] = rate
+                print(f"{env_name}, N = {n}, random walk, {case}, {name}: {rate:,.0f} steps/s "
+                      f"({share:.0%} of steps sounding)")  # fmt: skip
 
     audio = torch.randn(n, 2, 16000) * 0.05
     transform = BinauralSpectrogram()
@@ -125,17 +134,20 @@ def main() -> None:
 
     td = TensorDict({"audio": audio}, batch_size=[n])
     spec_rate = per_second(lambda: [transform(td.clone(False)) for _ in range(10)], 10 * n)
-    print(f"spectrogram transforms/s (batch {n}): {spec_rate:,.0f}")
+    print(f"spectrogram transforms/s (batch {n}, every row sounding): {spec_rate:,.0f}")
 
-    for always in (False, True):
-        per_step = {name: 1e6 / rates[always, name] for name in ("without audio", "with audio", "audio + spectrogram")}
-        audio_cost = per_step["with audio"] - per_step["without audio"]
-        spec_cost = per_step["audio + spectrogram"] - per_step["with audio"]
-        total = per_step["audio + spectrogram"]
-        case = "sound on every step" if always else "the task's durations"
-        print(f"where a step's {total:.0f} µs go per env ({case}): task, other sensors and TorchRL "
-              f"{per_step['without audio']:.0f} µs ({per_step['without audio'] / total:.0%}), audio {audio_cost:.0f} µs "
-              f"({audio_cost / total:.0%}), spectrogram {spec_cost:.0f} µs ({spec_cost / total:.0%})")
+    for vision in (False, True):
+        for always in (False, True):
+            per_step = {name: 1e6 / rates[vision, always, name] for name, _, _ in stages}
+            audio_cost = per_step["with audio"] - per_step["without audio"]
+            spec_cost = per_step["audio + spectrogram"] - per_step["with audio"]
+            total = per_step["audio + spectrogram"]
+            case = "sound on every step" if always else "the task's durations"
+            env_name = "default env" if vision else "hearing env"
+            print(f"where a step's {total:.0f} µs go per env ({env_name}, {case}): task, other sensors and TorchRL "
+                  f"{per_step['without audio']:.0f} µs ({per_step['without audio'] / total:.0%}), audio "
+                  f"{audio_cost:.0f} µs ({audio_cost / total:.0%}), spectrogram {spec_cost:.0f} µs "
+                  f"({spec_cost / total:.0%})")  # fmt: skip
 
 
 if __name__ == "__main__":

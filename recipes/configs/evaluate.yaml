@@ -1,6 +1,7 @@
 # Evaluation (the defaults of ksaven.evaluate.recipe.EvaluateConfig): the random and oracle agents on the
 # four test splits, 1000 episodes each, one agent seed. agents also takes training checkpoints (the last.pt
-# of recipes/stage1.py or stage2.py); several agent_seeds make each row the mean over seeds with a two-level
+# of recipes/stage1.py or stage2.py), "LABEL=PATH" to name a row, and "LABEL=PATH1,PATH2,..." for one row over
+# several training seeds' checkpoints; several agent_seeds make each row the mean over seeds with a two-level
 # bootstrap interval; compare: [A, B] (two of the agents) writes their paired difference to comparison.md.
 out_dir: ksaven_runs/evaluate
 agents: [random, oracle]

@@ -192,7 +192,8 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
             rows[name] = loaded[0][3]
             results[name, split] = runs
             several = len(runs) > 1
-            table.setdefault(row, {})[split] = summarize_seeds(runs) if several else summarize(runs[0], intervals=True)
+            table.setdefault(rows[name], {})[split] = (summarize_seeds(runs) if several
+                                                       else summarize(runs[0], intervals=True))  # fmt: skip
     comparison: dict[str, dict] = {}
     for a, b in pairs:
         label = f"{rows[a]} - {rows[b]}"

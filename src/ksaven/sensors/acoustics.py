@@ -74,6 +74,7 @@ DRR_WINDOW = 0.010  # seconds after the peak counted as direct sound
 TAIL_ONSET = 0.005  # seconds over which the reverberant tail builds up after the first arrival
 LEAD = 8  # samples before the earliest arrival, so the nearer ear's advance never falls before 0
 _OPEN_AIR = ("outdoor", "porch/terrace/deck", "balcony")
+_EAR_SIGNS = np.array([1.0, -1.0])  # left ear, right ear: the sign of the interaural offsets
 
 #: Mean absorption coefficient of a room's surfaces, by region type (0.2 where not listed).
 ABSORPTION = {
@@ -96,7 +97,7 @@ def drr(rir: np.ndarray, sample_rate: int = SAMPLE_RATE) -> float:
     if total <= 0:
         return 0.0
     window = int(round(DRR_WINDOW * sample_rate))
-    early = sum(ear[int(np.argmax(ear)) : int(np.argmax(ear)) + window].sum() for ear in energy)
+    early = sum(ear[peak : peak + window].sum() for ear, peak in zip(energy, energy.argmax(axis=1).tolist()))
     return float(early / total)
 
 
@@ -219,15 +220,11 @@ class AcousticModel:
         t = np.linspace(0.0, 1.0, steps)
         cells = np.floor(np.stack([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t], axis=1)).astype(np.int64)
         open_x, open_y = self._sight
-        change = np.nonzero(np.any(cells[1:] != cells[:-1], axis=1))[0]
-        walls = 0
-        for i in change:
-            (x0, y0), (x1, y1) = cells[i], cells[i + 1]
-            if x0 != x1 and not open_x[y0, min(x0, x1)]:
-                walls += 1
-            if y0 != y1 and not open_y[min(y0, y1), x1]:
-                walls += 1
-        return walls
+        (x0, y0), (x1, y1) = cells[:-1].T, cells[1:].T  # consecutive samples: a boundary between unequal cells
+        across_x, across_y = np.nonzero(x0 != x1)[0], np.nonzero(y0 != y1)[0]  # indexed only there: open_x is
+        blocked_x = ~open_x[y0[across_x], np.minimum(x0, x1)[across_x]]  # [H, W-1], open_y [H-1, W]
+        blocked_y = ~open_y[np.minimum(y0, y1)[across_y], x1[across_y]]
+        return int(np.count_nonzero(blocked_x) + np.count_nonzero(blocked_y))
 
     def _route(self, obj: int, last: int) -> tuple[float, float, float, float]:
         """Along the source's shortest route to portal ``last``: (length before it, intensity reaching it,
@@ -340,11 +337,12 @@ class AcousticModel:
         lateral = np.sin(taps.angle - HEADING_ANGLES[heading])  # > 0: the sound comes from the left
         itd, ild = interaural(lateral)
         out = np.zeros((2, RIR_LENGTH), dtype=np.float64)
-        for ear, sign in ((0, 1.0), (1, -1.0)):
-            when = np.round((taps.delay - sign * itd / 2) * SAMPLE_RATE).astype(np.int64) + LEAD
-            keep = when < RIR_LENGTH
-            np.add.at(out[ear], when[keep], (taps.amplitude * 10 ** (sign * ild / 40))[keep])
-        start = int(np.round(taps.delay.min() * SAMPLE_RATE)) + LEAD
+        sign = _EAR_SIGNS[:, None]  # both ears at once, left first: the same arithmetic, one add.at
+        when = np.round((taps.delay - sign * itd / 2) * SAMPLE_RATE).astype(np.int64) + LEAD  # [2, K]
+        keep = when < RIR_LENGTH
+        offsets = np.arange(2)[:, None] * RIR_LENGTH
+        np.add.at(out.reshape(-1), (when + offsets)[keep], (taps.amplitude * 10 ** (sign * ild / 40))[keep])
+        start = round(float(taps.delay.min()) * SAMPLE_RATE) + LEAD
         n = RIR_LENGTH - start
         if n > 0 and taps.tail_energy > 0:
             tail, energy = self.unit_tail(taps.room)

@@ -41,6 +41,9 @@ POWER_FLOOR = 1e-8  # mel power at which log-mel reaches log(2); see the module 
 #: Rows (sound pairs) per block on CPU: a block's STFT intermediates (~0.4 MB a row) stay in the CPU cache,
 #: about 1.8x faster than the whole batch of 32 at once on one thread (measured on a 2-core Xeon VM).
 CPU_ROWS_PER_BLOCK = 4
+#: ... unless a call has at most this many sounding rows (an env step's usual few: 16% of 32 rows sound), which
+#: go in one block: a block costs ~210 µs of fixed work besides ~340 µs a row (2-core Xeon VM, one thread).
+CPU_SINGLE_BLOCK_ROWS = 8
 
 
 def spectrogram_shape(
@@ -333,7 +336,8 @@ def binaural_spectrogram(
         window: precomputed :func:`stft_window` ``[n_fft]`` (built here when None).
         mel_fbanks: precomputed :func:`mel_filterbank` ``[n_fft // 2 + 1, n_mels]`` (built here when None).
         rows_per_block: sounds computed together; None = :data:`CPU_ROWS_PER_BLOCK` on CPU (cache-sized
-            blocks are faster there) and the whole batch on other devices.
+            blocks are faster there; up to :data:`CPU_SINGLE_BLOCK_ROWS` sounding rows go in one) and the whole
+            batch on other devices.
 
     Returns:
         spectrogram: float32 [..., 3, n_mels, T'] with T' = ``spectrogram_shape(...)[-1]``: log-mel left,
@@ -370,8 +374,6 @@ def binaural_spectrogram(
     window, mel_fbanks = window.to(torch.float32), mel_fbanks.to(torch.float32)
     batch = audio.shape[:-2]
     rows = audio.reshape(-1, 2, num_samples).to(torch.float32)
-    if rows_per_block is None:
-        rows_per_block = CPU_ROWS_PER_BLOCK if rows.device.type == "cpu" else max(rows.shape[0], 1)
 
     def features(block: torch.Tensor) -> torch.Tensor:
         stft = stft_pair(block, window, hop_length)
@@ -383,9 +385,13 @@ def binaural_spectrogram(
     silent = is_silent(audio)
     spectrogram = rows.new_zeros((rows.shape[0], *shape))
     sounding = (~silent).reshape(-1).nonzero().reshape(-1)
+    if rows_per_block is None and rows.device.type != "cpu":
+        rows_per_block = max(len(sounding), 1)
+    elif rows_per_block is None:
+        rows_per_block = len(sounding) if len(sounding) <= CPU_SINGLE_BLOCK_ROWS else CPU_ROWS_PER_BLOCK
     if len(sounding):  # silence is all zeros by definition: only sounding rows are computed
         # near-equal blocks of at most rows_per_block: a lone last row costs ~1.5x a row of a block of 3 or 4
-        blocks = rows[sounding].tensor_split(-(-len(sounding) // rows_per_block))
+        blocks = rows[sounding].tensor_split(-(-len(sounding) // max(rows_per_block, 1)))
         spectrogram[sounding] = torch.cat([features(block) for block in blocks])
     return spectrogram.reshape(*batch, *shape), silent
 

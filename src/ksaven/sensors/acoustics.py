@@ -220,9 +220,10 @@ class AcousticModel:
         t = np.linspace(0.0, 1.0, steps)
         cells = np.floor(np.stack([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t], axis=1)).astype(np.int64)
         open_x, open_y = self._sight
-        (x0, y0), (x1, y1) = cells[:-1].T, cells[1:].T  # consecutive samples: a boundary between unequal cells
-        across_x, across_y = np.nonzero(x0 != x1)[0], np.nonzero(y0 != y1)[0]  # indexed only there: open_x is
-        blocked_x = ~open_x[y0[across_x], np.minimum(x0, x1)[across_x]]  # [H, W-1], open_y [H-1, W]
+        # consecutive samples in unequal cells cross a boundary; only those index open_x [H, W-1], open_y [H-1, W]
+        (x0, y0), (x1, y1) = cells[:-1].T, cells[1:].T
+        across_x, across_y = np.nonzero(x0 != x1)[0], np.nonzero(y0 != y1)[0]
+        blocked_x = ~open_x[y0[across_x], np.minimum(x0, x1)[across_x]]
         blocked_y = ~open_y[np.minimum(y0, y1)[across_y], x1[across_y]]
         return int(np.count_nonzero(blocked_x) + np.count_nonzero(blocked_y))
 

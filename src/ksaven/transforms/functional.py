@@ -385,13 +385,12 @@ def binaural_spectrogram(
     silent = is_silent(audio)
     spectrogram = rows.new_zeros((rows.shape[0], *shape))
     sounding = (~silent).reshape(-1).nonzero().reshape(-1)
-    if rows_per_block is None and rows.device.type != "cpu":
-        rows_per_block = max(len(sounding), 1)
-    elif rows_per_block is None:
-        rows_per_block = len(sounding) if len(sounding) <= CPU_SINGLE_BLOCK_ROWS else CPU_ROWS_PER_BLOCK
+    if rows_per_block is None:  # one block off the CPU, or for a few rows; cache-sized blocks for many
+        one = rows.device.type != "cpu" or len(sounding) <= CPU_SINGLE_BLOCK_ROWS
+        rows_per_block = max(len(sounding), 1) if one else CPU_ROWS_PER_BLOCK
     if len(sounding):  # silence is all zeros by definition: only sounding rows are computed
         # near-equal blocks of at most rows_per_block: a lone last row costs ~1.5x a row of a block of 3 or 4
-        blocks = rows[sounding].tensor_split(-(-len(sounding) // max(rows_per_block, 1)))
+        blocks = rows[sounding].tensor_split(-(-len(sounding) // rows_per_block))
         spectrogram[sounding] = torch.cat([features(block) for block in blocks])
     return spectrogram.reshape(*batch, *shape), silent
 

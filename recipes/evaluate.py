@@ -3,7 +3,7 @@
     python recipes/evaluate.py                                        # random and oracle, 1000 episodes per split
     python recipes/evaluate.py agents=[random,ksaven_runs/stage2/last.pt] compare=[ksaven_runs/stage2/last.pt,random]
     python recipes/evaluate.py agent_seeds=[0,1,2] splits=[UH/US] num_episodes=200
-    python recipes/evaluate.py 'agents=[random,"ksaven=runs/s0/last.pt,runs/s1/last.pt"]'   # one row, two training seeds
+    python recipes/evaluate.py 'agents=[random,"ksaven=runs/s0/last.pt,runs/s1/last.pt"]'  # one row, 2 seeds
 
 The same evaluation as ``ksaven evaluate`` (ksaven.evaluate.recipe.evaluate_agents). Writes
 <out_dir>/<agent>/<split>.jsonl (<agent>/seed<k>/ with several agent seeds), table.md/csv/tex/json,

@@ -81,7 +81,8 @@ class ExperimentsConfig:
     world_seed: int = 0
     num_houses: int = _Quickstart.num_houses  # the paper: 85 (every fifth house of a smaller world is unseen)
     # the classifiers (recipes/pretrain_audio.py, recipes/pretrain_vision.py)
-    audio_spectrograms: int = _Quickstart.audio_spectrograms  # training spectrograms; val, test and unheard sets a quarter of it each
+    # training spectrograms; the val, test and unheard sets a quarter of it each
+    audio_spectrograms: int = _Quickstart.audio_spectrograms
     audio_epochs: int = _Quickstart.audio_epochs
     audio_width: int = 32  # first-stage channels of the ResNet-18 (the paper's: 64)
     audio_workers: int = 2  # processes generating spectrograms (0: in this one)

@@ -140,3 +140,37 @@ def resnet18(
     if weights is not None:
         net.load_weights(weights)
     return net
+
+
+def fold_batch_norm(net: ResNet) -> ResNet:
+    """A copy of ``net`` for frozen inference, with each batch norm folded into the convolution before it.
+
+    ``torch.nn.utils.fusion.fuse_conv_bn_eval`` merges an eval-mode batch norm's statistics and affine into its
+    convolution's weight and bias: the same function up to float rounding, one pass over the activations fewer
+    per layer. Group norms (the policy's networks) are kept: they depend on each sample's own statistics.
+
+    Examples:
+        >>> net = resnet18(3, 21, width=8).eval()
+        >>> x = torch.randn(2, 3, 65, 26)
+        >>> torch.allclose(fold_batch_norm(net)(x), net(x), atol=1e-5)
+        True
+    """
+    from copy import deepcopy
+
+    from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+    folded = deepcopy(net).eval()
+
+    def fuse(owner: nn.Module, conv: str, norm: str) -> None:
+        if isinstance(getattr(owner, norm), nn.BatchNorm2d):
+            setattr(owner, conv, fuse_conv_bn_eval(getattr(owner, conv), getattr(owner, norm)))
+            setattr(owner, norm, nn.Identity())
+
+    fuse(folded, "conv1", "bn1")
+    for block in folded.modules():
+        if isinstance(block, BasicBlock):
+            fuse(block, "conv1", "bn1")
+            fuse(block, "conv2", "bn2")
+            if block.downsample is not None:
+                fuse(block.downsample, "0", "1")
+    return folded

@@ -8,6 +8,11 @@ kept so. A checkpoint made for another input shape fails when the transform meet
 Views repeat (an agent sees one of a house's node x heading views), so scores can be cached: the key is a
 128-bit BLAKE2 digest of the input's bytes — it works for any env, whatever keys it has — and the cache
 keeps the ``cache_size`` most recently used entries (0 turns it off; 45 floats an entry).
+
+Inference runs a copy of the network with its batch norms folded into the convolutions
+(``ksaven.modules.resnet.fold_batch_norm``) in channels-last memory format, which oneDNN convolves without
+reordering the activations: the same scores up to float rounding, and on the 2-core VM here 1.2-2.4x faster
+than the plain network at the batches an env step has (1-16 new views or sounds).
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from ksaven.checkpoints import load_checkpoint
-from ksaven.modules.resnet import resnet18
+from ksaven.modules.resnet import fold_batch_norm, resnet18
 
 KINDS = ("audio_classifier", "vision_classifier")
 
@@ -54,6 +59,7 @@ class ClassifierScores(Transform):
     def __init__(self, checkpoint: str | os.PathLike, in_key: str, out_key: str, cache_size: int = 100_000):
         super().__init__(in_keys=[in_key], out_keys=[out_key])
         self.net, self.model_config = load_classifier(checkpoint)
+        self.inference_net = fold_batch_norm(self.net).requires_grad_(False).to(memory_format=torch.channels_last)
         cfg = self.model_config
         self.channels = int(cfg.get("channels", cfg["in_channels"]))
         self.sigmoid = cfg.get("output") == "sigmoid"
@@ -66,6 +72,7 @@ class ClassifierScores(Transform):
     def train(self, mode: bool = True) -> ClassifierScores:
         super().train(mode)
         self.net.eval()
+        self.inference_net.eval()
         return self
 
     def _prepare(self, x: torch.Tensor) -> torch.Tensor:
@@ -77,7 +84,7 @@ class ClassifierScores(Transform):
     @torch.no_grad()
     def _scores(self, x: torch.Tensor) -> torch.Tensor:
         flat = x.reshape(-1, *x.shape[-3:])
-        out = self.net(self._prepare(flat))
+        out = self.inference_net(self._prepare(flat).contiguous(memory_format=torch.channels_last))
         out = torch.sigmoid(out) if self.sigmoid else torch.softmax(out, dim=-1)
         return out.reshape(*x.shape[:-3], -1)
 

@@ -10,6 +10,15 @@ another number of channels, and what does not fit (the classifier head) is repor
 ``stem="small"`` is one 3x3 stride-1 convolution, for small inputs such as 65 x 26 spectrograms. The
 location predictor uses a narrow variant (``width=16``).
 
+The network computes in channels-last memory format (its input is converted; the weights stay as they are)
+except while a batch-norm network trains: oneDNN then convolves without reordering every activation, which on
+the 2-core VM here made the location predictor's forward + backward on a PPO minibatch of 400 spectrograms
+1.2-1.3x faster and its inference on 16 about 1.3x. The outputs are the same function, up to float rounding.
+A training batch-norm network stays in contiguous format because in this torch build (2.14, CPU) its
+channels-last gradients came out up to 8% off the float64 ones (contiguous: 2e-5; group norm either way:
+1e-5); the 1x1 stride-2 projections always run contiguous, since the weight gradient of a channels-last one
+crashed for some channel counts (3 or 4 channels in, 32 x 32).
+
 Examples:
     >>> import torch
     >>> net = resnet18(in_channels=3, num_outputs=21, width=32, stem="small")
@@ -52,7 +61,8 @@ class BasicBlock(nn.Module):
             self.downsample = nn.Sequential(nn.Conv2d(in_planes, planes, 1, stride=stride, bias=False), _norm(norm, planes))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        identity = x if self.downsample is None else self.downsample(x)
+        # contiguous: a channels-last 1x1 stride-2 convolution's weight gradient can crash (see the module docstring)
+        identity = x if self.downsample is None else self.downsample(x.contiguous())
         out = self.relu(self.bn1(self.conv1(x)))
         return self.relu(self.bn2(self.conv2(out)) + identity)
 
@@ -79,7 +89,7 @@ class ResNet(nn.Module):
             raise ValueError(f"unknown norm {norm!r}; expected one of {NORMS}")
         if in_channels < 1 or width < 1:
             raise ValueError(f"in_channels and width must be positive, got {in_channels} and {width}")
-        self.in_channels, self.width, self.stem_kind = in_channels, width, stem
+        self.in_channels, self.width, self.stem_kind, self.norm_kind = in_channels, width, stem, norm
         if stem == "image":
             self.conv1 = nn.Conv2d(in_channels, width, 7, stride=2, padding=3, bias=False)
             self.maxpool = nn.MaxPool2d(3, stride=2, padding=1)
@@ -106,6 +116,8 @@ class ResNet(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if x.shape[-3] != self.in_channels:
             raise ValueError(f"expected {self.in_channels} input channels, got input of shape {tuple(x.shape)}")
+        if not (self.norm_kind == "batch" and self.training and torch.is_grad_enabled()):  # see the module docstring
+            x = x.contiguous(memory_format=torch.channels_last)
         x = self.maxpool(self.relu(self.bn1(self.conv1(x))))
         x = self.layer4(self.layer3(self.layer2(self.layer1(x))))
         x = torch.flatten(self.avgpool(x), 1)

@@ -10,9 +10,9 @@ Views repeat (an agent sees one of a house's node x heading views), so scores ca
 keeps the ``cache_size`` most recently used entries (0 turns it off; 45 floats an entry).
 
 Inference runs a copy of the network with its batch norms folded into the convolutions
-(``ksaven.modules.resnet.fold_batch_norm``) in channels-last memory format, which oneDNN convolves without
-reordering the activations: the same scores up to float rounding, and on the 2-core VM here 1.2-2.4x faster
-than the plain network at the batches an env step has (1-16 new views or sounds).
+(``ksaven.modules.resnet.fold_batch_norm``): the same scores up to float rounding. With the ResNet's
+channels-last activations, 1.2-2.4x faster per input than before at the batches an env step has (1-16 new
+views or sounds; 2-core VM here).
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ class ClassifierScores(Transform):
     def __init__(self, checkpoint: str | os.PathLike, in_key: str, out_key: str, cache_size: int = 100_000):
         super().__init__(in_keys=[in_key], out_keys=[out_key])
         self.net, self.model_config = load_classifier(checkpoint)
-        self.inference_net = fold_batch_norm(self.net).requires_grad_(False).to(memory_format=torch.channels_last)
+        self.inference_net = fold_batch_norm(self.net).requires_grad_(False)
         cfg = self.model_config
         self.channels = int(cfg.get("channels", cfg["in_channels"]))
         self.sigmoid = cfg.get("output") == "sigmoid"
@@ -84,7 +84,7 @@ class ClassifierScores(Transform):
     @torch.no_grad()
     def _scores(self, x: torch.Tensor) -> torch.Tensor:
         flat = x.reshape(-1, *x.shape[-3:])
-        out = self.inference_net(self._prepare(flat).contiguous(memory_format=torch.channels_last))
+        out = self.inference_net(self._prepare(flat))
         out = torch.sigmoid(out) if self.sigmoid else torch.softmax(out, dim=-1)
         return out.reshape(*x.shape[:-3], -1)
 

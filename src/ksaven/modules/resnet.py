@@ -32,9 +32,11 @@ from __future__ import annotations
 
 import os
 import warnings
+from copy import deepcopy
 
 import torch
 from torch import nn
+from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 STEMS = ("image", "small")
 NORMS = ("batch", "group")
@@ -167,10 +169,6 @@ def fold_batch_norm(net: ResNet) -> ResNet:
         >>> torch.allclose(fold_batch_norm(net)(x), net(x), atol=1e-5)
         True
     """
-    from copy import deepcopy
-
-    from torch.nn.utils.fusion import fuse_conv_bn_eval
-
     folded = deepcopy(net).eval()
 
     def fuse(owner: nn.Module, conv: str, norm: str) -> None:

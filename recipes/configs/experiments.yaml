@@ -39,6 +39,7 @@ model:
   audio_kind: cnn
   location_width: 16
   hidden: 128
+  ears: mid-side        # the audio networks read mid + side of the ears; left-right: as they are (the paper)
 splits: [SH/HS, SH/US, UH/HS, UH/US]
 num_episodes: 100
 eval_envs: 32

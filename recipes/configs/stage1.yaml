@@ -20,6 +20,7 @@ model:
   audio_kind: cnn
   location_width: 16
   hidden: 128
+  ears: mid-side        # the audio networks read mid + side of the ears; left-right: as they are (the paper)
 ppo:
   total_frames: 128000
   frames_per_batch: 1600

@@ -21,6 +21,7 @@ model:
   audio_kind: cnn
   location_width: 16
   hidden: 128
+  ears: mid-side        # the audio networks read mid + side of the ears; left-right: as they are (the paper)
 ppo:
   total_frames: 48000   # 16k did not win back what the switch to a 16-entry memory costs (README)
   frames_per_batch: 1600

@@ -154,7 +154,7 @@ def _distinct(name: str, values) -> None:
 
 def check_config(config: ExperimentsConfig) -> None:
     """Every value of ``config``, before anything runs: a ValueError names the first bad one."""
-    from ksaven.modules.encoders import ENCODERS
+    from ksaven.modules.encoders import EARS, ENCODERS
     from ksaven.train.ppo import training_device
 
     note = "; random is not trained: it (and the oracle) is a reference row of table1, evaluated once"
@@ -196,6 +196,8 @@ def check_config(config: ExperimentsConfig) -> None:
     for name in ("vision_kind", "audio_kind"):
         if getattr(model, name) not in ENCODERS:
             raise ValueError(f"model.{name}={getattr(model, name)!r}; expected one of {ENCODERS}")
+    if model.ears not in EARS:
+        raise ValueError(f"model.ears={model.ears!r}; expected one of {EARS}")
 
 
 def settings(config: ExperimentsConfig) -> list[tuple[str, str]]:

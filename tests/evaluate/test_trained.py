@@ -10,14 +10,14 @@ from ksaven.evaluate import evaluate
 from ksaven.evaluate.trained import TrainedAgent, load_trained_agent, sample_actions
 from ksaven.train.policy import build_network
 
-MODEL = {"d_model": 16, "heads": 2, "location_width": 4, "hidden": 16}
+MODEL = {"d_model": 16, "heads": 2, "location_width": 4, "hidden": 16, "ears": "mid-side"}
 
 
-def _checkpoint(path, fake_checkpoints, variant="ksaven", stage=1, memory_size=1, weights_seed=1):
+def _checkpoint(path, fake_checkpoints, variant="ksaven", stage=1, memory_size=1, weights_seed=1, model=MODEL):
     audio, vision = fake_checkpoints
     torch.manual_seed(weights_seed)
-    net = build_network(variant, **MODEL)
-    config = {"variant": variant, "model": MODEL, "audio_checkpoint": str(audio), "vision_checkpoint": str(vision),
+    net = build_network(variant, **model)
+    config = {"variant": variant, "model": model, "audio_checkpoint": str(audio), "vision_checkpoint": str(vision),
               "memory_size": memory_size}  # fmt: skip
     save_checkpoint(path, {"model": net.state_dict(), "variant": variant, "stage": stage, "config": config}, "ppo")
     return net
@@ -76,6 +76,19 @@ def test_greedy_actions_are_the_policys_most_probable(fake_checkpoints, small_wo
     episodes = dataclasses.replace(test_episodes["SH/HS"], episodes=test_episodes["SH/HS"].episodes[:2])
     evaluate(spy, episodes, world=small_world, num_envs=2, max_steps=5, progress=False)
     assert env_agent and all(torch.equal(a, b) for a, b in env_agent)
+
+
+def test_a_checkpoint_made_before_the_ears_option_reads_them_as_they_are(tmp_path, fake_checkpoints):
+    path = tmp_path / "last.pt"
+    older = {k: v for k, v in MODEL.items() if k != "ears"}
+    net = _checkpoint(path, fake_checkpoints, model={**older, "ears": "left-right"})
+    state = torch.load(path, weights_only=True)
+    state["config"]["model"] = older  # as the checkpoints of earlier versions were written
+    torch.save(state, path)
+    agent = load_trained_agent(path)
+    assert agent.net.locator.ears.ears == "left-right"
+    for name, value in net.state_dict().items():
+        torch.testing.assert_close(agent.net.state_dict()[name], value)
 
 
 def test_a_missing_classifier_names_the_option(tmp_path, fake_checkpoints):

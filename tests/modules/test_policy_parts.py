@@ -3,7 +3,16 @@
 import pytest
 import torch
 
-from ksaven.modules.encoders import START_ACTION, ActionEmbedding, AudioEncoder, VisionEncoder, centre_crop
+from ksaven.modules.encoders import (
+    SIDE_GAIN,
+    START_ACTION,
+    ActionEmbedding,
+    AudioEncoder,
+    EarChannels,
+    VisionEncoder,
+    centre_crop,
+    mid_side,
+)
 from ksaven.modules.location import LocationPredictor, location_belief, reexpress
 from ksaven.modules.smt import SceneMemoryTransformer
 
@@ -38,6 +47,40 @@ def test_vision_sees_the_centre_crop_only():
         centre_crop(torch.zeros(3, 32, 32))
     with pytest.raises(ValueError, match=r"expected input \[..., 3, 65, 26\]"):
         AudioEncoder()(torch.zeros(2, 2, 65, 26))
+
+
+def test_mid_side_is_the_mean_and_the_scaled_difference_of_the_ears():
+    torch.manual_seed(0)
+    x = torch.randn(2, 5, 3, 65, 26)
+    y = mid_side(x)
+    torch.testing.assert_close(y[..., 0, :, :], (x[..., 0, :, :] + x[..., 1, :, :]) / 2)
+    torch.testing.assert_close(y[..., 1, :, :], SIDE_GAIN * (x[..., 0, :, :] - x[..., 1, :, :]))
+    torch.testing.assert_close(y[..., 2, :, :], x[..., 2, :, :])  # GCC-PHAT as it is
+    left, right = y[..., 0, :, :] + y[..., 1, :, :] / (2 * SIDE_GAIN), y[..., 0, :, :] - y[..., 1, :, :] / (2 * SIDE_GAIN)
+    torch.testing.assert_close(torch.stack([left, right], -3), x[..., :2, :, :])  # invertible: nothing is lost
+    # a sound louder in the left ear than in the right shows in the side channel only
+    louder_left = torch.zeros(1, 3, 65, 26)
+    louder_left[:, 0] = 1.0
+    assert mid_side(louder_left)[:, 1].min() == SIDE_GAIN and mid_side(louder_left[:, [1, 0, 2]])[:, 1].max() == -SIDE_GAIN
+    with pytest.raises(ValueError, match="left, right"):
+        mid_side(torch.zeros(1, 65, 26))
+
+
+def test_the_ears_reading_is_part_of_the_weights():
+    torch.testing.assert_close(EarChannels("left-right")(torch.ones(1, 3, 4, 4)), torch.ones(1, 3, 4, 4))
+    with pytest.raises(ValueError, match="unknown ears 'stereo'.*mid-side"):
+        AudioEncoder(ears="stereo")
+    # a checkpoint of one reading does not load into a network of the other (the shapes alone would)
+    with pytest.raises(RuntimeError, match="side_gain"):
+        AudioEncoder(ears="left-right").load_state_dict(AudioEncoder(ears="mid-side").state_dict())
+    with pytest.raises(RuntimeError, match="side_gain"):
+        LocationPredictor(width=4, ears="mid-side").load_state_dict(LocationPredictor(width=4, ears="left-right").state_dict())
+    torch.manual_seed(0)
+    encoder = AudioEncoder(ears="mid-side")
+    reads_the_ears = AudioEncoder(ears="left-right")
+    reads_the_ears.load_state_dict({k: v for k, v in encoder.state_dict().items() if k != "ears.side_gain"})
+    x = torch.randn(3, 3, 65, 26)
+    torch.testing.assert_close(encoder(x), reads_the_ears(mid_side(x)))
 
 
 def test_action_embedding_has_a_start_token_and_refuses_others():

@@ -37,7 +37,7 @@ def test_shuffled_families_play_other_sounds_in_the_same_episodes(fake_checkpoin
 
 
 def test_a_shuffled_checkpoint_is_evaluated_with_the_sounds_it_trained_with(tmp_path, fake_checkpoints):
-    model = {"d_model": 16, "heads": 2, "location_width": 4, "hidden": 16}
+    model = {"d_model": 16, "heads": 2, "location_width": 4, "hidden": 16, "ears": "mid-side"}
     net = build_network("savi", **model)
     for families in ("shuffled", None):  # None: a checkpoint written before the option (the default sounds)
         config = {"variant": "savi", "model": model, "audio_checkpoint": str(fake_checkpoints[0])}

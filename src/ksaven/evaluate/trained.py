@@ -137,7 +137,7 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     path = Path(path)
     state = load_checkpoint(path, "ppo")
     config = state["config"]
-    net = build_network(state["variant"], **config["model"])
+    net = build_network(state["variant"], **{"ears": "left-right", **config["model"]})  # no `ears`: made before it
     net.load_state_dict(state["model"])
     audio = _classifier(audio_checkpoint or config["audio_checkpoint"], "audio_checkpoint", path)
     vision = vision_checkpoint or config.get("vision_checkpoint")

@@ -75,6 +75,8 @@ class SMTActorCritic(nn.Module):
     d_model, heads, encoder_layers, decoder_layers: the SMT (SAVi's: 256, 8, 1, 1).
     vision_kind, audio_kind: ``cnn`` (CPU-sized) or ``resnet`` encoders.
     location_width: width of the location predictor's ResNet-18.
+    ears: how the audio encoder and the location predictor read the ears, ``mid-side`` or ``left-right``
+        (``ksaven.modules.encoders.EarChannels``).
     """
 
     def __init__(
@@ -90,14 +92,15 @@ class SMTActorCritic(nn.Module):
         vision_kind: str = "cnn",
         audio_kind: str = "cnn",
         location_width: int = 16,
+        ears: str = "mid-side",
     ):
         super().__init__()
         if spec.policy != "smt":
             raise ValueError(f"variant {spec.name!r} has no SMT policy (its policy is {spec.policy!r})")
         self.spec = spec
-        self.entry = MemoryEntryEncoder(spec, gen_v, vision_kind=vision_kind, audio_kind=audio_kind)
+        self.entry = MemoryEntryEncoder(spec, gen_v, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears)
         self.query = BeliefQueryEncoder(spec, gen_b)
-        self.locator = LocationPredictor(width=location_width)
+        self.locator = LocationPredictor(width=location_width, ears=ears)
         self.smt = SceneMemoryTransformer(spec.entry_dim, spec.query_dim, d_model, heads, encoder_layers, decoder_layers)
         self.actor = nn.Linear(d_model, NUM_ACTIONS)
         self.critic = nn.Linear(d_model, 1)

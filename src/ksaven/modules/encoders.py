@@ -10,6 +10,19 @@ choice. ``AudioEncoder`` is the same SimpleCNN on the spectrogram
 [..., 3, 65, 26] (kernels sized for its height and width, as habitat's audio CNN does). ``ActionEmbedding``
 embeds the previous action, with a fifth index for "no action yet" at an episode's start.
 
+How the audio networks read the two ears (``ears``, also the location predictor's): ``"mid-side"`` (the
+default) first re-expresses the left and right log-mel channels as their mean and their difference times
+:data:`SIDE_GAIN` (:func:`mid_side`; GCC-PHAT unchanged), ``"left-right"`` reads them as they are (the
+paper's input, kept by the paper configs). The map is linear and invertible, so both read the same
+information and the first convolution could learn either; what differs is how fast PPO finds the direction
+of the sound. The interaural level difference is small beside the level itself (per bin, the ears' difference
+has 0.15 of an ear's spread; a frame's mean difference 0.05 of its mean level's), so with the ears as they are
+a fresh network's features are almost all level. Measured at the quickstart's scale (K-SAVEN, 12 houses,
+32k frames of stage 1 with its curriculum, 16 envs, one torch thread), ears as they are -> mid and side:
+the training episodes' success over updates 6-20, 2.6% -> 9.5% (training seed 0) and 2.1% -> 3.5% (seed 1);
+on the 100 SH/HS episodes of the quickstart, SR 6% -> 13% and 5% -> 4%, distance to goal at the end
+9.29 -> 8.33 m and 9.03 -> 8.50 m (the random walk: SR 6%, 9.99 m).
+
 All take any leading batch dims and return ``[..., out]``.
 
 Examples:
@@ -33,6 +46,10 @@ CROP = 64  # the side of the centre crop the vision encoder sees
 NUM_ACTIONS = 4
 START_ACTION = NUM_ACTIONS  # the "previous action" at an episode's first step
 ENCODERS = ("cnn", "resnet")
+EARS = ("mid-side", "left-right")  # how the audio networks read the two ears (see the module docstring)
+#: The side channel's gain: an ear's log-mel channel over the ears' difference, in spread per bin (0.955 and
+#: 0.146 over 4,400 sounding frames of the quickstart's world), so that mid and side start on a par.
+SIDE_GAIN = 7.0
 
 
 def centre_crop(x: torch.Tensor, size: int = CROP) -> torch.Tensor:
@@ -42,6 +59,36 @@ def centre_crop(x: torch.Tensor, size: int = CROP) -> torch.Tensor:
         raise ValueError(f"cannot crop {size} x {size} from an input of shape {list(x.shape)}")
     top, left = (h - size) // 2, (w - size) // 2
     return x[..., top : top + size, left : left + size]
+
+
+def mid_side(spectrogram: torch.Tensor, gain: float = SIDE_GAIN) -> torch.Tensor:
+    """[..., C, F, T] (left, right, then GCC-PHAT if C = 3) -> (mean of the ears, ``gain`` x left minus right,
+    the rest unchanged)."""
+    if spectrogram.dim() < 3 or spectrogram.shape[-3] < 2:
+        raise ValueError(f"expected a spectrogram [..., C >= 2 (left, right, ...), F, T], got {list(spectrogram.shape)}")
+    left, right, rest = spectrogram[..., :1, :, :], spectrogram[..., 1:2, :, :], spectrogram[..., 2:, :, :]
+    return torch.cat([(left + right) / 2, gain * (left - right), rest], dim=-3)
+
+
+class EarChannels(nn.Module):
+    """The ears as the audio networks read them: :func:`mid_side` (``"mid-side"``) or as they are
+    (``"left-right"``). The gain is a (persistent, fixed) buffer, so a checkpoint of one reading does not load
+    into a network of the other."""
+
+    def __init__(self, ears: str = "mid-side"):
+        super().__init__()
+        if ears not in EARS:
+            raise ValueError(f"unknown ears {ears!r}; expected one of {EARS}")
+        self.ears = ears
+        if ears == "mid-side":
+            self.register_buffer("side_gain", torch.tensor(SIDE_GAIN))
+
+    def forward(self, spectrogram: torch.Tensor) -> torch.Tensor:
+        spectrogram = spectrogram.float()
+        return mid_side(spectrogram, self.side_gain) if self.ears == "mid-side" else spectrogram
+
+    def extra_repr(self) -> str:
+        return self.ears
 
 
 def _conv_out(size: int, kernel: int, stride: int) -> int:
@@ -105,16 +152,17 @@ class VisionEncoder(nn.Module):
 
 
 class AudioEncoder(nn.Module):
-    """f_e^b: spectrogram [..., C, 65, 26] -> [..., out] (64)."""
+    """f_e^b: spectrogram [..., 3, 65, 26] -> [..., out] (64), reading the ears as ``ears`` says."""
 
     def __init__(self, out_features: int = 64, kind: str = "cnn", width: int = 16, in_channels: int = 3,
-                 height: int = 65, width_px: int = 26):  # fmt: skip
+                 height: int = 65, width_px: int = 26, ears: str = "mid-side"):  # fmt: skip
         super().__init__()
+        self.ears = EarChannels(ears)
         self.net = _backbone(kind, in_channels, height, width_px, out_features, width)
         self.out_features = out_features
 
     def forward(self, spectrogram: torch.Tensor) -> torch.Tensor:
-        return _flat(self.net, spectrogram.float())
+        return _flat(self.net, self.ears(spectrogram))
 
 
 class ActionEmbedding(nn.Embedding):

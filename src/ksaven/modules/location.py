@@ -27,6 +27,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from ksaven.modules.encoders import EarChannels
 from ksaven.modules.resnet import resnet18
 
 
@@ -62,13 +63,15 @@ def location_belief(
 
 
 class LocationPredictor(nn.Module):
-    """f_loc^b: spectrogram -> (location [..., 2] in metres, drr [..., 1] in [0, 1])."""
+    """f_loc^b: spectrogram -> (location [..., 2] in metres, drr [..., 1] in [0, 1]), reading the ears as
+    ``ears`` says (``ksaven.modules.encoders.EarChannels``)."""
 
-    def __init__(self, width: int = 16, in_channels: int = 3):
+    def __init__(self, width: int = 16, in_channels: int = 3, ears: str = "mid-side"):
         super().__init__()
+        self.ears = EarChannels(ears)
         self.net = resnet18(in_channels, 3, width=width, stem="image", norm="group")
 
     def forward(self, spectrogram: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         batch = spectrogram.shape[:-3]
-        out = self.net(spectrogram.float().reshape(-1, *spectrogram.shape[-3:])).reshape(*batch, 3)
+        out = self.net(self.ears(spectrogram).reshape(-1, *spectrogram.shape[-3:])).reshape(*batch, 3)
         return out[..., :2], torch.sigmoid(out[..., 2:])

@@ -35,14 +35,15 @@ class RecurrentStepOutput(NamedTuple):
 
 
 class Seq2SeqActorCritic(nn.Module):
-    """Args: spec (``audiogoal`` or ``audioobjectgoal``), hidden (the GRU's size), vision_kind, audio_kind."""
+    """Args: spec (``audiogoal`` or ``audioobjectgoal``), hidden (the GRU's size), vision_kind, audio_kind, ears."""
 
-    def __init__(self, spec: VariantSpec, *, hidden: int = 128, vision_kind: str = "cnn", audio_kind: str = "cnn"):
+    def __init__(self, spec: VariantSpec, *, hidden: int = 128, vision_kind: str = "cnn", audio_kind: str = "cnn",
+                 ears: str = "mid-side"):  # fmt: skip
         super().__init__()
         if spec.policy != "gru":
             raise ValueError(f"variant {spec.name!r} is not a seq2seq baseline (its policy is {spec.policy!r})")
         self.spec, self.hidden_size = spec, hidden
-        self.entry = MemoryEntryEncoder(spec, vision_kind=vision_kind, audio_kind=audio_kind)
+        self.entry = MemoryEntryEncoder(spec, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears)
         self.gru = nn.GRUCell(spec.entry_dim, hidden)
         self.actor = nn.Linear(hidden, NUM_ACTIONS)
         self.critic = nn.Linear(hidden, 1)

@@ -56,12 +56,14 @@ def test_mid_side_is_the_mean_and_the_scaled_difference_of_the_ears():
     torch.testing.assert_close(y[..., 0, :, :], (x[..., 0, :, :] + x[..., 1, :, :]) / 2)
     torch.testing.assert_close(y[..., 1, :, :], SIDE_GAIN * (x[..., 0, :, :] - x[..., 1, :, :]))
     torch.testing.assert_close(y[..., 2, :, :], x[..., 2, :, :])  # GCC-PHAT as it is
-    left, right = y[..., 0, :, :] + y[..., 1, :, :] / (2 * SIDE_GAIN), y[..., 0, :, :] - y[..., 1, :, :] / (2 * SIDE_GAIN)
+    mid, side = y[..., 0, :, :], y[..., 1, :, :] / (2 * SIDE_GAIN)
+    left, right = mid + side, mid - side
     torch.testing.assert_close(torch.stack([left, right], -3), x[..., :2, :, :])  # invertible: nothing is lost
     # a sound louder in the left ear than in the right shows in the side channel only
     louder_left = torch.zeros(1, 3, 65, 26)
     louder_left[:, 0] = 1.0
-    assert mid_side(louder_left)[:, 1].min() == SIDE_GAIN and mid_side(louder_left[:, [1, 0, 2]])[:, 1].max() == -SIDE_GAIN
+    assert mid_side(louder_left)[:, 1].min() == SIDE_GAIN
+    assert mid_side(louder_left[:, [1, 0, 2]])[:, 1].max() == -SIDE_GAIN  # louder on the right
     with pytest.raises(ValueError, match="left, right"):
         mid_side(torch.zeros(1, 65, 26))
 
@@ -74,7 +76,7 @@ def test_the_ears_reading_is_part_of_the_weights():
     with pytest.raises(RuntimeError, match="side_gain"):
         AudioEncoder(ears="left-right").load_state_dict(AudioEncoder(ears="mid-side").state_dict())
     with pytest.raises(RuntimeError, match="side_gain"):
-        LocationPredictor(width=4, ears="mid-side").load_state_dict(LocationPredictor(width=4, ears="left-right").state_dict())
+        LocationPredictor(width=4).load_state_dict(LocationPredictor(width=4, ears="left-right").state_dict())
     torch.manual_seed(0)
     encoder = AudioEncoder(ears="mid-side")
     reads_the_ears = AudioEncoder(ears="left-right")

@@ -13,7 +13,7 @@ embeds the previous action, with a fifth index for "no action yet" at an episode
 How the audio networks read the two ears (``ears``, also the location predictor's): ``"mid-side"`` (the
 default) first re-expresses the left and right log-mel channels as their mean and their difference times
 :data:`SIDE_GAIN` (:func:`mid_side`; GCC-PHAT unchanged), ``"left-right"`` reads them as they are (the
-paper's input, kept by the paper configs). The map is linear and invertible, so both read the same
+paper's input). The map is linear and invertible, so both read the same
 information and the first convolution could learn either; what differs is how fast PPO finds the direction
 of the sound. The interaural level difference is small beside the level itself (per bin, the ears' difference
 has 0.15 of an ear's spread; a frame's mean difference 0.05 of its mean level's), so with the ears as they are
@@ -65,7 +65,8 @@ def mid_side(spectrogram: torch.Tensor, gain: float = SIDE_GAIN) -> torch.Tensor
     """[..., C, F, T] (left, right, then GCC-PHAT if C = 3) -> (mean of the ears, ``gain`` x left minus right,
     the rest unchanged)."""
     if spectrogram.dim() < 3 or spectrogram.shape[-3] < 2:
-        raise ValueError(f"expected a spectrogram [..., C >= 2 (left, right, ...), F, T], got {list(spectrogram.shape)}")
+        raise ValueError(f"expected a spectrogram [..., C >= 2 (left, right, ...), F, T], "
+                         f"got {list(spectrogram.shape)}")  # fmt: skip
     left, right, rest = spectrogram[..., :1, :, :], spectrogram[..., 1:2, :, :], spectrogram[..., 2:, :, :]
     return torch.cat([(left + right) / 2, gain * (left - right), rest], dim=-3)
 

@@ -29,7 +29,7 @@ class AgentModelConfig:
     audio_kind: str = "cnn"
     location_width: int = 16
     hidden: int = 128  # the GRU of the AudioGoal baselines
-    ears: str = "mid-side"  # the audio networks read mid and side (ksaven.modules.encoders), or left-right (the paper's)
+    ears: str = "mid-side"  # the audio networks read mid + side (ksaven.modules.encoders); left-right: the paper's
 
 
 #: The small config's PPO, for laptop budgets: four epochs of four minibatches at 5e-4, the settings with which

@@ -19,9 +19,9 @@ of the sound. The interaural level difference is small beside the level itself (
 has 0.15 of an ear's spread; a frame's mean difference 0.05 of its mean level's), so with the ears as they are
 a fresh network's features are almost all level. Measured at the quickstart's scale (K-SAVEN, 12 houses,
 32k frames of stage 1 with its curriculum, 16 envs, one torch thread), ears as they are -> mid and side:
-the training episodes' success over updates 6-20, 2.6% -> 9.5% (training seed 0) and 2.1% -> 3.5% (seed 1);
-on the 100 SH/HS episodes of the quickstart, SR 6% -> 13% and 5% -> 4%, distance to goal at the end
-9.29 -> 8.33 m and 9.03 -> 8.50 m (the random walk: SR 6%, 9.99 m).
+the training episodes' success over updates 6-20, 2.6% -> 9.5%, 2.1% -> 3.5% and 1.0% -> 4.8% (training
+seeds 0, 1, 2); on the 100 SH/HS episodes of the quickstart, SR 6% -> 13%, 5% -> 4% and 5% -> 11%, distance
+to goal at the end 9.29 -> 8.33 m, 9.03 -> 8.50 m and 9.73 -> 8.11 m (the random walk: SR 6%, 9.99 m).
 
 All take any leading batch dims and return ``[..., out]``.
 

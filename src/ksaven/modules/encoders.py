@@ -61,7 +61,7 @@ def centre_crop(x: torch.Tensor, size: int = CROP) -> torch.Tensor:
     return x[..., top : top + size, left : left + size]
 
 
-def mid_side(spectrogram: torch.Tensor, gain: float = SIDE_GAIN) -> torch.Tensor:
+def mid_side(spectrogram: torch.Tensor, gain: float | torch.Tensor = SIDE_GAIN) -> torch.Tensor:
     """[..., C, F, T] (left, right, then GCC-PHAT if C = 3) -> (mean of the ears, ``gain`` x left minus right,
     the rest unchanged)."""
     if spectrogram.dim() < 3 or spectrogram.shape[-3] < 2:

@@ -7,8 +7,8 @@ import pytest
 from ksaven import cli
 from ksaven.quickstart import QuickstartConfig, run_quickstart, step_configs
 
-TINY = dict(num_houses=6, num_episodes=3, audio_spectrograms=48, audio_epochs=1, vision_epochs=1, stage1_frames=48,
-            stage2_frames=24, num_envs=4, frames_per_batch=24, eval_envs=3)  # fmt: skip
+TINY = dict(num_houses=6, num_episodes=3, sh_hs_episodes=4, audio_spectrograms=48, audio_epochs=1, vision_epochs=1,
+            stage1_frames=48, stage2_frames=24, num_envs=4, frames_per_batch=24, eval_envs=3)  # fmt: skip
 
 
 def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, capsys):
@@ -32,9 +32,10 @@ def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, ca
             assert (state["variant"], state["stage"], state["frames"]) == (variant, stage, frames)
     results = read_evaluation(root / "evaluation")
     assert sorted(results) == ["ksaven-stage2", "oracle", "random", "savi-stage2"]
-    assert all(len(results[a]["UH/US"]) == 3 for a in results)
+    assert all(len(results[a]["UH/US"]) == 3 and len(results[a]["SH/HS"]) == 4 for a in results)
     printed = capsys.readouterr().out
-    assert "6 houses" in printed and "3 episodes per test split" in printed and "48 + 24 frames" in printed
+    assert "6 houses" in printed and "4 episodes of SH/HS and 3 of each other test split" in printed
+    assert "48 + 24 frames" in printed
 
     stamps = {p: p.stat().st_mtime_ns for p in root.rglob("*.pt")}
     again = run_quickstart(config, progress=False)
@@ -44,12 +45,13 @@ def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, ca
 
 
 def test_step_configs_carry_the_scale_into_each_recipe(tmp_path):
-    configs = step_configs(QuickstartConfig(out_dir=str(tmp_path), **TINY))
+    configs = step_configs(QuickstartConfig(out_dir=str(tmp_path), **TINY, memory_size=3))
     assert configs["pretrain_audio"].data.train == 48 and configs["pretrain_audio"].data.num_houses == 6
     assert configs["pretrain_vision"].data.num_houses == 6 and configs["pretrain_vision"].train.epochs == 1
     stage2 = configs["ksaven", 2]
     assert stage2.stage1_checkpoint == str(tmp_path / "ksaven" / "stage1" / "last.pt")
     assert (stage2.ppo.total_frames, stage2.ppo.frames_per_batch, stage2.num_houses) == (24, 24, 6)
+    assert stage2.memory_size == 3
     assert stage2.audio_checkpoint == configs["ksaven", 1].audio_checkpoint == str(tmp_path / "pretrain_audio" / "best.pt")
 
 
@@ -59,9 +61,13 @@ def test_an_unknown_variant_is_named(tmp_path):
 
 
 def test_no_train_evaluates_the_reference_agents_only(tmp_path, capsys):
-    code = cli.main(["quickstart", "--no-train", "--num-houses", "6", "--num-episodes", "4", "--quiet",
-                     "--out", str(tmp_path / "qs")])  # fmt: skip
+    from ksaven.evaluate.figures import read_evaluation
+
+    code = cli.main(["quickstart", "--no-train", "--num-houses", "6", "--num-episodes", "4", "--sh-hs-episodes", "5",
+                     "--quiet", "--out", str(tmp_path / "qs")])  # fmt: skip
     assert code == 0
+    results = read_evaluation(tmp_path / "qs" / "evaluation")
+    assert {s: len(results["random"][s]) for s in results["random"]} == {"SH/HS": 5, "SH/US": 4, "UH/HS": 4, "UH/US": 4}
     table = (tmp_path / "qs" / "evaluation" / "table.md").read_text()
     assert "| random |" in table and "| oracle |" in table and "stage" not in table
     assert "random and oracle agents" in capsys.readouterr().out

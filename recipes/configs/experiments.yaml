@@ -26,7 +26,7 @@ curriculum:             # stage 1's: [until this fraction of its frames, starts 
   - [0.25, 6.0]
   - [0.5, 10.0]
 num_envs: 16
-memory_size: 16
+memory_size: 8          # stage 2's scene memory, the quickstart's (the paper: 150)
 max_steps: 500
 checkpoint_every: 5
 device: cpu

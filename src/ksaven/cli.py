@@ -103,8 +103,8 @@ def cmd_quickstart(args) -> int:
 
     config = QuickstartConfig(
         out_dir=args.out, seed=args.seed, num_houses=args.num_houses, num_episodes=args.num_episodes,
-        variants=tuple(args.variant or VARIANTS), stage1_frames=args.stage1_frames, stage2_frames=args.stage2_frames,
-        eval_envs=args.num_envs, agent_seed=args.agent_seed, train=not args.no_train,
+        sh_hs_episodes=args.sh_hs_episodes, variants=tuple(args.variant or VARIANTS), stage1_frames=args.stage1_frames,
+        stage2_frames=args.stage2_frames, eval_envs=args.num_envs, agent_seed=args.agent_seed, train=not args.no_train,
     )  # fmt: skip
     run_quickstart(config, progress=not args.quiet)  # --cache is set for all commands in main()
     return 0
@@ -315,11 +315,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     q = QuickstartConfig()
     p = sub.add_parser("quickstart", help="the whole pipeline at a small scale: world, classifiers, savi and ksaven "
-                                          "trained in two stages, evaluation on the four splits (about 16 min)")  # fmt: skip
+                                          "trained in two stages, evaluation on the four splits "
+                                          "(about 20 min on 2 cores)")  # fmt: skip
     p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
     p.add_argument("--seed", type=int, default=q.seed, help=f"world seed ({q.seed})")
     p.add_argument("--num-houses", type=int, default=q.num_houses, help=f"houses in the world ({q.num_houses})")
-    p.add_argument("--num-episodes", type=int, default=q.num_episodes, help=f"episodes per test split ({q.num_episodes})")
+    p.add_argument("--num-episodes", type=int, default=q.num_episodes,
+                   help=f"episodes of each test split but SH/HS ({q.num_episodes})")
+    p.add_argument("--sh-hs-episodes", type=int, default=q.sh_hs_episodes,
+                   help=f"episodes of SH/HS, the split of the README's check ({q.sh_hs_episodes})")
     p.add_argument("--stage1-frames", type=int, default=q.stage1_frames, help=f"stage-1 frames per agent ({q.stage1_frames})")
     p.add_argument("--stage2-frames", type=int, default=q.stage2_frames, help=f"stage-2 frames per agent ({q.stage2_frames})")
     p.add_argument("--variant", action="append", help=f"an agent to train (repeatable; default {' and '.join(q.variants)})")

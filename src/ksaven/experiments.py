@@ -101,7 +101,7 @@ class ExperimentsConfig:
     #: stage 1's start-distance curriculum ([until, max_geodesic] pairs, ksaven.train.curriculum); [] for none
     curriculum: list[list[float]] = dataclasses.field(default_factory=lambda: [list(s) for s in SMALL_CURRICULUM])
     num_envs: int = _Quickstart.num_envs  # training envs
-    memory_size: int = 16  # stage 2's scene memory (the paper: 150)
+    memory_size: int = _Quickstart.memory_size  # stage 2's scene memory (the paper: 150)
     max_steps: int = 500  # actions before a training episode is truncated
     checkpoint_every: int = 5  # PPO updates between checkpoints (and one at the end)
     device: str = "cpu"  # where the networks train: cpu or cuda (the env steps on the CPU)

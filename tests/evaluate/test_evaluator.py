@@ -125,3 +125,20 @@ def test_tables_show_bootstrap_intervals(small_world, test_episodes):
     assert f"{s['DTG']:.2f} [{s['DTG low']:.2f}, {s['DTG high']:.2f}]" in markdown
     csv = format_table({"random": {"SH/HS": s}}, "csv").splitlines()
     assert csv[0].endswith("SH/HS SWS low,SH/HS SWS high") and csv[1].split(",")[4] == f"{s['DTG']:.2f}"
+
+
+def test_episode_counts_per_split_must_name_every_split_and_be_positive(tmp_path, small_world):
+    from ksaven.evaluate.recipe import evaluate_agents
+
+    def run(num_episodes):
+        evaluate_agents(["random"], world=small_world, out=tmp_path, splits=["SH/HS", "UH/US"],
+                        num_episodes=num_episodes, progress=False)  # fmt: skip
+
+    with pytest.raises(ValueError, match="no count for UH/US"):
+        run({"SH/HS": 2})
+    with pytest.raises(ValueError, match="num_episodes for SH/HS is 0"):
+        run({"SH/HS": 0, "UH/US": 2})
+    assert not any(tmp_path.iterdir())  # refused before anything ran
+    run({"SH/HS": 3, "UH/US": 2})
+    lengths = {p.name: len(p.read_text().splitlines()) for p in (tmp_path / "random").glob("*.jsonl")}
+    assert lengths == {"sh_hs.jsonl": 3, "uh_us.jsonl": 2}

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Mapping
 from pathlib import Path
 
 from ksaven import ontology
@@ -144,13 +145,29 @@ def _pairs(compare, agents: list[str]) -> list[tuple[str, str]]:
     return pairs
 
 
-def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes: int = 1000,
+def _episode_counts(num_episodes: int | Mapping[str, int], splits: list[str]) -> dict[str, int]:
+    if isinstance(num_episodes, Mapping):
+        missing = [s for s in splits if s not in num_episodes]
+        if missing:
+            raise ValueError(f"num_episodes names no count for {', '.join(missing)}; give one for every split "
+                             f"evaluated ({', '.join(splits)}) or a single count")  # fmt: skip
+        counts = {s: num_episodes[s] for s in splits}
+    else:
+        counts = dict.fromkeys(splits, num_episodes)
+    for split, n in counts.items():
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+            raise ValueError(f"num_episodes for {split} is {n!r}; expected a positive integer")
+    return counts
+
+
+def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes: int | Mapping[str, int] = 1000,
                     object_split: str = "default", episode_seed: int = 0, num_envs: int = 32, agent_seeds=(0,),
                     greedy: bool = False, audio_checkpoint: str | None = None, vision_checkpoint: str | None = None,
                     compare=(), progress: bool = True) -> Evaluation:  # fmt: skip
     """Evaluate ``agents`` on ``splits`` (default: the four test splits) for each of ``agent_seeds``; writes the
     per-episode results, the tables and the comparisons under ``out`` (see the module docstring) and resumes
-    from the results already there. ``compare`` holds pairs of ``agents``."""
+    from the results already there. ``num_episodes`` is per split: one count for all, or ``{split: count}``
+    with every split named. ``compare`` holds pairs of ``agents``."""
     from ksaven.evaluate.evaluator import evaluate
     from ksaven.evaluate.tables import compare as paired
     from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
@@ -160,6 +177,7 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
     splits = list(splits or ontology.TEST_SPLITS)
     for split in splits:
         ontology.episode_split(split)
+    counts = _episode_counts(num_episodes, splits)
     seeds = _seed_list(agent_seeds)
     pairs = _pairs(compare, agents)  # every check before anything runs
     members = {name: training_runs(name) for name in agents}
@@ -169,7 +187,7 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
     rows: dict[str, str] = {}
     results: dict[tuple[str, str], list[list]] = {}
     for split in splits:
-        episodes = load_or_build_episode_set(world, split, num_episodes=num_episodes, object_split=object_split,
+        episodes = load_or_build_episode_set(world, split, num_episodes=counts[split], object_split=object_split,
                                              seed=episode_seed)  # fmt: skip
         for name in agents:
             grouped = len(members[name]) > 1

@@ -45,7 +45,7 @@ class QuickstartConfig:
     stage1_frames: int = 32_000
     stage2_frames: int = 38_400
     #: stage 2's scene memory (the paper: 150; the small config: 16). At this scale a memory of 16 cost SAVi a
-    #: third of its stage-1 SR (SH/HS, 1,000 episodes: 9.9 -> 6.7), 8 kept and raised it (11.1; README)
+    #: third of its stage-1 SR (SH/HS, 1,000 episodes: 9.9 -> 6.7); 8 kept it (11.1 and 9.0 in two runs; README)
     memory_size: int = 8
     num_envs: int = 16  # training envs
     frames_per_batch: int = 1600  # frames a PPO update trains on (100 steps of the 16 envs)

@@ -47,14 +47,36 @@ def test_report_compares_with_the_two_baselines():
     train_targets[:, 1] = 0  # most frequent training set: {object 0}, {region 3}
     probabilities = targets.float() * 0.9
     probabilities[3, K + 3] = 0.2  # one region missed
-    report = vision.vision_report(probabilities, targets, train_targets)
+    report = vision.vision_report(probabilities, targets, train_targets, train_houses=[7, 7, 8, 9],
+                                  test_houses=[1, 1, 1, 2])  # fmt: skip
     assert report["emr_objects"] == 1.0 and report["emr_regions"] == 0.75
     assert report["baseline_emr_objects"] == 0.5 and report["baseline_emr_regions"] == 1.0
     assert report["baseline_label_sets"] == {"objects": [ontology.OBJECTS[0]], "regions": [ontology.REGIONS[3]]}
     region = ontology.REGIONS[3]
-    assert report["hamming"][region] == 0.25 and report["hamming_all_negative"][region] == 1.0
-    assert report["hamming_all_negative"][ontology.OBJECTS[1]] == 0.5
+    assert report["hamming"]["regions"][region] == 0.25 and report["hamming_all_negative"]["regions"][region] == 1.0
+    assert report["hamming_all_negative"]["objects"][ontology.OBJECTS[1]] == 0.5
     assert report["regions_shown"] == [region] and report["regions_below_all_negative"] == [region]
+    assert report["true_positives"]["regions"][region] == 3 and report["false_positives"]["regions"][region] == 0
+    assert report["train_views"]["objects"][ontology.OBJECTS[1]] == 0 and report["train_houses"]["regions"][region] == 3
+    assert report["test_views"]["objects"][ontology.OBJECTS[1]] == 2
+    assert report["test_houses"]["objects"][ontology.OBJECTS[1]] == 1
+
+
+def test_report_keeps_the_toilet_object_and_the_toilet_region_apart():
+    """``toilet`` names an object and a region: each keeps its own figures (one overwrote the other once)."""
+    obj, reg = ontology.OBJECTS.index("toilet"), K + ontology.REGIONS.index("toilet")
+    targets = torch.zeros(4, 45, dtype=torch.int64)
+    targets[:, obj] = 1  # every view shows a toilet, none the toilet region
+    probabilities = torch.zeros(4, 45)
+    probabilities[:, reg] = 0.9  # the region predicted in every view, the object in none
+    probabilities[0, obj] = 0.9
+    report = vision.vision_report(probabilities, targets, targets)
+    assert report["hamming"]["objects"]["toilet"] == 0.75 and report["hamming"]["regions"]["toilet"] == 1.0
+    assert report["false_positives"]["regions"]["toilet"] == 4 and report["true_positives"]["objects"]["toilet"] == 1
+    assert report["train_houses"]["objects"]["toilet"] == 0  # no houses given
+    text = vision._markdown(report, 1.0, "strict")
+    assert "| toilet | 0.7500 **below** | 1.0000 | 1 / 0 | 4 (0) | 4 (0) |" in text
+    assert "| toilet | 1.0000 | 0.0000 | 0 / 4 | 0 (0) | 0 (0) |" in text
 
 
 def test_training_on_a_learnable_set_beats_the_baselines_and_loads_as_a_transform(tmp_path):

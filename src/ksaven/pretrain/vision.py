@@ -19,7 +19,9 @@ Report (``report.md``, ``report.json``, ``hamming.png``)
     On the test set: exact-match ratio of the objects and of the regions (the paper: 0.48 and 0.68), the
     Hamming loss of each class, and two baselines without an image: always the training set's most frequent
     label set (for the EMR), and always negative (for the Hamming loss, which is then the class's positive
-    rate). Under ``paper`` the unseen houses are also training houses, as in the paper's random split.
+    rate). Per class, it counts the true and false positives and the training and test views (and houses)
+    that show the class: few houses teach the rare regions. Under ``paper`` the unseen houses are also
+    training houses, as in the paper's random split.
 """
 
 from __future__ import annotations
@@ -41,7 +43,6 @@ from ksaven.pretrain.loop import TrainConfig, fit, predict
 from ksaven.pretrain.vision_dataset import VisionDataset
 
 NUM_LABELS = ontology.NUM_OBJECTS + ontology.NUM_REGIONS
-LABELS = (*ontology.OBJECTS, *ontology.REGIONS)
 
 
 @dataclasses.dataclass
@@ -154,15 +155,42 @@ def emr_metrics(logits: torch.Tensor, targets: torch.Tensor, threshold: float = 
     }
 
 
-def vision_report(probabilities: torch.Tensor, targets: torch.Tensor, train_targets: torch.Tensor,
-                  threshold: float = 0.5) -> dict:  # fmt: skip
-    """EMR and per-class Hamming loss of the test predictions, beside the two baselines without images."""
+def _by_kind(values) -> dict[str, dict[str, float]]:
+    """``values [45]`` as ``{"objects": {name: v}, "regions": {name: v}}``: kept apart because ``toilet`` is
+    both an object and a region."""
+    values = [v.item() if hasattr(v, "item") else v for v in values]
     k = ontology.NUM_OBJECTS
-    predicted = (probabilities >= threshold).to(torch.uint8)
+    return {"objects": dict(zip(ontology.OBJECTS, values[:k])), "regions": dict(zip(ontology.REGIONS, values[k:]))}
+
+
+def _support(targets: torch.Tensor, houses) -> tuple[list[int], list[int]]:
+    """Per class, the views that show it and the distinct houses they come from (0 houses without ``houses``)."""
+    targets = torch.as_tensor(targets).bool()
+    views = targets.sum(0).tolist()
+    if houses is None:
+        return views, [0] * targets.shape[1]
+    houses = torch.as_tensor(np.asarray(houses)).reshape(-1)
+    return views, [int(torch.unique(houses[targets[:, j]]).numel()) for j in range(targets.shape[1])]
+
+
+def vision_report(probabilities: torch.Tensor, targets: torch.Tensor, train_targets: torch.Tensor,
+                  threshold: float = 0.5, *, train_houses=None, test_houses=None) -> dict:  # fmt: skip
+    """EMR and per-class Hamming loss of the test predictions, beside the two baselines without images.
+
+    Per class (under ``"objects"`` and ``"regions"``: ``toilet`` is both) it also counts the true and false
+    positives (a class beats always-negative exactly when it has more true than false positives) and the
+    views and houses that show the class in training and in the test set (``train_houses``/``test_houses``:
+    the house of each row), so a reader sees which classes the data hardly teaches.
+    """
+    k = ontology.NUM_OBJECTS
+    targets = targets.to(torch.int64)
+    predicted = (probabilities >= threshold).to(torch.int64)
     frequent_objects = metrics.most_frequent_label_set(train_targets[:, :k])
     frequent_regions = metrics.most_frequent_label_set(train_targets[:, k:])
     hamming = metrics.hamming_loss(predicted, targets)
     negative = metrics.hamming_loss(torch.zeros_like(targets), targets)
+    train_views, train_house_counts = _support(train_targets, train_houses)
+    test_views, test_house_counts = _support(targets, test_houses)
     report = {
         "test_images": len(targets),
         "threshold": threshold,
@@ -174,34 +202,58 @@ def vision_report(probabilities: torch.Tensor, targets: torch.Tensor, train_targ
             "objects": [o for o, v in zip(ontology.OBJECTS, frequent_objects.tolist()) if v],
             "regions": [r for r, v in zip(ontology.REGIONS, frequent_regions.tolist()) if v],
         },
-        "hamming": dict(zip(LABELS, hamming.tolist())),
-        "hamming_all_negative": dict(zip(LABELS, negative.tolist())),
+        "hamming": _by_kind(hamming),
+        "hamming_all_negative": _by_kind(negative),
+        "true_positives": _by_kind((predicted & targets).sum(0)),
+        "false_positives": _by_kind((predicted & (1 - targets)).sum(0)),
+        "train_views": _by_kind(train_views),
+        "train_houses": _by_kind(train_house_counts),
+        "test_views": _by_kind(test_views),
+        "test_houses": _by_kind(test_house_counts),
         "mean_hamming_objects": hamming[:k].mean().item(),
         "mean_hamming_regions": hamming[k:].mean().item(),
     }
     # a region no test image shows has an all-negative loss of 0, which nothing can go below: not checked
-    shown = [r for r in ontology.REGIONS if report["hamming_all_negative"][r] > 0]
-    report["regions_below_all_negative"] = [r for r in shown if report["hamming"][r] < report["hamming_all_negative"][r]]
+    loss, base = report["hamming"]["regions"], report["hamming_all_negative"]["regions"]
+    shown = [r for r in ontology.REGIONS if base[r] > 0]
+    report["regions_below_all_negative"] = [r for r in shown if loss[r] < base[r]]
     report["regions_shown"] = shown
     return report
 
 
 def plot_hamming(report: dict, path: str | os.PathLike) -> Path:
-    """Per-class Hamming loss beside the all-negative baseline, objects and regions, as a PNG."""
+    """A PNG: per-class Hamming loss beside the all-negative baseline, objects and regions; then, per region the
+    test views show, true minus false positives (above 0 exactly when the region beats always-negative), each
+    labelled with the training houses that show it."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 1, figsize=(11, 7))
+    fig, axes = plt.subplots(3, 1, figsize=(11, 10.5))
     for ax, names, title in ((axes[0], ontology.OBJECTS, "objects"), (axes[1], ontology.REGIONS, "regions")):
         x = np.arange(len(names))
-        ax.bar(x - 0.2, [report["hamming"][n] for n in names], 0.4, label="classifier")
-        ax.bar(x + 0.2, [report["hamming_all_negative"][n] for n in names], 0.4, label="always negative", alpha=0.6)
+        ax.bar(x - 0.2, [report["hamming"][title][n] for n in names], 0.4, label="classifier")
+        ax.bar(x + 0.2, [report["hamming_all_negative"][title][n] for n in names], 0.4, label="always negative",
+               alpha=0.6)  # fmt: skip
         ax.set_xticks(x, names, rotation=60, ha="right", fontsize=8)
         ax.set_ylabel("Hamming loss")
         ax.set_title(f"{title}: EMR {report[f'emr_{title}']:.2f} (most frequent label set: {report[f'baseline_emr_{title}']:.2f})")
         ax.legend(fontsize=8)
+    shown = report["regions_shown"]
+    margin = [report["true_positives"]["regions"][r] - report["false_positives"]["regions"][r] for r in shown]
+    x = np.arange(len(shown))
+    axes[2].bar(x, margin, color=["tab:green" if m > 0 else "tab:red" for m in margin])
+    axes[2].axhline(0, color="black", lw=0.8)
+    ties = [i for i, m in enumerate(margin) if m == 0]  # no bar: as many false as true positives, often none
+    axes[2].scatter(ties, [0] * len(ties), color="tab:gray", zorder=3, s=18, label="tie (often: never predicted)")
+    if ties:
+        axes[2].legend(fontsize=8)
+    axes[2].set_xticks(x, [f"{r} ({report['train_houses']['regions'][r]})" for r in shown], rotation=60, ha="right",
+                       fontsize=8)  # fmt: skip
+    axes[2].set_ylabel("true - false positives")
+    axes[2].set_title(f"regions the test views show: {len(report['regions_below_all_negative'])} of {len(shown)} beat "
+                      "always-negative (green); in brackets, the training houses that show each")  # fmt: skip
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -224,10 +276,26 @@ def _markdown(report: dict, seconds: float, protocol: str) -> str:
         f"| mean Hamming loss | {report['mean_hamming_objects']:.4f} | {report['mean_hamming_regions']:.4f} |",
         "| mean Hamming loss, paper | 0.0411 | 0.0176 |",
         "",
-        "| class | Hamming loss | always negative |",
-        "|---|---|---|",
     ]
-    lines += [f"| {n} | {report['hamming'][n]:.4f} | {report['hamming_all_negative'][n]:.4f} |" for n in LABELS]
+    for kind, names in (("objects", ontology.OBJECTS), ("regions", ontology.REGIONS)):
+        lines += [
+            "",
+            f"| {kind[:-1]} | Hamming loss | always negative | true / false positives | training views (houses) "
+            "| test views (houses) |",
+            "|---|---|---|---|---|---|",
+        ]
+        for n in names:
+            loss, base = report["hamming"][kind][n], report["hamming_all_negative"][kind][n]
+            mark = " **below**" if loss < base else ""
+            counts = {c: report[c][kind][n] for c in ("true_positives", "false_positives", "train_views",
+                                                      "train_houses", "test_views", "test_houses")}  # fmt: skip
+            lines.append(
+                f"| {n} | {loss:.4f}{mark} | {base:.4f} | {counts['true_positives']} / {counts['false_positives']} | "
+                f"{counts['train_views']} ({counts['train_houses']}) | {counts['test_views']} ({counts['test_houses']}) |"
+            )
+    shown, below = report["regions_shown"], report["regions_below_all_negative"]
+    lines += ["", f"Regions below always-negative: {len(below)} of the {len(shown)} the test views show. A class goes "
+              "below exactly when it has more true than false positives."]  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -281,7 +349,8 @@ def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool = Fals
     )  # fmt: skip
     net.load_state_dict(load_checkpoint(out / "best.pt", "vision_classifier")["model"])
     probabilities, _ = predict(net, test_set, torch.sigmoid, batch_size=256)
-    report = vision_report(probabilities, test_set.targets(), train_set.targets(), threshold)
+    report = vision_report(probabilities, test_set.targets(), train_set.targets(), threshold,
+                           train_houses=train_data.house[train_rows], test_houses=test_data.house)  # fmt: skip
     seconds = time.perf_counter() - start
     report.update(best_epoch=result.best_epoch, epochs_run=len(result.history), seconds=seconds,
                   train_images=len(train_set), val_images=len(val_set), protocol=config.data.protocol,

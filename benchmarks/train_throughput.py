@@ -10,7 +10,9 @@ Targets (the training issue): the pipeline reaches at least 50% of the model-onl
 stage 2; under 100 KB stored per frame in stage 2. Untrained classifier checkpoints stand in for the
 pretrained ones (the cost is the same). Policy inference is timed by replaying a collected batch through the
 policy; the transforms' share is the difference between the env with and without them (both stepped with
-random actions); the env's share is the rest of the collection time.
+random actions); the env's share is the rest of the collection time. The rate of collection alone (env,
+transforms and policy inference, nothing trained) bounds the ratio: it is what the pipeline would reach
+with an update that cost nothing.
 
     python benchmarks/train_throughput.py [--variants savi ksaven] [--stages 1 2] [--envs 16] [--frames 1600]
                                           [--d-model 64] [--memory 150] [--workers 1]
@@ -153,7 +155,7 @@ def run(args, variant: str, stage: int, audio, vision, world, root: Path) -> dic
     return {
         "variant": variant, "stage": stage, "memory": memory, "pipeline": summary["time/frames_per_s"],
         "model": model_only(variant, args.d_model, args.frames // args.minibatches, memory),
-        "split": {**split, "GAE": per_frame["gae"], "update": per_frame["update"]},
+        "split": {**split, "GAE": per_frame["gae"], "update": per_frame["update"]}, "collect_s": per_frame["collect"],
         "bytes": stored_bytes(batch) / batch.numel(),
         "collected_bytes": batch.bytes() / batch.numel(),
     }  # fmt: skip
@@ -193,6 +195,9 @@ def main() -> None:
                 print(f"{variant}, stage {stage} (memory {r['memory']}):")
                 print(f"  pipeline {r['pipeline']:.0f} frames/s; model only (forward + backward) {r['model']:.0f} "
                       f"frames/s; ratio {100 * r['pipeline'] / r['model']:.0f}% (target >= {target}%)")  # fmt: skip
+                collection = 1 / r["collect_s"]
+                print(f"  collection alone {collection:.0f} frames/s: with an update that cost nothing the ratio would "
+                      f"be {100 * collection / r['model']:.0f}%")  # fmt: skip
                 print(f"  where the time goes: {split}")
                 print(f"  stored per collected frame: {r['bytes'] / 1024:.0f} KB (target < 100 KB in stage 2); "
                       f"the collector's batch before GAE: {r['collected_bytes'] / 1024:.0f} KB")  # fmt: skip

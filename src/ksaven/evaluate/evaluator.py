@@ -13,6 +13,11 @@ stopped and no episode is run twice or lost. Beside the file, ``<name>.meta.json
 evaluated (world, split, episode set, and the caller's ``tag``, e.g. the agent); resuming into a file of
 another evaluation is refused.
 
+Each result also says where its episode failed (``failure``, see :mod:`ksaven.evaluate.failures`), from what the
+evaluator records along the way: the closest the agent came to the goal, whether it stood on a viewpoint, and
+whether it ended by Stop. Lines written before these fields existed still load; resuming fills them in from the
+world and the stored path.
+
 Examples:
     >>> from ksaven.world import World, build_episode_set
     >>> from ksaven.evaluate import evaluate, make_agent
@@ -31,6 +36,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.envs import TransformedEnv
@@ -40,6 +46,7 @@ from tqdm.auto import tqdm
 from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
 from ksaven.envs.sources import FixedEpisodes
+from ksaven.evaluate.failures import classify_failure, path_progress
 from ksaven.sensors import Sensor, default_sensors
 from ksaven.world.episodes import MAX_STEPS, EpisodeSet
 from ksaven.world.world import World
@@ -49,7 +56,12 @@ Agent = Callable[[TensorDictBase], TensorDictBase]
 
 @dataclasses.dataclass
 class EpisodeResult:
-    """One episode's outcome. Distances in metres; ``sound_duration`` is when the sound stopped (steps)."""
+    """One episode's outcome. Distances in metres; ``sound_duration`` is when the sound stopped (steps).
+
+    The last four fields say where the episode failed (:mod:`ksaven.evaluate.failures`); they default to None
+    so that a JSONL line written before they existed still loads, and ``failure`` is then classified from what
+    the line holds (``"unknown"`` where that is not enough; :func:`evaluate` fills them in when it resumes).
+    """
 
     episode_id: int
     split: str
@@ -66,6 +78,15 @@ class EpisodeResult:
     num_action_optimal: int
     sound_duration: int
     path: list[int]  # the nodes the agent stood on, from the start
+    min_distance_to_goal: float | None = None  # the least geodesic distance to the nearest viewpoint along path
+    reached_goal: bool | None = None  # some node of path is a viewpoint of the goal
+    stopped: bool | None = None  # the episode ended by Stop (else it ran out of steps)
+    failure: str | None = None  # a category of ksaven.evaluate.failures; None: classify from the fields above
+
+    def __post_init__(self):
+        # never raises: _read_valid reads a ValueError as a line cut short and would drop the rest of the file
+        if self.failure is None:
+            self.failure = classify_failure(self.success, self.min_distance_to_goal, self.reached_goal, self.stopped)
 
     def to_json(self) -> str:
         return json.dumps(dataclasses.asdict(self), separators=(",", ":"))
@@ -92,8 +113,29 @@ def read_results(path: str | os.PathLike) -> list[EpisodeResult]:
     return _read_valid(path)[0] if path.exists() else []
 
 
-def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict) -> dict[int, EpisodeResult]:
-    """Results ``jsonl`` already holds for this evaluation; writes its metadata for a new one."""
+def _fill_in(result: EpisodeResult, ep, world: World, max_steps: int) -> EpisodeResult:
+    """``result`` with the failure fields a line written before they existed lacks, from its world and path.
+
+    Whether it ended by Stop is read from the action count: below ``max_steps`` only Stop ends an episode, and
+    a success is a Stop; a failure after exactly ``max_steps`` actions could be either, so it stays None (and
+    its ``failure`` unknown where the category depends on it)."""
+    if result.reached_goal is not None and result.min_distance_to_goal is not None and result.stopped is not None:
+        return result
+    nav = world.house(ep.house).nav
+    vps = np.asarray(ep.view_points, dtype=np.int64)
+    is_viewpoint = np.zeros(nav.num_nodes, dtype=bool)
+    is_viewpoint[vps] = True
+    closest, reached = path_progress(result.path, nav.distance_to(vps), is_viewpoint)
+    stopped = result.stopped
+    if stopped is None and (result.success > 0 or result.num_actions < max_steps):
+        stopped = True
+    return dataclasses.replace(result, min_distance_to_goal=closest, reached_goal=reached, stopped=stopped,
+                               failure=None)  # fmt: skip
+
+
+def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict, max_steps: int) -> dict[int, EpisodeResult]:
+    """Results ``jsonl`` already holds for this evaluation (old lines' failure fields filled in, see
+    :func:`_fill_in`); writes its metadata for a new one."""
     meta = {"tag": tag, "split": episodes.split, "object_split": episodes.object_split, "seed": episodes.seed,
             "world": world.describe()}  # fmt: skip
     meta_path = jsonl.with_name(jsonl.name + ".meta.json")
@@ -113,7 +155,7 @@ def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict) -> dict[
             ep = by_id.get(r.episode_id)
             if ep is None or (ep.scene_id, ep.object_category) != (r.scene_id, r.object_category):
                 raise ValueError(f"{jsonl} holds episode {r.episode_id} of another episode set; delete the file")
-        return {r.episode_id: r for r in results}
+        return {r.episode_id: _fill_in(r, by_id[r.episode_id], world, max_steps) for r in results}
     meta_path.write_text(json.dumps(meta, indent=1) + "\n")
     return {}
 
@@ -156,7 +198,7 @@ def evaluate(
     done: dict[int, EpisodeResult] = {}
     if jsonl is not None:
         jsonl = Path(jsonl)
-        done = _resume(jsonl, episodes, world, tag or {})
+        done = _resume(jsonl, episodes, world, tag or {}, max_steps)
     todo = [ep for ep in episodes if ep.episode_id not in done]
     if todo:
         remaining = dataclasses.replace(episodes, episodes=todo)
@@ -181,6 +223,8 @@ def _run(agent, episodes: EpisodeSet, world, num_envs, jsonl, max_steps, progres
             while any(i not in done for i in wanted):
                 td = env.step(agent(td))
                 finished = td.get((keys.NEXT, keys.DONE)).reshape(-1).cpu().numpy()
+                # the task terminates an episode on Stop only and truncates it at max_steps otherwise
+                stopped = td.get((keys.NEXT, keys.TERMINATED)).reshape(-1).cpu().numpy()
                 metrics = td.get((keys.NEXT, keys.METRICS))
                 for row in range(num_envs):
                     paths[row].append(int(task.node[row]))
@@ -188,7 +232,10 @@ def _run(agent, episodes: EpisodeSet, world, num_envs, jsonl, max_steps, progres
                         continue
                     ep = task.episodes[row]
                     if ep.episode_id in wanted and ep.episode_id not in done:
-                        result = _result(ep, episodes.split, metrics[row], paths[row])
+                        # the slot still holds this episode's tables: maybe_reset below replaces them
+                        closest, reached = path_progress(paths[row], task.goal_distance[row], task.is_viewpoint[row])
+                        result = _result(ep, episodes.split, metrics[row], paths[row], closest, reached,
+                                         bool(stopped[row]))  # fmt: skip
                         done[ep.episode_id] = result
                         if sink is not None:
                             sink.write(result.to_json() + "\n")
@@ -204,7 +251,8 @@ def _run(agent, episodes: EpisodeSet, world, num_envs, jsonl, max_steps, progres
             sink.close()
 
 
-def _result(ep, split: str, metrics: TensorDictBase, path: list[int]) -> EpisodeResult:
+def _result(ep, split: str, metrics: TensorDictBase, path: list[int], closest: float, reached: bool,
+            stopped: bool) -> EpisodeResult:  # fmt: skip
     m = {k: float(v) for k, v in metrics.items()}
     return EpisodeResult(
         episode_id=ep.episode_id,
@@ -222,4 +270,7 @@ def _result(ep, split: str, metrics: TensorDictBase, path: list[int]) -> Episode
         num_action_optimal=ep.num_action,
         sound_duration=ep.duration,
         path=list(path),
+        min_distance_to_goal=closest,
+        reached_goal=reached,
+        stopped=stopped,
     )

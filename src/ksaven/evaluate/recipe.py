@@ -9,7 +9,10 @@ test splits, for one or several agent seeds, and writes under ``out``:
 * ``table.md``, ``table.csv``, ``table.tex``: a row per agent, a column group per split, each cell ``mean [95%
   interval]`` (over episodes for one run; over runs and episodes, a two-level bootstrap, for several: agent
   seeds, or the checkpoints of ``LABEL=PATH1,PATH2,...``, one per training seed, or both);
-* ``table.json``: the same summaries as data, each seed's own summary included;
+* ``table.json``: the same summaries as data, each seed's own summary included, and under ``"failures"`` the
+  failure shares of each row and split (:func:`ksaven.evaluate.failures.summarize_failures`);
+* ``failures.md``: where episodes fail, a row per agent, split and sound group (all episodes, those that ended
+  while the goal still sounded, those that ended after): the share (%) in each failure category;
 * ``comparison.md``, for each ``compare`` pair ``(a, b)``: the paired difference ``a - b`` on the same episodes
   per split, with its interval.
 
@@ -50,7 +53,8 @@ class Evaluation:
     """What :func:`evaluate_agents` wrote: ``table`` ``{row: {split: summary}}``, ``comparison`` ``{"a - b":
     {split: difference}}``, ``results`` ``{(agent, split): [results of each run]}`` (runs: each training run
     of the agent, then each agent seed), ``training_runs`` ``{row: [checkpoint, ...]}`` for the agents given as
-    ``LABEL=PATH1,PATH2,...``."""
+    ``LABEL=PATH1,PATH2,...``, ``failures`` ``{row: {split: failure shares}}`` (the runs pooled, see
+    :func:`ksaven.evaluate.failures.summarize_failures`)."""
 
     table: dict[str, dict[str, dict]]
     comparison: dict[str, dict[str, dict]]
@@ -58,6 +62,7 @@ class Evaluation:
     seeds: list[int]
     out: Path
     training_runs: dict[str, list[str]] = dataclasses.field(default_factory=dict)
+    failures: dict[str, dict[str, dict]] = dataclasses.field(default_factory=dict)
 
 
 MUTE = "mute:"  # an agent name's prefix: the checkpoint's agent with its audio zeroed
@@ -169,6 +174,7 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
     from the results already there. ``num_episodes`` is per split: one count for all, or ``{split: count}``
     with every split named. ``compare`` holds pairs of ``agents``."""
     from ksaven.evaluate.evaluator import evaluate
+    from ksaven.evaluate.failures import summarize_failures
     from ksaven.evaluate.tables import compare as paired
     from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
     from ksaven.world import load_or_build_episode_set
@@ -184,6 +190,7 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
     world.build(progress=progress)
     out = Path(out)
     table: dict[str, dict] = {}
+    failures: dict[str, dict] = {}
     rows: dict[str, str] = {}
     results: dict[tuple[str, str], list[list]] = {}
     for split in splits:
@@ -212,6 +219,7 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
             several = len(runs) > 1
             table.setdefault(rows[name], {})[split] = (summarize_seeds(runs) if several
                                                        else summarize(runs[0], intervals=True))  # fmt: skip
+            failures.setdefault(rows[name], {})[split] = summarize_failures(runs)
     comparison: dict[str, dict] = {}
     for a, b in pairs:
         label = f"{rows[a]} - {rows[b]}"
@@ -222,11 +230,12 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
     for fmt, suffix in (("markdown", "md"), ("csv", "csv"), ("latex", "tex")):
         (out / f"table.{suffix}").write_text(format_table(table, fmt) + "\n")
     groups = {rows[name]: [m.partition("=")[2] for m in runs] for name, runs in members.items() if len(runs) > 1}
-    (out / "table.json").write_text(json.dumps({"agent_seeds": seeds, "training_runs": groups, "table": table},
-                                               indent=1) + "\n")  # fmt: skip
+    (out / "table.json").write_text(json.dumps({"agent_seeds": seeds, "training_runs": groups, "table": table,
+                                                "failures": failures}, indent=1) + "\n")  # fmt: skip
+    (out / "failures.md").write_text(_failures_text(failures, seeds, groups) + "\n")
     if comparison:
         (out / "comparison.md").write_text(_comparison_text(comparison, seeds, groups) + "\n")
-    return Evaluation(table, comparison, results, seeds, out, groups)
+    return Evaluation(table, comparison, results, seeds, out, groups, failures)
 
 
 def _seeds_note(seeds: list[int], groups: dict | None = None) -> str:
@@ -253,14 +262,26 @@ def _comparison_text(comparison: dict, seeds: list[int], groups: dict | None = N
     return f"{text}\n\n{format_table(comparison, 'markdown')}"
 
 
+def _failures_text(failures: dict, seeds: list[int], groups: dict | None = None) -> str:
+    from ksaven.evaluate.failures import FAILURES_NOTE, format_failures
+
+    several = len(seeds) > 1 or bool(groups)
+    pooled = " A row of several runs pools their episodes (n counts them all)." if several else ""
+    return f"{FAILURES_NOTE}{pooled}\n\n{format_failures(failures)}"
+
+
 def print_evaluation(evaluation: Evaluation) -> None:
-    """The table (and comparisons) of an evaluation, and where its files are."""
+    """The table (and comparisons) of an evaluation, where its episodes fail, and where its files are."""
+    from ksaven.evaluate.failures import format_failures
     from ksaven.evaluate.tables import format_table
 
     print(format_table(evaluation.table, "markdown"))
     note = _seeds_note(evaluation.seeds, evaluation.training_runs)
     if note:
         print(f"\n{note}")
+    if evaluation.failures:
+        print("\nWhere episodes fail, % of episodes: all (sound on/sound ended at the end); see failures.md")
+        print(format_failures(evaluation.failures, compact=True))
     if evaluation.comparison:
         print(f"\n{_comparison_text(evaluation.comparison, evaluation.seeds, evaluation.training_runs)}")
     print(f"\nper-episode results and tables: {evaluation.out.resolve()}")

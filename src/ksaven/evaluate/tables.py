@@ -7,6 +7,7 @@ summaries carry one. Tables are written as markdown, CSV or LaTeX.
 :func:`summarize` summarises one run; :func:`summarize_seeds` several seeds of one agent (the mean over seeds,
 with a two-level bootstrap interval, see :mod:`ksaven.evaluate.stats`); :func:`compare` gives the paired
 difference of two agents on the same episodes. All three give the dict :func:`format_table` reads.
+Where episodes fail (shares of failure categories, and their table) is :mod:`ksaven.evaluate.failures`.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ from ksaven import cli
 from ksaven.quickstart import QuickstartConfig, run_quickstart, step_configs
 
 TINY = dict(num_houses=6, num_episodes=3, sh_hs_episodes=4, audio_spectrograms=48, audio_epochs=1, vision_epochs=1,
-            stage1_frames=48, stage2_frames=24, num_envs=4, frames_per_batch=24, eval_envs=3)  # fmt: skip
+            stage0_frames=96, stage1_frames=48, stage2_frames=24, num_envs=4, frames_per_batch=24, eval_envs=3)  # fmt: skip
 
 
 def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, capsys):
@@ -27,7 +27,7 @@ def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, ca
                  "pretrain_vision/best.pt"):  # fmt: skip
         assert (root / path).exists(), path
     for variant in ("savi", "ksaven"):
-        for stage, frames in ((1, 48), (2, 24)):
+        for stage, frames in ((0, 96), (1, 48), (2, 24)):
             state = load_checkpoint(root / variant / f"stage{stage}" / "last.pt", "ppo")
             assert (state["variant"], state["stage"], state["frames"]) == (variant, stage, frames)
     results = read_evaluation(root / "evaluation")
@@ -35,12 +35,12 @@ def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, ca
     assert all(len(results[a]["UH/US"]) == 3 and len(results[a]["SH/HS"]) == 4 for a in results)
     printed = capsys.readouterr().out
     assert "6 houses" in printed and "4 episodes of SH/HS and 3 of each other test split" in printed
-    assert "48 + 24 frames" in printed
+    assert "96 + 48 + 24 frames (stage 0, the oracle imitated," in printed
 
     stamps = {p: p.stat().st_mtime_ns for p in root.rglob("*.pt")}
     again = run_quickstart(config, progress=False)
     assert {p: p.stat().st_mtime_ns for p in root.rglob("*.pt")} == stamps  # nothing retrained
-    assert capsys.readouterr().out.count("already trained") == 6  # 2 classifiers, 2 variants x 2 stages
+    assert capsys.readouterr().out.count("already trained") == 8  # 2 classifiers, 2 variants x 3 stages
     assert again["table"] == out["table"]  # the evaluation is read back from its JSONL
 
 
@@ -52,6 +52,18 @@ def test_step_configs_carry_the_scale_into_each_recipe(tmp_path):
     assert stage2.stage1_checkpoint == str(tmp_path / "ksaven" / "stage1" / "last.pt")
     assert (stage2.ppo.total_frames, stage2.ppo.frames_per_batch, stage2.num_houses) == (24, 24, 6)
     assert stage2.memory_size == 3
+    stage0 = configs["ksaven", 0]
+    assert (stage0.imitation.total_frames, stage0.imitation.frames_per_batch, stage0.num_houses) == (96, 24, 6)
+    assert configs["ksaven", 1].init_checkpoint == str(tmp_path / "ksaven" / "stage0" / "last.pt")
+    plain = step_configs(QuickstartConfig(out_dir=str(tmp_path), **{**TINY, "stage0_frames": 0}))
+    assert ("ksaven", 0) not in plain and plain["ksaven", 1].init_checkpoint == ""
+    # the defaults: stage 0 alone (the PPO stages are options); stage 2 without stage 1 starts from stage 0
+    defaults = step_configs(QuickstartConfig(out_dir=str(tmp_path)))
+    assert ("savi", 0) in defaults and ("savi", 1) not in defaults and ("savi", 2) not in defaults
+    no_stage1 = step_configs(QuickstartConfig(out_dir=str(tmp_path), **{**TINY, "stage1_frames": 0}))
+    assert no_stage1["savi", 2].stage1_checkpoint == str(tmp_path / "savi" / "stage0" / "last.pt")
+    with pytest.raises(ValueError, match="stage 2 starts from a stage 0 or a stage 1"):
+        run_quickstart(QuickstartConfig(out_dir=str(tmp_path), stage0_frames=0, stage1_frames=0), progress=False)
     assert stage2.audio_checkpoint == configs["ksaven", 1].audio_checkpoint == str(tmp_path / "pretrain_audio" / "best.pt")
 
 

@@ -11,6 +11,7 @@ max_steps: 500
 world_seed: 0
 num_houses: 85
 families: default   # the env's sounds: default | shuffled (the control, heard through an audio classifier of those sounds)
+init_checkpoint: ""  # a stage-0 checkpoint (recipes/stage0.py) to start from; "": fresh weights
 model:
   d_model: 64
   heads: 4
@@ -21,6 +22,7 @@ model:
   location_width: 16
   hidden: 128
   ears: mid-side        # the audio networks read mid + side of the ears; left-right: as they are (the paper)
+  view: resize          # the vision encoder reads the whole view at 64 x 64 (SAVi's resize); crop: its centre
 ppo:
   total_frames: 128000
   frames_per_batch: 1600
@@ -37,6 +39,7 @@ ppo:
   location_coef: 1.0
   drr_coef: 1.0
   location_lr: 0.001
+  location_max_grad_norm: 1.0  # the location predictor's own clip (SAVi: its own optimiser); the policy's is max_grad_norm
   checkpoint_every: 10
   eval_every: 10
   eval_episodes: 16

@@ -22,6 +22,7 @@ model:
   location_width: 16
   hidden: 128
   ears: mid-side        # the audio networks read mid + side of the ears; left-right: as they are (the paper)
+  view: resize          # the vision encoder reads the whole view at 64 x 64 (SAVi's resize); crop: its centre
 ppo:
   total_frames: 48000   # 16k did not win back what the switch to a 16-entry memory costs (README)
   frames_per_batch: 1600
@@ -38,6 +39,7 @@ ppo:
   location_coef: 1.0
   drr_coef: 1.0
   location_lr: 0.001
+  location_max_grad_norm: 1.0  # the location predictor's own clip (SAVi: its own optimiser); the policy's is max_grad_norm
   checkpoint_every: 10
   eval_every: 10
   eval_episodes: 16

@@ -103,7 +103,8 @@ def cmd_quickstart(args) -> int:
 
     config = QuickstartConfig(
         out_dir=args.out, seed=args.seed, num_houses=args.num_houses, num_episodes=args.num_episodes,
-        sh_hs_episodes=args.sh_hs_episodes, variants=tuple(args.variant or VARIANTS), stage1_frames=args.stage1_frames,
+        sh_hs_episodes=args.sh_hs_episodes, variants=tuple(args.variant or VARIANTS), stage0_frames=args.stage0_frames,
+        stage1_frames=args.stage1_frames,
         stage2_frames=args.stage2_frames, eval_envs=args.num_envs, agent_seed=args.agent_seed, train=not args.no_train,
     )  # fmt: skip
     run_quickstart(config, progress=not args.quiet)  # --cache is set for all commands in main()
@@ -256,14 +257,18 @@ def _recipe(args):
 
         return (AudioPretrainConfig if args.what == "audio" else VisionPretrainConfig), run_pretraining, None
     from ksaven.train.ppo import print_summary
+    from ksaven.train.stage0 import Stage0Config, run_stage0
     from ksaven.train.stage1 import Stage1Config, run_stage1
     from ksaven.train.stage2 import Stage2Config, run_stage2
 
-    return (Stage1Config, run_stage1, print_summary) if args.what == "stage1" else (Stage2Config, run_stage2, print_summary)
+    stages = {"stage0": (Stage0Config, run_stage0), "stage1": (Stage1Config, run_stage1),
+              "stage2": (Stage2Config, run_stage2)}  # fmt: skip
+    return (*stages[args.what], print_summary)
 
 
 def cmd_recipe(args) -> int:
-    """``ksaven pretrain audio|vision`` and ``ksaven train stage1|stage2``: the recipes, from the command line."""
+    """``ksaven pretrain audio|vision`` and ``ksaven train stage0|stage1|stage2``: the recipes, from the command
+    line."""
     from ksaven.config import check_overrides, load_config, run_recipe
 
     schema, run, show = _recipe(args)
@@ -324,6 +329,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"episodes of each test split but SH/HS ({q.num_episodes})")
     p.add_argument("--sh-hs-episodes", type=int, default=q.sh_hs_episodes,
                    help=f"episodes of SH/HS, the split of the README's check ({q.sh_hs_episodes})")
+    p.add_argument("--stage0-frames", type=int, default=q.stage0_frames,
+                   help=f"stage-0 frames per agent, the oracle imitated ({q.stage0_frames}; 0: no stage 0)")
     p.add_argument("--stage1-frames", type=int, default=q.stage1_frames, help=f"stage-1 frames per agent ({q.stage1_frames})")
     p.add_argument("--stage2-frames", type=int, default=q.stage2_frames, help=f"stage-2 frames per agent ({q.stage2_frames})")
     p.add_argument("--variant", action="append", help=f"an agent to train (repeatable; default {' and '.join(q.variants)})")
@@ -441,6 +448,7 @@ def build_parser() -> argparse.ArgumentParser:
     for group, what, help_text in (
         (pretrain, "audio", "the audio classifier (the same as recipes/pretrain_audio.py)"),
         (pretrain, "vision", "the vision classifier (the same as recipes/pretrain_vision.py)"),
+        (train, "stage0", "stage 0 of an SMT agent: imitation of the oracle (as recipes/stage0.py)"),
         (train, "stage1", "stage 1 of an SMT agent or a seq2seq baseline (as recipes/stage1.py)"),
         (train, "stage2", "stage 2 of an SMT agent, from its stage-1 checkpoint (as recipes/stage2.py)"),
     ):

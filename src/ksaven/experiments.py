@@ -90,8 +90,9 @@ class ExperimentsConfig:
     vision_width: int = 16
     classifier_patience: int = 3  # epochs without a better validation loss before a classifier stops
     # the agents (recipes/stage1.py, recipes/stage2.py)
-    stage1_frames: int = _Quickstart.stage1_frames
-    stage2_frames: int = _Quickstart.stage2_frames  # the GRU baselines train stage 1 for stage1_frames + stage2_frames
+    # the paper's two PPO stages at a laptop's scale (the quickstart's agents are stage 0's imitation instead)
+    stage1_frames: int = 32_000
+    stage2_frames: int = 38_400  # the GRU baselines train stage 1 for stage1_frames + stage2_frames
     frames_per_batch: int = _Quickstart.frames_per_batch  # frames a PPO update trains on
     # stage 1's PPO: the small config's (ksaven.train.stage1.SMALL_PPO); stage 2 keeps SAVi's (2 epochs of 2
     # minibatches at 2.5e-4), as recipes/stage2.py does
@@ -154,7 +155,7 @@ def _distinct(name: str, values) -> None:
 
 def check_config(config: ExperimentsConfig) -> None:
     """Every value of ``config``, before anything runs: a ValueError names the first bad one."""
-    from ksaven.modules.encoders import EARS, ENCODERS
+    from ksaven.modules.encoders import EARS, ENCODERS, VIEWS
     from ksaven.train.ppo import training_device
 
     note = "; random is not trained: it (and the oracle) is a reference row of table1, evaluated once"
@@ -198,6 +199,8 @@ def check_config(config: ExperimentsConfig) -> None:
             raise ValueError(f"model.{name}={getattr(model, name)!r}; expected one of {ENCODERS}")
     if model.ears not in EARS:
         raise ValueError(f"model.ears={model.ears!r}; expected one of {EARS}")
+    if model.view not in VIEWS:
+        raise ValueError(f"model.view={model.view!r}; expected one of {VIEWS}")
 
 
 def settings(config: ExperimentsConfig) -> list[tuple[str, str]]:

@@ -25,6 +25,9 @@ VALUE_ESTIMATE = "value_estimate"  # float32 [1]: the value head's output in the
 LOCATION_ESTIMATE = "location_estimate"  # float32 [2]: f_loc's predicted (ahead, left) offset of the goal, metres
 DRR_ESTIMATE = "drr_estimate"  # float32 [1]: f_loc's predicted DRR
 ACTION_LOG_PROB = "action_log_prob"  # float32 []: log-probability of the sampled action (ClipPPOLoss)
+VALUE_TARGET = "value_target"  # float32 [1]: GAE's return estimate (TorchRL's name)
+ADVANTAGE = "advantage"  # float32 [1]: GAE's advantage (TorchRL's name)
+TEACHER_ACTED = "teacher_acted"  # bool []: stage 0 took the oracle's action at this step, not the student's
 
 # --- observations from sensors ---
 POSE = "pose"  # float32 [4]: x, y (metres), heading (radians), t (steps), in the episode-start frame

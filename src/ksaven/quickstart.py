@@ -1,12 +1,13 @@
 """``ksaven quickstart``: the whole pipeline at a small, stated scale, each step reusing what is already built.
 
     world (houses, episode sets)  ->  views  ->  knowledge graph  ->  audio classifier  ->  vision classifier
-      ->  stage 1 and stage 2 of each variant (``savi``, ``ksaven``)  ->  evaluation of random, oracle and the
+      ->  stage 0 (imitation of the oracle), stage 1 and stage 2 of each variant (``savi``, ``ksaven``)
+      ->  evaluation of random, oracle and the
       trained agents on the four test splits  ->  table with 95% intervals, figures
 
 Every step writes under ``out_dir`` with the recipe that does it on its own (``recipes/pretrain_*.py``,
 ``recipes/stage1.py``, ``recipes/stage2.py``, ``ksaven evaluate``), from the configs :func:`step_configs`
-builds: the recipes' small configs with the quickstart's world and frame budgets. A step whose output is
+builds: the recipes' small configs with the quickstart's world and frame budgets (``recipes/stage0.py`` too). A step whose output is
 complete is skipped (a pretraining's ``report.md``, a training run's frame count in ``last.pt``); an
 interrupted one resumes (pretraining and PPO from ``last.pt``, evaluation from its per-episode JSONL).
 
@@ -42,8 +43,12 @@ class QuickstartConfig:
     audio_spectrograms: int = 4000  # the audio classifier's training set (val, test, unheard: a quarter each)
     audio_epochs: int = 4
     vision_epochs: int = 6
-    stage1_frames: int = 32_000
-    stage2_frames: int = 38_400
+    #: stage 0, the oracle imitated (DAgger; not in the paper): at this budget it teaches far more than PPO's
+    #: reward, and PPO after it lost what it had learned (SAVi, SH/HS SR 17.5 -> 10.0; docs/learning.md), so the
+    #: quickstart's agents are stage 0's and the PPO stages are options (0: skipped)
+    stage0_frames: int = 32_000
+    stage1_frames: int = 0
+    stage2_frames: int = 0
     #: stage 2's scene memory (the paper: 150; the small config: 16). At this scale a memory of 16 cost SAVi a
     #: third of its stage-1 SR (SH/HS, 1,000 episodes: 9.9 -> 6.7); 8 kept it (11.1 and 9.0 in two runs; README)
     memory_size: int = 8
@@ -64,7 +69,9 @@ def step_configs(config: QuickstartConfig) -> dict:
     from ksaven.pretrain.audio import AudioDataConfig, AudioPretrainConfig
     from ksaven.pretrain.loop import TrainConfig
     from ksaven.pretrain.vision import VisionDataConfig, VisionPretrainConfig
+    from ksaven.train.imitation import ImitationConfig
     from ksaven.train.ppo import PPOConfig
+    from ksaven.train.stage0 import Stage0Config
     from ksaven.train.stage1 import SMALL_CURRICULUM, Stage1Config, small_ppo
     from ksaven.train.stage2 import Stage2Config
 
@@ -86,12 +93,22 @@ def step_configs(config: QuickstartConfig) -> dict:
     out = {"pretrain_audio": audio, "pretrain_vision": vision}
     for variant in config.variants:
         ppo = dict(eval_every=0, checkpoint_every=5, frames_per_batch=config.frames_per_batch)  # the quickstart evaluates at the end, on the test splits
-        out[variant, 1] = Stage1Config(out_dir=str(root / variant / "stage1"), variant=variant, num_envs=config.num_envs,
-                                       ppo=small_ppo(config.stage1_frames, SMALL_CURRICULUM, **ppo), **checkpoints,
-                                       **world)  # fmt: skip
+        stage0 = root / variant / "stage0" / "last.pt"
+        if config.stage0_frames:
+            out[variant, 0] = Stage0Config(out_dir=str(stage0.parent), variant=variant, num_envs=config.num_envs,
+                                           imitation=ImitationConfig(total_frames=config.stage0_frames,
+                                                                     frames_per_batch=config.frames_per_batch),
+                                           **checkpoints, **world)  # fmt: skip
+        if config.stage1_frames:
+            out[variant, 1] = Stage1Config(out_dir=str(root / variant / "stage1"), variant=variant, num_envs=config.num_envs,
+                                           ppo=small_ppo(config.stage1_frames, SMALL_CURRICULUM, **ppo), **checkpoints,
+                                           init_checkpoint=str(stage0) if config.stage0_frames else "", **world)  # fmt: skip
+        start = root / variant / "stage1" / "last.pt" if (variant, 1) in out else stage0  # stage 2 from stage 0
+        if not config.stage2_frames:
+            continue
         out[variant, 2] = Stage2Config(out_dir=str(root / variant / "stage2"), variant=variant, num_envs=config.num_envs,
                                        memory_size=config.memory_size,
-                                       stage1_checkpoint=str(root / variant / "stage1" / "last.pt"),
+                                       stage1_checkpoint=str(start),
                                        ppo=PPOConfig(total_frames=config.stage2_frames, **ppo), **checkpoints,
                                        **world)  # fmt: skip
     return out
@@ -108,6 +125,7 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     from ksaven.experiments import StepTimer
     from ksaven.pretrain import pretrain_unless_done
     from ksaven.train.ppo import print_summary
+    from ksaven.train.stage0 import run_stage0
     from ksaven.train.stage1 import run_stage1
     from ksaven.train.stage2 import run_stage2
     from ksaven.world import World, load_or_build_episode_set
@@ -116,14 +134,18 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
         if v not in VARIANTS:
             raise ValueError(f"variants: {v!r} is not one the quickstart trains; choose from {VARIANTS}")
     root = Path(config.out_dir)
-    steps = StepTimer(3 + (4 + 2 * len(config.variants) if config.train else 0))
+    if config.train and not (config.stage0_frames or config.stage1_frames):
+        raise ValueError("stage0_frames and stage1_frames are both 0: stage 2 starts from a stage 0 or a stage 1")
+    stages = tuple(s for s, n in enumerate((config.stage0_frames, config.stage1_frames, config.stage2_frames)) if n)
+    steps = StepTimer(3 + (4 + len(stages) * len(config.variants) if config.train else 0))
     world = World(seed=config.seed, num_houses=config.num_houses)
     seen, unseen = world.house_indices("seen"), world.house_indices("unseen")
     print(f"ksaven quickstart: {config.num_houses} houses of world seed {config.seed} ({len(seen)} seen, "
           f"{len(unseen)} unseen), {config.sh_hs_episodes} episodes of SH/HS and {config.num_episodes} of each other "
           "test split"
-          + (f", {' and '.join(config.variants)} trained for {config.stage1_frames:,} + {config.stage2_frames:,} frames "
-             f"(stage 1 + stage 2); the paper trains for 300 M" if config.train else ", random and oracle agents")
+          + (f", {' and '.join(config.variants)} trained for {config.stage0_frames:,} + {config.stage1_frames:,} + "
+             f"{config.stage2_frames:,} frames (stage 0, the oracle imitated, + stage 1 + stage 2 of PPO); the paper trains "
+             "for 300 M" if config.train else ", random and oracle agents")
           + f"; everything goes to {root.resolve()}")  # fmt: skip
 
     steps.start("houses and episode sets")
@@ -158,16 +180,18 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
             steps.done("" if pretrain_unless_done(step, progress=progress) else "already trained")
 
         for variant in config.variants:
-            for stage, run in ((1, run_stage1), (2, run_stage2)):
+            for stage in stages:
+                run = {0: run_stage0, 1: run_stage1, 2: run_stage2}[stage]
                 step = configs[variant, stage]
                 last = Path(step.out_dir) / "last.pt"
-                steps.start(f"{variant} stage {stage} (recipes/stage{stage}.py), {step.ppo.total_frames:,} frames -> {step.out_dir}")
-                if _trained_frames(last) >= step.ppo.total_frames:
+                total = step.imitation.total_frames if stage == 0 else step.ppo.total_frames
+                steps.start(f"{variant} stage {stage} (recipes/stage{stage}.py), {total:,} frames -> {step.out_dir}")
+                if _trained_frames(last) >= total:
                     steps.done("already trained")
                     continue
                 print_summary(run(step, resume=True, progress=progress))
                 steps.done()
-            agents.append(str(root / variant / "stage2" / "last.pt"))
+            agents.append(str(root / variant / f"stage{stages[-1]}" / "last.pt"))  # the last stage trained
 
     steps.start("evaluation on the four test splits")
     from ksaven.evaluate.recipe import evaluate_agents, print_evaluation
@@ -187,9 +211,9 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     figures.append(trajectories(results, world, load_or_build_episode_set(world, "SH/HS", num_episodes=counts["SH/HS"]),
                                 root / "evaluation" / "trajectories_sh_hs.png", split="SH/HS", agents=shown))  # fmt: skip
     if config.train:
-        runs = [root / v / f"stage{s}" for v in config.variants for s in (1, 2)]
+        runs = [root / v / f"stage{s}" for v in config.variants for s in stages]
         figures.append(learning_curves(runs, root / "learning_curves.png",
-                                       labels=[f"{v} stage {s}" for v in config.variants for s in (1, 2)]))  # fmt: skip
+                                       labels=[f"{v} stage {s}" for v in config.variants for s in stages]))  # fmt: skip
     for path in figures:
         print(f"    {path}")
     steps.done()

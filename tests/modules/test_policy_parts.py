@@ -10,6 +10,7 @@ from ksaven.modules.encoders import (
     AudioEncoder,
     EarChannels,
     VisionEncoder,
+    area_resize,
     centre_crop,
     mid_side,
 )
@@ -33,15 +34,26 @@ def test_encoders_shapes_batches_and_gradients(kind):
     assert audio(spec).shape == (4, 64) and spec.grad.abs().sum() > 0
 
 
-def test_vision_sees_the_centre_crop_only():
-    encoder = VisionEncoder().eval()
+def test_vision_sees_the_whole_view_resized_or_with_view_crop_the_centre_only():
     rgb = torch.zeros(1, 3, 128, 128, dtype=torch.uint8)
     depth = torch.zeros(1, 1, 128, 128)
     edited = rgb.clone()
     edited[..., :32, :] = 255  # outside the central 64 x 64
-    torch.testing.assert_close(encoder(rgb, depth), encoder(edited, depth))
+    torch.manual_seed(0)
+    crop = VisionEncoder(view="crop").eval()
+    torch.testing.assert_close(crop(rgb, depth), crop(edited, depth))
+    torch.manual_seed(0)
+    resize = VisionEncoder().eval()
+    assert resize.view == "resize" and not torch.equal(resize(rgb, depth), resize(edited, depth))
     edited[..., 64, 64] = 255
-    assert not torch.equal(encoder(rgb, depth), encoder(edited, depth))
+    assert not torch.equal(crop(rgb, depth), crop(edited, depth))
+    # the resize is a 2 x 2 mean, and a 64 x 64 input (an env that shrank it already) is read as it is
+    x = torch.arange(16.0).reshape(1, 4, 4)
+    assert area_resize(x, 2).tolist() == [[[2.5, 4.5], [10.5, 12.5]]]
+    small = area_resize(rgb, 64).round().to(torch.uint8)
+    torch.testing.assert_close(resize(small, area_resize(depth, 64)), resize(rgb, depth))
+    with pytest.raises(ValueError, match="unknown view 'zoom'"):
+        VisionEncoder(view="zoom")
     assert centre_crop(torch.arange(16.0).reshape(4, 4), 2).tolist() == [[5.0, 6.0], [9.0, 10.0]]
     with pytest.raises(ValueError, match="cannot crop 64"):
         centre_crop(torch.zeros(3, 32, 32))

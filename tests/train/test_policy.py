@@ -9,6 +9,7 @@ from ksaven import keys
 from ksaven.envs import SemanticAudioVisualNavEnv
 from ksaven.kg import KnowledgeGraph
 from ksaven.kg.embeddings import load_node_embeddings
+from ksaven.modules.encoders import area_resize
 from ksaven.modules.actor_critic import SMTActorCritic
 from ksaven.modules.gen import GraphEncoderNetwork
 from ksaven.modules.variants import variant
@@ -182,7 +183,7 @@ def test_the_one_pass_loss_equals_clip_ppo_with_the_critic_and_a_separate_locato
         torch.testing.assert_close(g_one[k], g_ref[k], rtol=1e-4, atol=1e-6)
 
 
-def test_the_policy_hears_the_spectrogram_standardised_and_sees_the_central_crop(fake_checkpoints):
+def test_the_policy_hears_the_spectrogram_standardised_and_sees_the_whole_view_resized(fake_checkpoints):
     from ksaven.checkpoints import load_checkpoint
     from ksaven.train.env import make_agent_env
 
@@ -194,5 +195,10 @@ def test_the_policy_hears_the_spectrogram_standardised_and_sees_the_central_crop
     stats = load_checkpoint(audio)["model_config"]
     mean, std = (torch.tensor(stats[k]).reshape(3, 1, 1) for k in ("mean", "std"))
     torch.testing.assert_close(td[keys.SPECTROGRAM], (reference[keys.SPECTROGRAM] - mean) / std)
-    assert td[keys.RGB].shape == (2, 3, 64, 64) and torch.equal(td[keys.RGB], reference[keys.RGB][..., 32:96, 32:96])
+    resized = area_resize(reference[keys.RGB], 64).round().to(torch.uint8)
+    assert td[keys.RGB].shape == (2, 3, 64, 64) and torch.equal(td[keys.RGB], resized)
+    torch.testing.assert_close(td[keys.DEPTH], area_resize(reference[keys.DEPTH], 64))
     assert keys.AUDIO not in td.keys()
+    cropped = make_agent_env(2, audio_checkpoint=audio, vision_checkpoint=vision, world=World(num_houses=6),
+                             view="crop").reset()  # fmt: skip
+    assert torch.equal(cropped[keys.RGB], reference[keys.RGB][..., 32:96, 32:96])

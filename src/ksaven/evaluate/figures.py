@@ -63,18 +63,19 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def start_frames(run: str | os.PathLike) -> int:
-    """Frames the run's network had trained on before the run began: for a stage-2 run, the frame count of the
-    ``stage1_checkpoint`` its ``last.pt`` records (0 if that file is no longer there); 0 for any other run."""
+    """Frames the run's network had trained on before the run began: for a stage-2 run, the frames of the
+    ``stage1_checkpoint`` its ``last.pt`` records, for a stage-1 run those of its ``init_checkpoint`` (stage 0),
+    and theirs before them (0 where a file is no longer there); 0 for a run from fresh weights."""
     from ksaven.checkpoints import load_checkpoint
 
     last = Path(run) / "last.pt"
     if not last.exists():
         return 0
     config = load_checkpoint(last).get("config")
-    source = config.get("stage1_checkpoint") if isinstance(config, dict) else None
+    source = (config.get("stage1_checkpoint") or config.get("init_checkpoint")) if isinstance(config, dict) else None
     if not source or not Path(source).exists():
         return 0
-    return int(load_checkpoint(source).get("frames", 0))
+    return int(load_checkpoint(source).get("frames", 0)) + start_frames(Path(source).parent)
 
 
 def curriculum_phases(run: str | os.PathLike) -> list[tuple[float, float, float]]:

@@ -93,7 +93,8 @@ class TrainedAgent(TensorDictModuleBase):
         memory = (self.memory_size, self.net.spec.entry_dim) if self.memory_size > 1 else None
         return agent_transforms(num_envs, audio_checkpoint=self.audio_checkpoint,
                                 vision_checkpoint=self.vision_checkpoint, recurrent_size=recurrent, memory=memory,
-                                gen_v=self.net.entry.gen_v if memory is not None else None, mute=self.mute)  # fmt: skip
+                                gen_v=self.net.entry.gen_v if memory is not None else None, mute=self.mute,
+                                view=self.net.entry.vision.view)  # fmt: skip
 
     @torch.no_grad()
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -137,7 +138,8 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     path = Path(path)
     state = load_checkpoint(path, "ppo")
     config = state["config"]
-    net = build_network(state["variant"], **{"ears": "left-right", **config["model"]})  # no `ears`: made before it
+    # a checkpoint without `ears` or `view` was made before them, with the ears as they are and the centre crop
+    net = build_network(state["variant"], **{"ears": "left-right", "view": "crop", **config["model"]})
     net.load_state_dict(state["model"])
     audio = _classifier(audio_checkpoint or config["audio_checkpoint"], "audio_checkpoint", path)
     vision = vision_checkpoint or config.get("vision_checkpoint")

@@ -38,7 +38,7 @@ from typing import NamedTuple
 import torch
 from torch import nn
 
-from ksaven.modules.encoders import NUM_ACTIONS, START_ACTION
+from ksaven.modules.encoders import NUM_ACTIONS, START_ACTION, init_heads
 from ksaven.modules.entries import BeliefQueryEncoder, MemoryEntryEncoder
 from ksaven.modules.gen import GraphEncoderNetwork
 from ksaven.modules.location import LocationPredictor, location_belief
@@ -77,6 +77,8 @@ class SMTActorCritic(nn.Module):
     location_width: width of the location predictor's ResNet-18.
     ears: how the audio encoder and the location predictor read the ears, ``mid-side`` or ``left-right``
         (``ksaven.modules.encoders.EarChannels``).
+    view: how the vision encoder shrinks the 128 x 128 frames to 64 x 64, ``resize`` or ``crop``
+        (``ksaven.modules.encoders.fit_view``).
     """
 
     def __init__(
@@ -93,17 +95,20 @@ class SMTActorCritic(nn.Module):
         audio_kind: str = "cnn",
         location_width: int = 16,
         ears: str = "mid-side",
+        view: str = "resize",
     ):
         super().__init__()
         if spec.policy != "smt":
             raise ValueError(f"variant {spec.name!r} has no SMT policy (its policy is {spec.policy!r})")
         self.spec = spec
-        self.entry = MemoryEntryEncoder(spec, gen_v, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears)
+        self.entry = MemoryEntryEncoder(spec, gen_v, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears,
+                                        view=view)
         self.query = BeliefQueryEncoder(spec, gen_b)
         self.locator = LocationPredictor(width=location_width, ears=ears)
         self.smt = SceneMemoryTransformer(spec.entry_dim, spec.query_dim, d_model, heads, encoder_layers, decoder_layers)
         self.actor = nn.Linear(d_model, NUM_ACTIONS)
         self.critic = nn.Linear(d_model, 1)
+        init_heads(self.actor, self.critic)
 
     def forward(
         self,

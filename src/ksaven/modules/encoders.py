@@ -1,8 +1,11 @@
 """The policy's observation encoders: vision f_e^v (RGB-D -> 128), audio f_e^b (spectrogram -> 64), and the
 previous-action embedding (16), as in SAVi and the paper's Table 3.
 
-``VisionEncoder`` centre-crops rgb [..., 3, 128, 128] (uint8 or float in [0, 1]) and depth [..., 1, 128, 128]
-to 64 x 64 (SAVi's input size; the crop keeps what lies ahead) and encodes the 4 channels with either
+``VisionEncoder`` reads rgb [..., 3, 128, 128] (uint8 or float in [0, 1]) and depth [..., 1, 128, 128] at
+64 x 64, SAVi's input size: by default the whole view averaged down 2 x 2 (``view="resize"``, as SAVi's
+``ResizeCenterCropper(64, 64)`` does to a square frame), or its central 64 x 64 (``view="crop"``, about 53° of
+the 90° camera, where a goal seen near the edge of the view is lost); a 64 x 64 input (an env that already
+shrank it, ``ksaven.transforms``) is read as it is. It encodes the 4 channels with either
 ``kind="cnn"`` — habitat's SimpleCNN (8x8/4, 4x4/2, 3x3/1 convolutions, 32-64-32 channels, then a linear
 layer), cheap enough for CPU runs — or ``kind="resnet"``, a ResNet-18 of ``width`` channels
 (``ksaven.modules.resnet``, with group norm: inside a policy a sample must not depend on its batch), SAVi's
@@ -42,7 +45,9 @@ from torch import nn
 
 from ksaven.modules.resnet import resnet18
 
-CROP = 64  # the side of the centre crop the vision encoder sees
+CROP = 64  # the side of the view the vision encoder reads
+#: How the vision encoder shrinks a frame to CROP x CROP: the whole view averaged down, or its centre.
+VIEWS = ("resize", "crop")
 NUM_ACTIONS = 4
 START_ACTION = NUM_ACTIONS  # the "previous action" at an episode's first step
 ENCODERS = ("cnn", "resnet")
@@ -59,6 +64,27 @@ def centre_crop(x: torch.Tensor, size: int = CROP) -> torch.Tensor:
         raise ValueError(f"cannot crop {size} x {size} from an input of shape {list(x.shape)}")
     top, left = (h - size) // 2, (w - size) // 2
     return x[..., top : top + size, left : left + size]
+
+
+def area_resize(x: torch.Tensor, size: int = CROP) -> torch.Tensor:
+    """``x [..., H, W]`` averaged down to ``size`` x ``size`` (area interpolation: each output pixel the mean of
+    the input pixels it covers; a plain 2 x 2 mean from 128 to 64), as float; uint8 stays on its 0-255 scale."""
+    h, w = x.shape[-2:]
+    if h < size or w < size:
+        raise ValueError(f"cannot shrink an input of shape {list(x.shape)} to {size} x {size}")
+    batch = x.shape[:-2]
+    flat = x.reshape(-1, 1, h, w).float()
+    return torch.nn.functional.interpolate(flat, size=(size, size), mode="area").reshape(*batch, size, size)
+
+
+def fit_view(x: torch.Tensor, view: str = "resize", size: int = CROP) -> torch.Tensor:
+    """``x [..., H, W]`` as the vision encoder reads it: ``size`` x ``size``, by :func:`area_resize`
+    (``view="resize"``) or :func:`centre_crop` (``"crop"``); an input already that size is returned as it is."""
+    if view not in VIEWS:
+        raise ValueError(f"unknown view {view!r}; expected one of {VIEWS}")
+    if tuple(x.shape[-2:]) == (size, size):
+        return x
+    return area_resize(x, size) if view == "resize" else centre_crop(x, size)
 
 
 def mid_side(spectrogram: torch.Tensor, gain: float | torch.Tensor = SIDE_GAIN) -> torch.Tensor:
@@ -90,6 +116,15 @@ class EarChannels(nn.Module):
 
     def extra_repr(self) -> str:
         return self.ears
+
+
+def init_heads(actor: nn.Linear, critic: nn.Linear) -> None:
+    """habitat's head initialisation (its ``CategoricalNet`` and ``CriticHead``, which SAVi uses): orthogonal
+    weights, gain 0.01 for the actor (a near-uniform first policy) and 1 for the critic, zero biases."""
+    nn.init.orthogonal_(actor.weight, gain=0.01)
+    nn.init.orthogonal_(critic.weight, gain=1.0)
+    nn.init.zeros_(actor.bias)
+    nn.init.zeros_(critic.bias)
 
 
 def _conv_out(size: int, kernel: int, stride: int) -> int:
@@ -139,17 +174,23 @@ def _flat(module: nn.Module, x: torch.Tensor) -> torch.Tensor:
 
 
 class VisionEncoder(nn.Module):
-    """f_e^v: rgb + depth -> [..., out] (128). ``kind`` is ``cnn`` or ``resnet`` (of ``width`` channels)."""
+    """f_e^v: rgb + depth -> [..., out] (128). ``kind`` is ``cnn`` or ``resnet`` (of ``width`` channels);
+    ``view`` how a larger frame becomes 64 x 64 (:func:`fit_view`: ``resize`` or ``crop``)."""
 
-    def __init__(self, out_features: int = 128, kind: str = "cnn", width: int = 32):
+    def __init__(self, out_features: int = 128, kind: str = "cnn", width: int = 32, view: str = "resize"):
         super().__init__()
+        if view not in VIEWS:
+            raise ValueError(f"unknown view {view!r}; expected one of {VIEWS}")
         self.net = _backbone(kind, 4, CROP, CROP, out_features, width)
-        self.out_features = out_features
+        self.out_features, self.view = out_features, view
 
     def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
-        rgb = rgb.float() / 255.0 if rgb.dtype == torch.uint8 else rgb.float()
-        x = torch.cat([centre_crop(rgb), centre_crop(depth.float())], dim=-3)
+        scale = 255.0 if rgb.dtype == torch.uint8 else 1.0
+        x = torch.cat([fit_view(rgb, self.view).float() / scale, fit_view(depth.float(), self.view)], dim=-3)
         return _flat(self.net, x)
+
+    def extra_repr(self) -> str:
+        return f"view={self.view}"
 
 
 class AudioEncoder(nn.Module):

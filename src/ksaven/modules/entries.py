@@ -47,15 +47,15 @@ def _check_gen(gen: GraphEncoderNetwork | None, wanted: bool, name: str, spec: V
 
 class MemoryEntryEncoder(nn.Module):
     """The memory entry e_t of ``spec``. Args: ``gen_v`` (when the variant has GEN^v), ``vision_kind`` and
-    ``audio_kind`` (``cnn`` or ``resnet``), ``ears`` (``mid-side`` or ``left-right``; see
-    ``ksaven.modules.encoders``)."""
+    ``audio_kind`` (``cnn`` or ``resnet``), ``ears`` (``mid-side`` or ``left-right``) and ``view`` (``resize``
+    or ``crop``; see ``ksaven.modules.encoders``)."""
 
     def __init__(self, spec: VariantSpec, gen_v: GraphEncoderNetwork | None = None, *, vision_kind: str = "cnn",
-                 audio_kind: str = "cnn", ears: str = "mid-side"):  # fmt: skip
+                 audio_kind: str = "cnn", ears: str = "mid-side", view: str = "resize"):  # fmt: skip
         super().__init__()
         _check_gen(gen_v, spec.gen_v, "GEN^v", spec)
         self.spec = spec
-        self.vision = VisionEncoder(VISION_FEATURES, kind=vision_kind)
+        self.vision = VisionEncoder(VISION_FEATURES, kind=vision_kind, view=view)
         self.audio = AudioEncoder(AUDIO_FEATURES, kind=audio_kind, ears=ears)
         self.action = ActionEmbedding(ACTION_FEATURES)
         self.gen_v = gen_v

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import torch
 from torch import nn
 
-from ksaven.modules.encoders import NUM_ACTIONS, START_ACTION
+from ksaven.modules.encoders import NUM_ACTIONS, START_ACTION, init_heads
 from ksaven.modules.entries import MemoryEntryEncoder
 from ksaven.modules.variants import VariantSpec
 
@@ -38,15 +38,16 @@ class Seq2SeqActorCritic(nn.Module):
     """Args: spec (``audiogoal`` or ``audioobjectgoal``), hidden (the GRU's size), vision_kind, audio_kind, ears."""
 
     def __init__(self, spec: VariantSpec, *, hidden: int = 128, vision_kind: str = "cnn", audio_kind: str = "cnn",
-                 ears: str = "mid-side"):  # fmt: skip
+                 ears: str = "mid-side", view: str = "resize"):  # fmt: skip
         super().__init__()
         if spec.policy != "gru":
             raise ValueError(f"variant {spec.name!r} is not a seq2seq baseline (its policy is {spec.policy!r})")
         self.spec, self.hidden_size = spec, hidden
-        self.entry = MemoryEntryEncoder(spec, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears)
+        self.entry = MemoryEntryEncoder(spec, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears, view=view)
         self.gru = nn.GRUCell(spec.entry_dim, hidden)
         self.actor = nn.Linear(hidden, NUM_ACTIONS)
         self.critic = nn.Linear(hidden, 1)
+        init_heads(self.actor, self.critic)
 
     def forward(self, rgb, depth, spectrogram, pose, prev_action, hidden, is_init, category=None) -> RecurrentStepOutput:
         first = is_init.bool()

@@ -8,7 +8,7 @@
       -> ClassifierScores (vision)      rgb -> vision_scores              (only when ``vision_checkpoint`` is given)
       -> GraphEmbedding (stage 2)       vision_scores -> vision_gen           (the frozen GEN^v of stage 1)
       -> ObservationNorm                spectrogram standardised per channel (the audio classifier's statistics)
-      -> CentreCrop                     rgb, depth -> their central 64 x 64, all the policy reads
+      -> AreaResize (or CentreCrop)     rgb, depth -> 64 x 64, all the policy reads (``view``: resize or crop)
       -> InitTracker + TensorDictPrimer the policy's state keys (``ksaven.train.policy.policy_primers``)
 
 It lives in ``train`` (not ``envs``) because it adds the policy's state primers: imports run envs -> train.
@@ -23,9 +23,18 @@ from torchrl.envs import Compose, ExcludeTransform, ObservationNorm, Transformed
 
 from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
-from ksaven.sensors import default_sensors
+from ksaven.modules.encoders import VIEWS
+from ksaven.sensors import OracleSensor, default_sensors
 from ksaven.train.policy import policy_primers
-from ksaven.transforms import BinauralSpectrogram, CentreCrop, ClassifierScores, GraphEmbedding, MuteAudio, ScoreBelief
+from ksaven.transforms import (
+    AreaResize,
+    BinauralSpectrogram,
+    CentreCrop,
+    ClassifierScores,
+    GraphEmbedding,
+    MuteAudio,
+    ScoreBelief,
+)
 from ksaven.world import World
 
 
@@ -38,12 +47,16 @@ def agent_transforms(
     memory: tuple[int, int] | None = None,
     gen_v=None,
     mute: bool = False,
+    view: str = "resize",
 ) -> Compose:
     """The transforms above, for an env of batch ``[num_envs]`` with the default sensors (the evaluator puts
     them behind its own env); ``recurrent_size`` primes the GRU state of the seq2seq baselines,
     ``memory = (S, E)`` the stage-2 memory; ``gen_v`` (stage 2, the stage-1 network's frozen GEN^v) adds
     ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores.
-    ``mute`` zeroes the waveform first (``MuteAudio``: the control of an agent that hears nothing)."""
+    ``mute`` zeroes the waveform first (``MuteAudio``: the control of an agent that hears nothing); ``view`` is
+    how the frames become the policy's 64 x 64 (``resize`` or ``crop``, the network's ``model.view``)."""
+    if view not in VIEWS:
+        raise ValueError(f"view={view!r}; expected one of {VIEWS}")
     audio = ClassifierScores(audio_checkpoint, keys.SPECTROGRAM, keys.AUDIO_SCORES)
     transforms = [BinauralSpectrogram(), ExcludeTransform(keys.AUDIO), audio, ScoreBelief()]
     if mute:
@@ -56,7 +69,7 @@ def agent_transforms(
     # GCC-PHAT channel's scale is ~0.04, the log-mel channels' ~5: raw, the encoders would not hear direction)
     transforms.append(ObservationNorm(loc=audio.mean.clone(), scale=audio.std.clone(), in_keys=[keys.SPECTROGRAM],
                                       standard_normal=True))  # fmt: skip
-    transforms.append(CentreCrop())
+    transforms.append(AreaResize() if view == "resize" else CentreCrop())
     transforms.append(policy_primers(num_envs, recurrent_size, memory))
     return Compose(*transforms)
 
@@ -74,15 +87,19 @@ def make_agent_env(
     memory: tuple[int, int] | None = None,
     gen_v=None,
     families: str = "default",
+    view: str = "resize",
+    oracle: bool = False,
 ) -> TransformedEnv:
     """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split);
     ``families`` is the sound library's (``"shuffled"``: the sound-family control, heard through an audio
-    classifier trained on the same sounds); the other arguments are :func:`agent_transforms`'."""
-    base = SemanticAudioVisualNavEnv(num_envs, world=world, episodes=episodes, seed=seed,
-                                     sensors=default_sensors(families), max_steps=max_steps)  # fmt: skip
+    classifier trained on the same sounds); ``oracle`` adds the privileged ``OracleSensor`` (stage 0's
+    teacher); the other arguments are :func:`agent_transforms`'."""
+    sensors = default_sensors(families) + ([OracleSensor()] if oracle else [])
+    base = SemanticAudioVisualNavEnv(num_envs, world=world, episodes=episodes, seed=seed, sensors=sensors,
+                                     max_steps=max_steps)  # fmt: skip
     return TransformedEnv(base, agent_transforms(num_envs, audio_checkpoint=audio_checkpoint,
                                                  vision_checkpoint=vision_checkpoint, recurrent_size=recurrent_size,
-                                                 memory=memory, gen_v=gen_v))  # fmt: skip
+                                                 memory=memory, gen_v=gen_v, view=view))  # fmt: skip
 
 
 def frozen_copy(module):

@@ -163,7 +163,7 @@ def policy_primers(num_envs: int, recurrent_size: int = 0, memory: tuple[int, in
 
 def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_layers: int = 1, decoder_layers: int = 1,
                   vision_kind: str = "cnn", audio_kind: str = "cnn", location_width: int = 16,
-                  hidden: int = 128, ears: str = "mid-side") -> Network:  # fmt: skip
+                  hidden: int = 128, ears: str = "mid-side", view: str = "resize") -> Network:  # fmt: skip
     """The network of variant ``name``: an ``SMTActorCritic`` with the GENs it has (built over the paper's
     knowledge graph and the shipped node embeddings), or a ``Seq2SeqActorCritic`` of ``hidden`` units for the
     AudioGoal baselines."""
@@ -174,7 +174,8 @@ def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_laye
 
     spec = variant(name)
     if spec.policy == "gru":
-        return Seq2SeqActorCritic(spec, hidden=hidden, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears)
+        return Seq2SeqActorCritic(spec, hidden=hidden, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears,
+                                  view=view)  # fmt: skip
     if spec.policy != "smt":
         raise ValueError(f"variant {name!r} has no network to train; the trainable variants are "
                          f"{[n for n, v in VARIANTS.items() if v.policy in ('smt', 'gru')]}")  # fmt: skip
@@ -183,4 +184,4 @@ def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_laye
     gen_b = GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects") if spec.gen_b else None
     return SMTActorCritic(spec, gen_v, gen_b, d_model=d_model, heads=heads, encoder_layers=encoder_layers,
                           decoder_layers=decoder_layers, vision_kind=vision_kind, audio_kind=audio_kind,
-                          location_width=location_width, ears=ears)  # fmt: skip
+                          location_width=location_width, ears=ears, view=view)  # fmt: skip

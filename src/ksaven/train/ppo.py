@@ -13,8 +13,11 @@ runs ``epochs`` passes of ``minibatches`` shuffled minibatches of frames through
     + location_coef * MSE(f_loc(spectrogram) location, goal_rel) on the frames whose sound is on
     + drr_coef * MSE(f_loc(spectrogram) DRR, drr) on every frame (the variants with a DRR head)
 
-with one Adam (policy at ``lr`` 2.5e-4, eps 1e-5, and the location predictor at ``location_lr`` 1e-3, as SAVi),
-gradients clipped to ``max_grad_norm``. The privileged ``goal_rel``, ``sound_on`` and ``drr`` are read by the
+with one Adam over two groups (:mod:`ksaven.train.parameters`): the policy at ``lr`` 2.5e-4, eps 1e-5, its
+gradient clipped to ``max_grad_norm``, and the location predictor at ``location_lr`` 1e-3, clipped on its own to
+``location_max_grad_norm`` (SAVi trains it with an optimiser of its own), so the predictor's loss never scales the
+policy's step. Each update logs each group's gradient norm before and after clipping (``grad/``) and how far each
+part of the network moved (``move/``). The privileged ``goal_rel``, ``sound_on`` and ``drr`` are read by the
 losses only; the policy's inputs are :func:`ksaven.train.policy.input_keys`. A NaN or infinite loss stops the
 run with the last good checkpoint kept and names the loss. Logs (TorchRL's CSV or TensorBoard logger) go under
 ``train/`` and ``time/``; ``last.pt`` holds the weights, the optimiser, the frame count and the config.
@@ -57,6 +60,7 @@ from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
 from ksaven.train import distributed
 from ksaven.train.curriculum import check_curriculum, start_distance_limit
+from ksaven.train.parameters import Movement, clip_groups, grad_norm, network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
 from ksaven.train.rollout import collected_values, compact_rollout, minibatch
 
@@ -74,12 +78,14 @@ class PPOConfig:
     entropy_coef: float = 0.05
     lr: float = 2.5e-4
     eps: float = 1e-5
-    max_grad_norm: float = 0.2
+    max_grad_norm: float = 0.2  # the policy's gradient (SAVi's); the location predictor's is clipped apart
     gamma: float = 0.99
     lmbda: float = 0.95
     location_coef: float = 1.0
     drr_coef: float = 1.0
     location_lr: float = 1e-3
+    #: the location predictor's own clip (0: none); its MSE gradient's norm is 30-150, far above the policy's
+    location_max_grad_norm: float = 1.0
     checkpoint_every: int = 10  # updates between checkpoints (and one at the end)
     eval_every: int = 10  # updates between evaluations on the val split (and one at the end); 0: none
     eval_episodes: int = 16  # val episodes each evaluation runs
@@ -165,6 +171,39 @@ class SharedNetworkPPOLoss(ClipPPOLoss):
         return out
 
 
+def update_step(total: torch.Tensor, optimizer, groups: dict, max_norms: dict[str, float], parts: dict | None = None,
+                ctx=None) -> dict[str, float]:  # fmt: skip
+    """One optimiser step on the loss ``total``: backward, the gradients averaged over ranks (under torchrun),
+    each of ``groups`` clipped to its own ``max_norms`` (:func:`ksaven.train.parameters.clip_groups`), then the
+    step. Returns the gradient norms: ``grad/<group>`` and ``grad/<group>_clipped`` for each group, and
+    ``grad/part_<part>`` (before clipping) for each of ``parts``."""
+    optimizer.zero_grad(set_to_none=True)
+    total.backward()
+    if ctx is not None:
+        distributed.average_gradients([p for params in groups.values() for p in params], ctx)
+    out = {f"grad/part_{name}": grad_norm(params) for name, params in (parts or {}).items()}
+    for name, (before, after) in clip_groups(groups, max_norms).items():
+        out[f"grad/{name}"], out[f"grad/{name}_clipped"] = before, after
+    optimizer.step()
+    return out
+
+
+class GradientLog:
+    """The mean over an update's minibatches of what :func:`update_step` returns."""
+
+    def __init__(self):
+        self._sums: dict[str, float] = {}
+        self._count = 0
+
+    def add(self, norms: dict[str, float]) -> None:
+        for name, value in norms.items():
+            self._sums[name] = self._sums.get(name, 0.0) + value
+        self._count += 1
+
+    def means(self) -> dict[str, float]:
+        return {name: total / max(self._count, 1) for name, total in self._sums.items()}
+
+
 def rollout_record(batch) -> dict[str, float]:
     """The training scalars read from a collected batch: mean reward, and the success and SPL of the episodes
     that ended in it."""
@@ -202,12 +241,12 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     loss_module = SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, clip_epsilon=config.clip_epsilon,
                                        entropy_coeff=config.entropy_coef, critic_coeff=config.value_coef)  # fmt: skip
     gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=None)  # values: collected_values
-    locator = list(net.locator.parameters()) if hasattr(net, "locator") else []  # in module order: the optimiser's state must load into the same slots
-    ids = {id(p) for p in locator}
-    optimizer = torch.optim.Adam(
-        [{"params": [p for p in net.parameters() if id(p) not in ids and p.requires_grad], "lr": config.lr},
-         {"params": [p for p in locator if p.requires_grad], "lr": config.location_lr}], eps=config.eps,
-    )  # fmt: skip
+    groups = parameter_groups(net)
+    optimizer = torch.optim.Adam([{"params": groups["policy"], "lr": config.lr},
+                                  {"params": groups["locator"], "lr": config.location_lr}], eps=config.eps)  # fmt: skip
+    max_norms = {"policy": config.max_grad_norm, "locator": config.location_max_grad_norm}
+    parts = network_parts(net)
+    movement = Movement(parts)
     frames, updates, state = 0, 0, None
     if resume and (directory / "last.pt").exists():
         state = load_checkpoint(directory / "last.pt", "ppo")
@@ -305,6 +344,8 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             frames_kept, window = compact_rollout(batch)  # what the epochs read: no "next", one memory entry a step
             del batch
             size = max(1, len(frames_kept) // config.minibatches)
+            movement.start()
+            gradients = GradientLog()
             for _ in range(config.epochs):
                 for index in torch.randperm(len(frames_kept)).split(size):
                     losses = dict(loss_module(minibatch(frames_kept, window, index, steps)))
@@ -313,14 +354,13 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                     if distributed.any_rank(bool(bad), ctx):
                         raise LossNotFinite(f"{', '.join(bad) or 'a loss on another rank'} not finite at update "
                                             f"{updates}; {directory / 'last.pt'} holds the last good weights")  # fmt: skip
-                    optimizer.zero_grad(set_to_none=True)
-                    total.backward()
-                    distributed.average_gradients(net.parameters(), ctx)
-                    torch.nn.utils.clip_grad_norm_(net.parameters(), config.max_grad_norm)
-                    optimizer.step()
+                    gradients.add(update_step(total, optimizer, groups, max_norms, parts, ctx))
                     for name, value in losses.items():
                         if value.ndim == 0:
                             record[f"train/{name}"] = value.item()
+            record.update(gradients.means())
+            for name, (step, relative) in movement.measure().items():
+                record[f"move/{name}"], record[f"move/{name}_relative"] = step, relative
             frames += per_update
             updates += 1
             collector.update_policy_weights_()

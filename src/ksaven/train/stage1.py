@@ -30,6 +30,9 @@ class AgentModelConfig:
     location_width: int = 16
     hidden: int = 128  # the GRU of the AudioGoal baselines
     ears: str = "mid-side"  # the audio networks read mid + side (ksaven.modules.encoders); left-right: the paper's
+    #: the vision encoder reads the whole view averaged down to 64 x 64 (SAVi's resize of a square frame); crop:
+    #: its central 64 x 64, where a goal near the view's edge is lost
+    view: str = "resize"
 
 
 #: The small config's PPO, for laptop budgets: four epochs of four minibatches at 5e-4, the settings with which
@@ -58,6 +61,8 @@ class Stage1Config:
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
     families: str = "default"  # the env's sounds: default, or shuffled (the control; its audio classifier too)
+    #: a stage-0 checkpoint (recipes/stage0.py, the oracle imitated) whose weights stage 1 starts from; "": fresh
+    init_checkpoint: str = ""
     model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)
     ppo: PPOConfig = dataclasses.field(default_factory=lambda: small_ppo(128_000, SMALL_CURRICULUM))
 
@@ -82,6 +87,25 @@ def periodic_evaluation(config, world, audio: str, vision: str | None, memory_si
                               max_steps=config.max_steps, seed=config.ppo.seed, families=config.families)  # fmt: skip
 
 
+def load_stage0(net, config: Stage1Config) -> None:
+    """Load ``config.init_checkpoint``, a stage-0 checkpoint of the same variant and model, into ``net``."""
+    from ksaven.checkpoints import load_checkpoint
+
+    path = config.init_checkpoint
+    if not Path(path).exists():
+        raise FileNotFoundError(f"init_checkpoint={path} does not exist; run `python recipes/stage0.py "
+                                f"variant={config.variant}` first, or init_checkpoint='' to start afresh")  # fmt: skip
+    state = load_checkpoint(path, "ppo")
+    if (state.get("variant"), state.get("stage")) != (config.variant, 0):
+        raise ValueError(f"init_checkpoint={path} is a stage-{state.get('stage', 1)} {state.get('variant')!r} "
+                         f"checkpoint; stage 1 of {config.variant!r} starts from a stage-0 run of the same variant")  # fmt: skip
+    trained_with = state.get("config", {}).get("model")
+    if trained_with is not None and trained_with != config_dict(config.model):
+        raise ValueError(f"init_checkpoint={path} was trained with model={trained_with}; stage 1 has "
+                         f"model={config_dict(config.model)}: use the stage-0 run's model settings")  # fmt: skip
+    net.load_state_dict(state["model"])
+
+
 def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = True) -> dict:
     """Train stage 1 of ``config.variant`` (see the module docstring); returns the training summary."""
     from ksaven.modules.variants import variant
@@ -94,6 +118,8 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
     family_assignment(config.families)  # an unknown one is named before anything is built
     torch.manual_seed(config.ppo.seed)  # the initial weights are the seed's
     net = build_network(config.variant, **config_dict(config.model))
+    if config.init_checkpoint:
+        load_stage0(net, config)
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     world = World(config.world_seed, config.num_houses)
@@ -101,6 +127,6 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
     make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=world, seed=config.ppo.seed, max_steps=config.max_steps,
                                  recurrent_size=config.model.hidden if spec.policy == "gru" else 0,
-                                 families=config.families)  # fmt: skip
+                                 families=config.families, view=config.model.view)  # fmt: skip
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
                      run_config=config_dict(config), evaluation=periodic_evaluation(config, world, audio, vision))  # fmt: skip

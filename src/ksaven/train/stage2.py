@@ -31,7 +31,8 @@ FREEZE = ("entry", "vision")
 @dataclasses.dataclass
 class Stage2Config:
     out_dir: str = "ksaven_runs/stage2"
-    stage1_checkpoint: str = "ksaven_runs/stage1/last.pt"  # what stage 2 starts from
+    #: what stage 2 starts from: a stage-1 checkpoint, or a stage-0 one (recipes/stage0.py) to skip stage 1
+    stage1_checkpoint: str = "ksaven_runs/stage1/last.pt"
     variant: str = "ksaven"  # must be the stage-1 checkpoint's
     memory_size: int = 16  # the paper: 150 (the small config keeps CPU runs fast)
     freeze: str = "entry"  # entry (SAVi's code: everything feeding the memory entry) or vision (the paper's text)
@@ -76,9 +77,9 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
         raise FileNotFoundError(f"stage1_checkpoint={config.stage1_checkpoint} does not exist; run "
                                 f"`python recipes/stage1.py variant={config.variant}` first or point stage1_checkpoint=... at one")  # fmt: skip
     state = load_checkpoint(config.stage1_checkpoint, "ppo")
-    if state.get("variant") != config.variant or state.get("stage", 1) != 1:
+    if state.get("variant") != config.variant or state.get("stage", 1) not in (0, 1):
         raise ValueError(f"{config.stage1_checkpoint} is a stage-{state.get('stage', 1)} {state.get('variant')!r} "
-                         f"checkpoint; stage 2 of {config.variant!r} starts from its own stage 1")  # fmt: skip
+                         f"checkpoint; stage 2 of {config.variant!r} starts from its own stage 1 (or stage 0)")  # fmt: skip
     trained_with = state.get("config", {}).get("families", "default")
     if trained_with != config.families:
         raise ValueError(f"{config.stage1_checkpoint} was trained with families={trained_with}; stage 2 has "
@@ -97,7 +98,7 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
     make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=world, seed=config.ppo.seed, max_steps=config.max_steps,
                                  memory=(config.memory_size, spec.entry_dim), gen_v=frozen_copy(net.entry.gen_v),
-                                 families=config.families)  # fmt: skip
+                                 families=config.families, view=config.model.view)  # fmt: skip
     evaluation = periodic_evaluation(config, world, audio, vision, config.memory_size)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
                      run_config=config_dict(config), memory_size=config.memory_size, stage=2, evaluation=evaluation)  # fmt: skip

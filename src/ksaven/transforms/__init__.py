@@ -2,9 +2,9 @@
 
 from ksaven.transforms.belief import ScoreBelief
 from ksaven.transforms.classifier import ClassifierScores
-from ksaven.transforms.crop import CentreCrop
+from ksaven.transforms.crop import AreaResize, CentreCrop
 from ksaven.transforms.graph_embedding import GraphEmbedding
 from ksaven.transforms.mute import MuteAudio
 from ksaven.transforms.spectrogram import BinauralSpectrogram
 
-__all__ = ["BinauralSpectrogram", "CentreCrop", "ClassifierScores", "GraphEmbedding", "MuteAudio", "ScoreBelief"]
+__all__ = ["AreaResize", "BinauralSpectrogram", "CentreCrop", "ClassifierScores", "GraphEmbedding", "MuteAudio", "ScoreBelief"]

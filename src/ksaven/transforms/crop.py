@@ -1,19 +1,25 @@
-"""``CentreCrop``: keep the central window of image observations (the part a policy encoder reads).
+"""``CentreCrop`` and ``AreaResize``: shrink image observations to what a policy encoder reads.
 
-The SMT agents' vision encoder sees the central 64 x 64 of the 128 x 128 RGB-D frames (SAVi's input); the
-vision classifier reads the whole frame. Placed after the classifier in an env pipeline, this transform
-drops the border before rollouts store the frames: rgb and depth then take a quarter of the memory, and the
-policy computes exactly what it computed on the full frames (its own crop of a 64 x 64 input is the input).
+The SMT agents' vision encoder reads 64 x 64 RGB-D (SAVi's input): by default the whole 128 x 128 frame averaged
+down (``AreaResize``, as SAVi's ``ResizeCenterCropper`` treats a square frame), or its central 64 x 64
+(``CentreCrop``); the vision classifier reads the whole frame. Placed after the classifier in an env pipeline,
+either shrinks the frames before rollouts store them: rgb and depth then take a quarter of the memory, and the
+policy computes what it computed on the full frames (its own ``fit_view`` of a 64 x 64 input is the input; a
+resized rgb is rounded back to uint8, the dtype the env gives).
 
-Written here rather than using TorchRL's ``CenterCrop`` because that one calls torchvision, which ksaven does
-not depend on; the maths is ``ksaven.modules.encoders.centre_crop``, the same slice the encoder takes.
+Written here rather than using TorchRL's ``CenterCrop`` and ``Resize`` because those call torchvision, which
+ksaven does not depend on; the maths is ``ksaven.modules.encoders.centre_crop`` and ``area_resize``, what the
+encoder does itself.
 
 Examples:
     >>> import torch
     >>> from tensordict import TensorDict
     >>> td = TensorDict({keys.RGB: torch.zeros(2, 3, 128, 128, dtype=torch.uint8)}, batch_size=[2])
-    >>> CentreCrop(64, in_keys=[keys.RGB])(td)[keys.RGB].shape
+    >>> CentreCrop(64, in_keys=[keys.RGB])(td.clone())[keys.RGB].shape
     torch.Size([2, 3, 64, 64])
+    >>> out = AreaResize(64, in_keys=[keys.RGB])(td.clone())[keys.RGB]
+    >>> out.shape, out.dtype
+    (torch.Size([2, 3, 64, 64]), torch.uint8)
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ from torchrl.data import Bounded, Composite, TensorSpec
 from torchrl.envs.transforms import ObservationTransform
 
 from ksaven import keys
-from ksaven.modules.encoders import CROP, centre_crop
+from ksaven.modules.encoders import CROP, area_resize, centre_crop
 
 
 class CentreCrop(ObservationTransform):
@@ -36,27 +42,30 @@ class CentreCrop(ObservationTransform):
 
     def __init__(self, size: int = CROP, in_keys: Sequence[NestedKey] = (keys.RGB, keys.DEPTH)):
         if size < 1:
-            raise ValueError(f"size={size}; a crop needs at least one pixel")
+            raise ValueError(f"size={size}; an image needs at least one pixel")
         super().__init__(in_keys=list(in_keys), out_keys=list(in_keys))
         self.size = int(size)
 
-    def _apply_transform(self, image: torch.Tensor) -> torch.Tensor:
+    def _shrink(self, image: torch.Tensor) -> torch.Tensor:
         return centre_crop(image, self.size).contiguous()
+
+    def _apply_transform(self, image: torch.Tensor) -> torch.Tensor:
+        return self._shrink(image)
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         return self._call(tensordict_reset)
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         for key in self.in_keys:
-            observation_spec[key] = self._crop_spec(observation_spec[key], key)
+            observation_spec[key] = self._shrink_spec(observation_spec[key], key)
         return observation_spec
 
-    def _crop_spec(self, spec: TensorSpec, key: NestedKey) -> TensorSpec:
+    def _shrink_spec(self, spec: TensorSpec, key: NestedKey) -> TensorSpec:
         if len(spec.shape) < 2 or min(spec.shape[-2:]) < self.size:
-            raise ValueError(f"{key!r} has spec shape {list(spec.shape)}: cannot crop {self.size} x {self.size} "
-                             f"from it; pass a smaller size or the keys of images")  # fmt: skip
+            raise ValueError(f"{key!r} has spec shape {list(spec.shape)}: cannot shrink it to {self.size} x "
+                             f"{self.size}; pass a smaller size or the keys of images")  # fmt: skip
         if isinstance(spec, Bounded):
-            low, high = (centre_crop(x, self.size).contiguous() for x in (spec.space.low, spec.space.high))
+            low, high = (self._shrink(x) for x in (spec.space.low, spec.space.high))
             return Bounded(low=low, high=high, shape=low.shape, dtype=spec.dtype, device=spec.device)
         out = spec.clone()
         out.shape = torch.Size([*spec.shape[:-2], self.size, self.size])
@@ -64,3 +73,14 @@ class CentreCrop(ObservationTransform):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(size={self.size}, in_keys={self.in_keys})"
+
+
+class AreaResize(CentreCrop):
+    """Average ``in_keys`` (images ``[..., C, H, W]``) down to ``size`` x ``size`` (area interpolation), on
+    steps and resets, keeping each key's dtype (integer images are rounded), with the specs to match."""
+
+    def _shrink(self, image: torch.Tensor) -> torch.Tensor:
+        out = area_resize(image, self.size)
+        if not image.is_floating_point():
+            out = out.round_()
+        return out.to(image.dtype).contiguous()

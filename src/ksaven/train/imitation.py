@@ -1,0 +1,242 @@
+"""Stage 0: the student learns the privileged oracle's actions, DAgger-style, before any PPO.
+
+The paper trains its agents for 300 M frames of PPO; a laptop collects tens of thousands an hour, and reward
+alone teaches little at that budget. The task has a teacher that knows the shortest path (``OracleSensor``'s
+``oracle_action``), so stage 0 learns from its labels on every step (DAgger, Ross et al. 2011; PIRLNav,
+Ramrakhya et al. 2023, pretrains by imitation and fine-tunes with RL). Each of ``len(teacher)`` rounds
+
+1. collects ``total_frames / rounds`` frames with TorchRL's ``Collector``: the student samples its action and,
+   with the round's probability β (``teacher``, e.g. 1, 0.5, 0.25, 0), the teacher's action is taken instead
+   (:class:`TeacherMix`), so later rounds visit the states the student's own mistakes lead to;
+2. adds them, each labelled with the teacher's action, to a TorchRL ``ReplayBuffer`` holding every round's
+   frames (DAgger's aggregate);
+3. trains ``epochs`` passes over the buffer in minibatches of ``batch_size``:
+
+       cross-entropy(logits, oracle_action)
+       + value_coef * smooth-L1(value, GAE's target under the collecting policy)
+       + location_coef * MSE(location, goal_rel) on sounding frames + drr_coef * MSE(drr, drr)
+
+   with the parameter groups of :mod:`ksaven.train.parameters` stepped and clipped apart, as in PPO, and the
+   critic head in a group of its own that reads the network's state detached: it learns a value for PPO to
+   start from without steering the features the policy imitates with (trained through the shared network,
+   the value loss cost the student a third of its success at the quickstart's scale, docs/learning.md).
+
+The student reads only what a policy may read (``ksaven.train.policy.input_keys``): the teacher's action and
+the privileged goal reach the losses and the mix, never the network. Its state (beliefs, previous action) is
+carried as in PPO, from the action actually taken. ``last.pt`` (kind ``ppo``, ``stage`` 0) holds the weights
+after each round; stage 1 starts from it (``Stage1Config.init_checkpoint``). A resumed run continues at the
+next round with the buffer empty (frames are not checkpointed: 50 KB each), which it warns about.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+import warnings
+from pathlib import Path
+
+import torch
+from tensordict.nn import TensorDictModule, TensorDictSequential
+from tqdm.auto import tqdm
+
+from ksaven import keys
+from ksaven.checkpoints import load_checkpoint, save_checkpoint
+from ksaven.train.parameters import network_parts, parameter_groups
+from ksaven.train.policy import make_actor_critic
+from ksaven.train.ppo import GradientLog, auxiliary_losses, training_device, update_step
+from ksaven.train.rollout import collected_values, compact_rollout
+
+
+@dataclasses.dataclass
+class ImitationConfig:
+    """Stage 0's settings (none is the paper's: it has no stage 0)."""
+
+    total_frames: int = 32_000
+    frames_per_batch: int = 1600  # a collector batch (100 steps of 16 envs)
+    #: the probability that the teacher's action is taken, one round each (DAgger's β_i)
+    teacher: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.5, 0.25, 0.0])
+    epochs: int = 4  # passes over the aggregated frames after each round
+    batch_size: int = 512
+    lr: float = 5e-4
+    eps: float = 1e-5
+    max_grad_norm: float = 1.0  # the policy's clip (cross-entropy is better scaled than PPO's objective)
+    value_coef: float = 0.5
+    location_coef: float = 1.0
+    drr_coef: float = 1.0
+    location_lr: float = 1e-3
+    location_max_grad_norm: float = 1.0
+    gamma: float = 0.99  # the critic's targets (GAE, as PPO computes them)
+    lmbda: float = 0.95
+    seed: int = 0
+    logger: str = "csv"
+    device: str = "cpu"
+
+
+class TeacherMix(torch.nn.Module):
+    """``action`` <- ``oracle_action`` with probability ``probability`` per step (draws from torch's generator,
+    seeded by the run); writes ``teacher_acted``."""
+
+    def __init__(self, probability: float = 1.0):
+        super().__init__()
+        self.probability = float(probability)
+
+    def forward(self, action: torch.Tensor, teacher: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        acted = torch.rand(action.shape, device=action.device) < self.probability
+        return torch.where(acted, teacher.to(action.dtype), action), acted
+
+
+def mixed_policy(modules, mix: TeacherMix) -> TensorDictSequential:
+    """The collector's policy: the student's actor, the teacher mix, then the taken action carried into the next
+    step's state (``ActorCritic.policy`` with the mix before its last module)."""
+    actor, carry_action = modules.policy[0], modules.policy[-1]
+    teacher = TensorDictModule(mix, in_keys=[keys.ACTION, keys.ORACLE_ACTION], out_keys=[keys.ACTION, keys.TEACHER_ACTED])
+    return TensorDictSequential(actor, teacher, carry_action)
+
+
+def imitation_groups(net) -> dict[str, list[torch.nn.Parameter]]:
+    """:func:`ksaven.train.parameters.parameter_groups` with the critic head apart from the policy."""
+    groups = parameter_groups(net)
+    critic = {id(p) for p in net.critic.parameters()}
+    return {"policy": [p for p in groups["policy"] if id(p) not in critic],
+            "critic": [p for p in net.critic.parameters() if p.requires_grad], "locator": groups["locator"]}  # fmt: skip
+
+
+def _detach_input(module, args):
+    return tuple(a.detach() for a in args)
+
+
+def imitation_losses(net, modules, batch, config: ImitationConfig) -> dict[str, torch.Tensor]:
+    """The losses of a minibatch of labelled frames (see the module docstring), unweighted."""
+    td = modules.actor(batch)  # logits, value and the locator's estimates of one pass
+    out = {"loss_imitation": torch.nn.functional.cross_entropy(td[keys.LOGITS], td[keys.ORACLE_ACTION].long()),
+           "loss_critic": torch.nn.functional.smooth_l1_loss(td[keys.VALUE_ESTIMATE], td[keys.VALUE_TARGET])}  # fmt: skip
+    out.update(auxiliary_losses(net, td))
+    with torch.no_grad():
+        out["accuracy"] = (td[keys.LOGITS].argmax(-1) == td[keys.ORACLE_ACTION]).float().mean()
+    return out
+
+
+def check_imitation(config: ImitationConfig) -> None:
+    """Refuse settings that cannot run, naming the field."""
+    if not config.teacher or any(not 0.0 <= b <= 1.0 for b in config.teacher):
+        raise ValueError(f"imitation.teacher={config.teacher}: expected one probability in [0, 1] per round")
+    per_round = config.total_frames / len(config.teacher)
+    if per_round < config.frames_per_batch:
+        raise ValueError(f"imitation.total_frames={config.total_frames} over {len(config.teacher)} rounds is less than "
+                         f"one batch of imitation.frames_per_batch={config.frames_per_batch}")  # fmt: skip
+    if config.batch_size < 1 or config.epochs < 1:
+        raise ValueError(f"imitation.batch_size={config.batch_size} and imitation.epochs={config.epochs} must be >= 1")
+
+
+def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.PathLike, *, resume: bool = False,
+                    progress: bool = True, run_config: dict | None = None) -> dict:  # fmt: skip
+    """Stage 0 of ``net`` (an ``SMTActorCritic``) on envs from ``make_env()``, which must carry the
+    ``OracleSensor`` (``make_agent_env(..., oracle=True)``); see the module docstring. Returns a summary."""
+    from torchrl.collectors import Collector
+    from torchrl.data import LazyTensorStorage, ReplayBuffer
+    from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+    from torchrl.objectives.value import GAE
+
+    from ksaven.pretrain.loop import make_logger
+
+    check_imitation(config)
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    device = training_device(config.device)
+    net.to(device)
+    torch.manual_seed(config.seed)
+    modules = make_actor_critic(net)
+    groups = imitation_groups(net)
+    lrs = {"policy": config.lr, "critic": config.lr, "locator": config.location_lr}
+    optimizer = torch.optim.Adam([{"params": groups[name], "lr": lr} for name, lr in lrs.items()], eps=config.eps)
+    max_norms = {"policy": config.max_grad_norm, "critic": config.max_grad_norm,
+                 "locator": config.location_max_grad_norm}  # fmt: skip
+    weights = {"loss_imitation": 1.0, "loss_critic": config.value_coef, "loss_location": config.location_coef,
+               "loss_drr": config.drr_coef}  # fmt: skip
+    rounds = len(config.teacher)
+    per_round = -(-config.total_frames // rounds // config.frames_per_batch) * config.frames_per_batch
+    frames, done_rounds = 0, 0
+    if resume and (directory / "last.pt").exists():
+        state = load_checkpoint(directory / "last.pt", "ppo")
+        if (state.get("variant"), state.get("stage")) != (net.spec.name, 0):
+            raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage')} {state.get('variant')!r} run; "
+                             f"this is stage 0 of {net.spec.name!r}: choose another out_dir")  # fmt: skip
+        net.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        frames, done_rounds = state["frames"], state["rounds"]
+        torch.manual_seed(config.seed + done_rounds)
+        if done_rounds < rounds:
+            warnings.warn(f"{directory / 'last.pt'}: stage 0 resumes at round {done_rounds + 1} of {rounds} with "
+                          "the frames of the earlier rounds gone (they are not checkpointed)", stacklevel=2)  # fmt: skip
+    if done_rounds >= rounds:
+        return {"frames": frames, "rounds": done_rounds}
+
+    logger = make_logger(config.logger, directory, "logs")
+    buffer = ReplayBuffer(storage=LazyTensorStorage(per_round * rounds, device=device),
+                          sampler=SamplerWithoutReplacement(), batch_size=config.batch_size)  # fmt: skip
+    gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=None)
+    env = make_env()
+    env.set_seed(config.seed + done_rounds)
+    mix = TeacherMix()
+    devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
+    bar = tqdm(total=per_round * rounds, initial=frames, unit="frame", desc="imitation", disable=not progress)
+    summary: dict = {}
+    started = time.perf_counter()
+    detached = net.critic.register_forward_pre_hook(_detach_input)  # the value loss reaches the critic head only
+    try:
+        for k in range(done_rounds, rounds):
+            mix.probability = config.teacher[k]
+            collector = Collector(env, mixed_policy(modules, mix), frames_per_batch=config.frames_per_batch,
+                                  total_frames=per_round, auto_register_policy_transforms=False, **devices)  # fmt: skip
+            record = {"train/teacher_probability": mix.probability}
+            successes, ended, rewards, t_collect = [], 0, [], time.perf_counter()
+            for batch in collector:
+                with torch.no_grad():
+                    gae(collected_values(batch, modules.critic))
+                done = batch[keys.NEXT, keys.DONE].reshape(-1)
+                ended += int(done.sum())
+                successes.append(batch[keys.NEXT, keys.METRICS, keys.SUCCESS].reshape(-1)[done].float())
+                rewards.append(batch[keys.NEXT, keys.REWARD].mean().item())
+                frames_kept, _ = compact_rollout(batch)
+                buffer.extend(frames_kept.exclude(keys.ADVANTAGE, keys.ACTION_LOG_PROB, keys.LOGITS))
+                frames += batch.numel()
+                bar.update(batch.numel())
+            collector.shutdown(close_env=False)
+            record["time/collect_s"] = time.perf_counter() - t_collect
+            record["train/reward"] = sum(rewards) / len(rewards)
+            record["train/episodes"] = float(ended)
+            if ended:
+                record["train/success"] = torch.cat(successes).mean().item()
+            t_train, gradients, sums, count = time.perf_counter(), GradientLog(), {}, 0
+            parts = network_parts(net)
+            for _ in range(config.epochs):
+                sums, count = {}, 0  # the losses reported are the last epoch's
+                for sample in buffer:
+                    losses = imitation_losses(net, modules, sample.to(device), config)
+                    total = sum(weights[k] * v for k, v in losses.items() if k in weights)
+                    if not torch.isfinite(total):
+                        raise FloatingPointError(f"the imitation loss is not finite in round {k + 1}; "
+                                                 f"{directory / 'last.pt'} holds the last good weights")  # fmt: skip
+                    gradients.add(update_step(total, optimizer, groups, max_norms, parts))
+                    for name, value in losses.items():
+                        sums[name] = sums.get(name, 0.0) + value.item()
+                    count += 1
+            record.update({f"train/{name}": value / count for name, value in sums.items()})
+            record.update(gradients.means())
+            record["time/update_s"] = time.perf_counter() - t_train
+            record["train/buffer_frames"] = float(len(buffer))
+            for name, value in record.items():
+                if logger is not None:
+                    logger.log_scalar(name, value, step=frames)
+            save_checkpoint(directory / "last.pt", {
+                "model": net.state_dict(), "optimizer": optimizer.state_dict(), "frames": frames, "rounds": k + 1,
+                "variant": net.spec.name, "stage": 0, "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
+            bar.set_postfix({"round": k + 1, "accuracy": round(record["train/accuracy"], 3),
+                             "success": round(record.get("train/success", float("nan")), 3)})  # fmt: skip
+            summary = record
+    finally:
+        detached.remove()
+        bar.close()
+        env.close()
+    return {"frames": frames, "rounds": rounds, "seconds": time.perf_counter() - started, **summary}

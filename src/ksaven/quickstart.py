@@ -26,6 +26,7 @@ from ksaven import ontology
 
 #: The variants the quickstart trains, in table order.
 VARIANTS = ("savi", "ksaven")
+STAGE_NAMES = ("stage 0, the oracle imitated", "stage 1 of PPO", "stage 2 of PPO")
 
 
 @dataclasses.dataclass
@@ -136,16 +137,17 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     root = Path(config.out_dir)
     if config.train and not (config.stage0_frames or config.stage1_frames):
         raise ValueError("stage0_frames and stage1_frames are both 0: stage 2 starts from a stage 0 or a stage 1")
-    stages = tuple(s for s, n in enumerate((config.stage0_frames, config.stage1_frames, config.stage2_frames)) if n)
+    frames = (config.stage0_frames, config.stage1_frames, config.stage2_frames)
+    stages = tuple(s for s, n in enumerate(frames) if n)
     steps = StepTimer(3 + (4 + len(stages) * len(config.variants) if config.train else 0))
     world = World(seed=config.seed, num_houses=config.num_houses)
     seen, unseen = world.house_indices("seen"), world.house_indices("unseen")
     print(f"ksaven quickstart: {config.num_houses} houses of world seed {config.seed} ({len(seen)} seen, "
           f"{len(unseen)} unseen), {config.sh_hs_episodes} episodes of SH/HS and {config.num_episodes} of each other "
           "test split"
-          + (f", {' and '.join(config.variants)} trained for {config.stage0_frames:,} + {config.stage1_frames:,} + "
-             f"{config.stage2_frames:,} frames (stage 0, the oracle imitated, + stage 1 + stage 2 of PPO); the paper trains "
-             "for 300 M" if config.train else ", random and oracle agents")
+          + (f", {' and '.join(config.variants)} trained for {' + '.join(f'{frames[s]:,}' for s in stages)} frames "
+             f"({' + '.join(STAGE_NAMES[s] for s in stages)}); the paper trains for 300 M of PPO" if config.train
+             else ", random and oracle agents")
           + f"; everything goes to {root.resolve()}")  # fmt: skip
 
     steps.start("houses and episode sets")

@@ -17,7 +17,7 @@ def _checkpoint(path, fake_checkpoints, variant="ksaven", stage=1, memory_size=1
     audio, vision = fake_checkpoints
     torch.manual_seed(weights_seed)
     net = build_network(variant, **model)
-    torch.nn.init.normal_(net.actor.weight)  # as if trained: the initial head is near-uniform (gain 0.01)
+    torch.nn.init.normal_(net.actor.weight, std=0.1)  # as if trained: the initial head is near-uniform (gain 0.01)
     config = {"variant": variant, "model": model, "audio_checkpoint": str(audio), "vision_checkpoint": str(vision),
               "memory_size": memory_size}  # fmt: skip
     save_checkpoint(path, {"model": net.state_dict(), "variant": variant, "stage": stage, "config": config}, "ppo")

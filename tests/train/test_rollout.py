@@ -24,6 +24,8 @@ def collected(fake_checkpoints):
     torch.manual_seed(0)
     net = build_network("ksaven", d_model=32, heads=4, location_width=4)
     net.entry.requires_grad_(False)
+    with torch.no_grad():  # Stop at about 4% a step (not the initial 25%): episodes end both ways in a rollout
+        net.actor.bias[0] = -2.0
     base = SemanticAudioVisualNavEnv(ENVS, world=World(num_houses=6), sensors=default_sensors(), max_steps=4)
     env = TransformedEnv(base, agent_transforms(ENVS, audio_checkpoint=audio, vision_checkpoint=vision,
                                                 memory=(SLOTS, net.spec.entry_dim), gen_v=net.entry.gen_v))  # fmt: skip

@@ -232,8 +232,8 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
             save_checkpoint(directory / "last.pt", {
                 "model": net.state_dict(), "optimizer": optimizer.state_dict(), "frames": frames, "rounds": k + 1,
                 "variant": net.spec.name, "stage": 0, "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
-            bar.set_postfix({"round": k + 1, "accuracy": round(record["train/accuracy"], 3),
-                             "success": round(record.get("train/success", float("nan")), 3)})  # fmt: skip
+            bar.set_postfix_str(f"round {k + 1}, accuracy {record['train/accuracy']:.3f}, training episodes' "
+                                f"success {record.get('train/success', float('nan')):.3f}")  # fmt: skip
             summary = record
     finally:
         detached.remove()

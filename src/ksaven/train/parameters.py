@@ -63,10 +63,14 @@ def network_parts(net: nn.Module) -> dict[str, list[nn.Parameter]]:
     return {name: params for name, params in parts.items() if params}
 
 
+def _grad_norm(params: list[nn.Parameter]) -> torch.Tensor:
+    grads = [p.grad for p in params if p.grad is not None]
+    return torch.nn.utils.get_total_norm(grads) if grads else torch.zeros(())
+
+
 def grad_norm(params: list[nn.Parameter]) -> float:
     """The 2-norm of the gradients of ``params`` (those without a gradient count as zero)."""
-    grads = [p.grad.detach().reshape(-1) for p in params if p.grad is not None]
-    return torch.cat(grads).norm().item() if grads else 0.0
+    return _grad_norm(params).item()
 
 
 def clip_groups(groups: dict[str, list[nn.Parameter]], max_norms: dict[str, float]) -> dict[str, tuple[float, float]]:
@@ -77,11 +81,11 @@ def clip_groups(groups: dict[str, list[nn.Parameter]], max_norms: dict[str, floa
         if not params:
             continue
         limit = max_norms.get(name, 0.0)
+        norm = _grad_norm(params)
+        before = norm.item()
         if limit:
-            before = torch.nn.utils.clip_grad_norm_(params, limit).item()
-            after = min(before, limit) if math.isfinite(before) else before
-        else:
-            before = after = grad_norm(params)
+            torch.nn.utils.clip_grads_with_norm_([p for p in params if p.grad is not None], limit, norm)
+        after = min(before, limit) if limit and math.isfinite(before) else before
         out[name] = (before, after)
     return out
 

@@ -45,13 +45,13 @@ class QuickstartConfig:
     audio_epochs: int = 4
     vision_epochs: int = 6
     #: stage 0, the oracle imitated (DAgger; not in the paper): at this budget it teaches far more than PPO's
-    #: reward, and PPO after it lost what it had learned (SAVi, SH/HS SR 17.5 -> 10.0; docs/learning.md), so the
-    #: quickstart's agents are stage 0's and the PPO stages are options (0: skipped)
+    #: reward, and PPO after it lost what it had learned (docs/learning.md), so the quickstart's agents are
+    #: stage 0's and the PPO stages are options (0: skipped)
     stage0_frames: int = 32_000
     stage1_frames: int = 0
     stage2_frames: int = 0
-    #: stage 2's scene memory (the paper: 150; the small config: 16). At this scale a memory of 16 cost SAVi a
-    #: third of its stage-1 SR (SH/HS, 1,000 episodes: 9.9 -> 6.7); 8 kept it (11.1 and 9.0 in two runs; README)
+    #: stage 2's scene memory (the paper: 150; the small config: 16): at this scale 16 entries cost SAVi much of
+    #: its stage-1 success and 8 kept it (docs/training.md)
     memory_size: int = 8
     num_envs: int = 16  # training envs
     frames_per_batch: int = 1600  # frames a PPO update trains on (100 steps of the 16 envs)

@@ -19,7 +19,7 @@ Ramrakhya et al. 2023, pretrains by imitation and fine-tunes with RL). Each of `
    with the parameter groups of :mod:`ksaven.train.parameters` stepped and clipped apart, as in PPO, and the
    critic head in a group of its own that reads the network's state detached: it learns a value for PPO to
    start from without steering the features the policy imitates with (trained through the shared network,
-   the value loss cost the student a third of its success at the quickstart's scale, docs/learning.md).
+   the value loss took much of what the student learned; docs/learning.md).
 
 The student reads only what a policy may read (``ksaven.train.policy.input_keys``): the teacher's action and
 the privileged goal reach the losses and the mix, never the network. Its state (beliefs, previous action) is

@@ -3,8 +3,8 @@ named parts whose gradients and movement the training logs report.
 
 The groups (:func:`parameter_groups`) follow SAVi, which trains its belief predictor with an optimiser of its
 own and clips only the actor-critic: ``policy`` is everything but the location predictor, ``locator`` the
-predictor. The predictor's loss is an MSE in square metres whose gradient norm is one to two orders of magnitude
-above PPO's; clipped together to one norm, the policy's share of the clipped gradient shrinks by that factor and
+predictor. The predictor's loss is an MSE in square metres whose gradient is far larger than PPO's; clipped
+together to one norm, the policy's share of the clipped gradient shrinks by that factor and
 most of its entries fall below Adam's eps. Clipped apart (:func:`clip_groups`), a change in the location loss's
 scale cannot change the policy's update: the predictor's losses reach only the predictor (the policy reads
 its estimate detached, ``ksaven.modules.actor_critic``).

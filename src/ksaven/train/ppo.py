@@ -84,7 +84,7 @@ class PPOConfig:
     location_coef: float = 1.0
     drr_coef: float = 1.0
     location_lr: float = 1e-3
-    #: the location predictor's own clip (0: none); its MSE gradient's norm is 30-150, far above the policy's
+    #: the location predictor's own clip (0: none); its MSE gradient is far larger than the policy's
     location_max_grad_norm: float = 1.0
     checkpoint_every: int = 10  # updates between checkpoints (and one at the end)
     eval_every: int = 10  # updates between evaluations on the val split (and one at the end); 0: none

@@ -106,7 +106,7 @@ def _detach_input(module, args):
     return tuple(a.detach() for a in args)
 
 
-def imitation_losses(net, modules, batch, config: ImitationConfig) -> dict[str, torch.Tensor]:
+def imitation_losses(net, modules, batch) -> dict[str, torch.Tensor]:
     """The losses of a minibatch of labelled frames (see the module docstring), unweighted."""
     td = modules.actor(batch)  # logits, value and the locator's estimates of one pass
     out = {"loss_imitation": torch.nn.functional.cross_entropy(td[keys.LOGITS], td[keys.ORACLE_ACTION].long()),
@@ -182,6 +182,7 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
     devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
     bar = tqdm(total=per_round * rounds, initial=frames, unit="frame", desc="imitation", disable=not progress)
     summary: dict = {}
+    parts = network_parts(net)
     started = time.perf_counter()
     detached = net.critic.register_forward_pre_hook(_detach_input)  # the value loss reaches the critic head only
     try:
@@ -208,13 +209,12 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
             record["train/episodes"] = float(ended)
             if ended:
                 record["train/success"] = torch.cat(successes).mean().item()
-            t_train, gradients, sums, count = time.perf_counter(), GradientLog(), {}, 0
-            parts = network_parts(net)
+            t_train, gradients = time.perf_counter(), GradientLog()
             for _ in range(config.epochs):
                 sums, count = {}, 0  # the losses reported are the last epoch's
                 for sample in buffer:
-                    losses = imitation_losses(net, modules, sample.to(device), config)
-                    total = sum(weights[k] * v for k, v in losses.items() if k in weights)
+                    losses = imitation_losses(net, modules, sample.to(device))
+                    total = sum(weights[name] * v for name, v in losses.items() if name in weights)
                     if not torch.isfinite(total):
                         raise FloatingPointError(f"the imitation loss is not finite in round {k + 1}; "
                                                  f"{directory / 'last.pt'} holds the last good weights")  # fmt: skip

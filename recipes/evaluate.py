@@ -12,12 +12,11 @@ again.
 """
 
 import sys
-from pathlib import Path
 
 from ksaven.config import recipe_main
 from ksaven.evaluate.recipe import EvaluateConfig, print_evaluation, run_evaluate
 
-DEFAULT = Path(__file__).parent / "configs" / "evaluate.yaml"
+DEFAULT = "evaluate"  # ksaven/configs/evaluate.yaml
 
 
 def main(argv=None) -> int:

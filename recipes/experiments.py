@@ -5,7 +5,7 @@
         stage1_frames=48 stage2_frames=24 num_envs=4 frames_per_batch=24 splits=[UH/US] num_episodes=3 \\
         eval_envs=3 out_dir=ksaven_runs/tiny          # a tiny grid (a minute or two): checks the whole chain
     python recipes/experiments.py seeds=[0,1,2] protocols=[strict,paper] families=[default,shuffled]
-    python recipes/experiments.py --config recipes/configs/experiments_paper.yaml    # the paper's scale, GPUs
+    python recipes/experiments.py --config paper       # the paper's scale, GPUs (experiments_paper.yaml)
 
 Each cell (variant, training seed, protocol, families) trains stage 1 (recipes/stage1.py) and stage 2
 (recipes/stage2.py; the SMT variants) and evaluates its final checkpoint on the splits; the classifiers
@@ -16,12 +16,11 @@ table2, stages, protocols, families as .md, .csv, .tex; tables.md and tables.jso
 """
 
 import sys
-from pathlib import Path
 
 from ksaven.config import recipe_main
 from ksaven.experiments import ExperimentsConfig, print_tables, run_experiments
 
-DEFAULT = Path(__file__).parent / "configs" / "experiments.yaml"
+DEFAULT = "experiments"  # ksaven/configs/experiments.yaml
 
 
 def main(argv=None) -> int:

@@ -1,7 +1,7 @@
 """Pretrain the audio classifier: spectrograms from the simulator -> ResNet-18 -> report.
 
     python recipes/pretrain_audio.py                                  # the small config (minutes on 2 cores)
-    python recipes/pretrain_audio.py --config recipes/configs/pretrain_audio_full.yaml   # the paper's scale
+    python recipes/pretrain_audio.py --config full                    # the paper's scale (pretrain_audio_full.yaml)
     python recipes/pretrain_audio.py train.epochs=2 data.train=4000   # overrides
     python recipes/pretrain_audio.py --resume                         # continue an interrupted run
 
@@ -9,13 +9,12 @@ Writes <out_dir>/best.pt (for ``ClassifierScores``), last.pt, logs, report.md/js
 """
 
 import sys
-from pathlib import Path
 
 from ksaven.config import recipe_main
 from ksaven.pretrain import run_pretraining
 from ksaven.pretrain.audio import AudioPretrainConfig
 
-DEFAULT = Path(__file__).parent / "configs" / "pretrain_audio.yaml"
+DEFAULT = "pretrain_audio"  # ksaven/configs/pretrain_audio.yaml
 
 
 def main(argv=None) -> int:

@@ -1,7 +1,7 @@
 """Pretrain the vision classifier: the filtered view data set -> ResNet-18 (45 sigmoid scores) -> report.
 
     python recipes/pretrain_vision.py                                   # the small config (minutes on 2 cores)
-    python recipes/pretrain_vision.py --config recipes/configs/pretrain_vision_full.yaml
+    python recipes/pretrain_vision.py --config full                     # the paper's scale (pretrain_vision_full.yaml)
     python recipes/pretrain_vision.py model.threshold=0.6 train.epochs=3
     python recipes/pretrain_vision.py --resume
 
@@ -10,13 +10,12 @@ writes <out_dir>/best.pt (for ``ClassifierScores``), last.pt, logs, report.md/js
 """
 
 import sys
-from pathlib import Path
 
 from ksaven.config import recipe_main
 from ksaven.pretrain import run_pretraining
 from ksaven.pretrain.vision import VisionPretrainConfig
 
-DEFAULT = Path(__file__).parent / "configs" / "pretrain_vision.yaml"
+DEFAULT = "pretrain_vision"  # ksaven/configs/pretrain_vision.yaml
 
 
 def main(argv=None) -> int:

@@ -5,22 +5,21 @@
     python recipes/stage1.py init_checkpoint=ksaven_runs/stage0/last.pt
     python recipes/stage0.py variant=savi imitation.total_frames=64000
 
-Writes <out_dir>/last.pt (after every round) and logs.
+Writes <out_dir>/config.yaml, last.pt (after every round) and logs.
 """
 
 import sys
-from pathlib import Path
 
 from ksaven.config import recipe_main
 from ksaven.train.ppo import print_summary
 from ksaven.train.stage0 import Stage0Config, run_stage0
 
-DEFAULT = Path(__file__).parent / "configs" / "stage0.yaml"
+DEFAULT = "stage0"  # ksaven/configs/stage0.yaml
 
 
 def main(argv=None) -> int:
     return recipe_main(Stage0Config, run_stage0, description=__doc__.splitlines()[0], default_config=DEFAULT,
-                       argv=argv, show=print_summary)
+                       argv=argv, show=print_summary, write_config=True)
 
 
 if __name__ == "__main__":

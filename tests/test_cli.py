@@ -69,7 +69,7 @@ def test_kg_commands(run, tmp_path):
 
 def test_pretrain_reads_overrides_and_names_bad_ones(run):
     code, out, _ = run("pretrain", "audio", "--print-config", "train.epochs=3", "data.protocol=paper")
-    assert code == 0 and "'epochs': 3" in out and "'protocol': 'paper'" in out
+    assert code == 0 and "  epochs: 3\n" in out and "  protocol: paper\n" in out  # YAML, as --config reads
     code, _, err = run("pretrain", "vision", "--print-config", "model.depth=3")
     assert code == 2 and "depth" in err
     code, _, err = run("pretrain", "audio", "train.epochs")
@@ -78,7 +78,7 @@ def test_pretrain_reads_overrides_and_names_bad_ones(run):
 
 def test_train_stage1_names_a_missing_checkpoint(run, tmp_path):
     code, out, _ = run("train", "stage1", "--print-config", "variant=audiogoal")
-    assert code == 0 and "'variant': 'audiogoal'" in out
+    assert code == 0 and "\nvariant: audiogoal\n" in out
     code, _, err = run("train", "stage1", f"audio_checkpoint={tmp_path}/none.pt", "--quiet")
     assert code == 2 and "audio_checkpoint=" in err and "pretrain_audio.py" in err
 

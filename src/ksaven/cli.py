@@ -15,6 +15,10 @@
     ksaven render difficulty RESULTS       success by geodesic distance, from `ksaven evaluate`'s output
     ksaven render trajectories RESULTS     agents' paths on the top-down map for chosen episodes (--episode N)
     ksaven splits                          list the house, object, clip and episode splits
+    ksaven pretrain audio|vision           the classifiers, as recipes/pretrain_*.py; train stage0|stage1|stage2:
+                                           the agents, as recipes/stage*.py (--config paper: a shipped config by
+                                           name, or a YAML file; key=value overrides; --print-config as YAML)
+    ksaven --version                       the installed version
 
 Every command takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven), ``--seed`` and
 ``--num-houses`` for the world.
@@ -26,6 +30,7 @@ import argparse
 import os
 import sys
 import time
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from ksaven import ontology
@@ -273,7 +278,8 @@ def cmd_recipe(args) -> int:
 
     schema, run, show = _recipe(args)
     check_overrides(args.overrides)
-    return run_recipe(run, load_config(schema, args.config, args.overrides), args, show)
+    config = load_config(schema, args.config, args.overrides, recipe=args.recipe)
+    return run_recipe(run, config, args, show, write_config=args.command == "train")  # pretraining writes its own
 
 
 def cmd_splits(args) -> int:
@@ -312,8 +318,19 @@ def _eval_options(parser: argparse.ArgumentParser, out: str) -> None:
     parser.add_argument("--out", default=out, help=f"where results and tables go ({out})")
 
 
+def _version() -> str:
+    """The installed distribution's version (a source tree on ``sys.path`` only: the package's own)."""
+    try:
+        return version("ksaven")
+    except PackageNotFoundError:
+        from ksaven import __version__
+
+        return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ksaven", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     from ksaven.quickstart import QuickstartConfig
@@ -445,15 +462,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     pretrain = sub.add_parser("pretrain", help="train the frozen classifiers").add_subparsers(dest="what", required=True)
     train = sub.add_parser("train", help="train an agent").add_subparsers(dest="what", required=True)
-    for group, what, help_text in (
-        (pretrain, "audio", "the audio classifier (the same as recipes/pretrain_audio.py)"),
-        (pretrain, "vision", "the vision classifier (the same as recipes/pretrain_vision.py)"),
-        (train, "stage0", "stage 0 of an SMT agent: imitation of the oracle (as recipes/stage0.py)"),
-        (train, "stage1", "stage 1 of an SMT agent or a seq2seq baseline (as recipes/stage1.py)"),
-        (train, "stage2", "stage 2 of an SMT agent, from its stage-1 checkpoint (as recipes/stage2.py)"),
+    for group, what, recipe, help_text in (
+        (pretrain, "audio", "pretrain_audio", "the audio classifier (the same as recipes/pretrain_audio.py)"),
+        (pretrain, "vision", "pretrain_vision", "the vision classifier (the same as recipes/pretrain_vision.py)"),
+        (train, "stage0", "stage0", "stage 0 of an SMT agent: imitation of the oracle (as recipes/stage0.py)"),
+        (train, "stage1", "stage1", "stage 1 of an SMT agent or a seq2seq baseline (as recipes/stage1.py)"),
+        (train, "stage2", "stage2", "stage 2 of an SMT agent, from its stage-1 checkpoint (as recipes/stage2.py)"),
     ):
         p = group.add_parser(what, help=help_text)
-        add_recipe_arguments(p)
+        add_recipe_arguments(p, default_config=recipe)
         p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
         p.set_defaults(func=cmd_recipe)
 

@@ -2,8 +2,13 @@
 
 Only recipes read configs; package factories take plain values. :func:`load_config` merges, in order, the
 dataclass defaults, a YAML file and dotted command-line overrides (``train.epochs=2``), checking every key
-and type against the dataclass (OmegaConf structured configs), and returns the dataclass instance;
-:func:`config_dict` turns one back into plain data for checkpoints.
+and type against the dataclass (OmegaConf structured configs) and every ``logger`` field against
+:data:`LOGGERS`, and returns the dataclass instance; :func:`config_dict` turns one back into plain data for
+checkpoints, :func:`config_yaml` into the YAML that ``load_config`` reads back.
+
+The recipes' YAML files ship in the package (``ksaven/configs/*.yaml``) and are named without their folder
+and suffix: ``stage1`` is ``stage1.yaml``, and relative to its recipe ``paper`` is ``stage1_paper.yaml``
+(:func:`shipped_configs`). A value with a ``/`` or a ``.yaml`` suffix is a path to a file of one's own.
 
 Examples:
     >>> import dataclasses
@@ -19,12 +24,19 @@ Examples:
     ValueError: bad config for Run: Key 'epoch' not in 'Run'...; valid keys: epochs, name
     >>> config_dict(Run())
     {'epochs': 3, 'name': 'a'}
+    >>> print(config_yaml(Run()), end="")
+    epochs: 3
+    name: a
+    >>> sorted(shipped_configs("stage1"))
+    ['paper', 'stage1', 'stage1_paper']
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import os
+from importlib import resources
 from pathlib import Path
 from typing import TypeVar
 
@@ -34,23 +46,90 @@ from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 T = TypeVar("T")
 
 
-def load_config(schema: type[T], path: str | os.PathLike | None = None, overrides=()) -> T:
-    """``schema`` (a dataclass) filled from its defaults, then ``path`` (YAML), then ``overrides``."""
+#: The ``logger:`` values, each TorchRL's ``get_logger`` type, with the package it needs ("" and "none": no logger).
+LOGGERS: dict[str, str | None] = {"csv": None, "tensorboard": "tensorboard", "wandb": "wandb", "mlflow": "mlflow",
+                                  "": None, "none": None}  # fmt: skip
+
+
+def check_logger(kind: str, field: str = "logger") -> None:
+    """Refuse a logger name TorchRL's ``get_logger`` does not know, or one whose package is not installed."""
+    if kind not in LOGGERS:
+        raise ValueError(f"{field}={kind!r} is not a logger; choose one of {', '.join(map(repr, LOGGERS))} "
+                         f"('' and 'none': no logger)")  # fmt: skip
+    package = LOGGERS[kind]
+    if package is not None and importlib.util.find_spec(package) is None:
+        raise ValueError(f"{field}={kind!r} needs the {package} package: pip install {package} (or {field}=csv)")
+
+
+def _check_loggers(config, prefix: str = "") -> None:
+    """:func:`check_logger` on every field named ``logger`` of a dataclass config, nested ones included."""
+    for field in dataclasses.fields(config):
+        value = getattr(config, field.name)
+        if dataclasses.is_dataclass(value):
+            _check_loggers(value, f"{prefix}{field.name}.")
+        elif field.name == "logger":
+            check_logger(value, prefix + field.name)
+
+
+def shipped_configs(recipe: str | None = None) -> dict[str, Path]:
+    """The YAML files shipped in ``ksaven/configs``, by name: each by its stem (``stage1_paper``); with a
+    ``recipe``, only that recipe's files, its variants also by their suffix (``paper`` for ``stage1_paper``)."""
+    root = Path(resources.files("ksaven").joinpath("configs"))
+    files = {file.stem: file for file in sorted(root.glob("*.yaml"))}
+    if recipe is None:
+        return files
+    own = {stem: file for stem, file in files.items() if stem == recipe or stem.startswith(recipe + "_")}
+    return {**own, **{stem.removeprefix(recipe + "_"): file for stem, file in own.items() if stem != recipe}}
+
+
+def config_names(recipe: str | None = None) -> list[str]:
+    """The shortest name of each shipped config (of ``recipe``'s: itself, then its variants' suffixes)."""
+    if recipe is None:
+        return list(shipped_configs())
+    return [name for name in shipped_configs(recipe) if name == recipe or not name.startswith(recipe + "_")]
+
+
+def _is_path(config: str | os.PathLike) -> bool:
+    text = os.fspath(config)
+    return isinstance(config, os.PathLike) or "/" in text or os.sep in text or text.endswith((".yaml", ".yml"))
+
+
+def resolve_config(config: str | os.PathLike | None, recipe: str | None = None) -> Path | None:
+    """The file a ``--config`` value means: a path (with a ``/`` or a ``.yaml`` suffix) as given, or a shipped
+    config by name (see :func:`shipped_configs`; with ``recipe``, its variants by their suffix)."""
+    if config is None or _is_path(config):
+        return None if config is None else Path(config)
+    names = shipped_configs(recipe)
+    if config not in names:
+        owner = f" for {recipe}" if recipe else ""
+        raise ValueError(f"unknown config {config!r}{owner}; the shipped ones are {', '.join(config_names(recipe))}; "
+                         f"or give the path of a YAML file (with a / or ending in .yaml)")  # fmt: skip
+    return names[config]
+
+
+def load_config(schema: type[T], path: str | os.PathLike | None = None, overrides=(), *, recipe: str | None = None) -> T:
+    """``schema`` (a dataclass) filled from its defaults, then ``path`` (a YAML file, or a shipped config's name:
+    see :func:`resolve_config`, which ``recipe`` is passed to), then ``overrides``."""
+    path = resolve_config(path, recipe)
     try:
         config = OmegaConf.structured(schema)
         if path is not None:
-            path = Path(path)
             if not path.exists():
                 raise FileNotFoundError(f"config file {path} does not exist")
             config = OmegaConf.merge(config, OmegaConf.load(path))
         if overrides:
             config = OmegaConf.merge(config, OmegaConf.from_dotlist(list(overrides)))
-        return OmegaConf.to_object(config)
+        loaded = OmegaConf.to_object(config)
     except OmegaConfBaseException as exc:
         message = f"bad config for {schema.__name__}: {exc}".replace("\n", "; ")
         if isinstance(exc, ConfigKeyError):  # name what the key could have been
             message += f"; valid keys: {', '.join(_keys(schema))}"
         raise ValueError(message) from exc
+    try:
+        _check_loggers(loaded)
+    except ValueError as exc:
+        raise ValueError(f"bad config for {schema.__name__}: {exc}") from None
+    return loaded
 
 
 def _keys(schema, prefix: str = "") -> list[str]:
@@ -70,23 +149,36 @@ def config_dict(config) -> dict:
     return dataclasses.asdict(config)
 
 
+def config_yaml(config) -> str:
+    """A dataclass config as the YAML that :func:`load_config` reads back to the same config."""
+    return OmegaConf.to_yaml(OmegaConf.structured(config))
+
+
 def dump_config(config, path: str | os.PathLike) -> Path:
-    """Write a config as YAML (what a checkpoint's run used, for reading)."""
+    """Write a config as YAML (what a checkpoint's run used, for reading, and for ``--config``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(OmegaConf.to_yaml(OmegaConf.structured(config)))
+    path.write_text(config_yaml(config))
     return path
 
 
 def add_recipe_arguments(parser, default_config: str | os.PathLike | None = None) -> None:
     """The options every recipe (and its ``ksaven`` sub-command) takes:
-    ``[key=value ...] [--config FILE] [--resume] [--quiet] [--print-config]``."""
+    ``[key=value ...] [--config NAME|FILE] [--resume] [--quiet] [--print-config]``.
+
+    ``default_config`` is the recipe's shipped config by name (``"stage1"``); the recipe's other shipped
+    configs are then named by their suffix (``--config paper``). It is kept as ``args.recipe``."""
+    recipe = None if default_config is None or _is_path(default_config) else str(default_config)
+    names = ", ".join(config_names(recipe)) if recipe else "see ksaven/configs"
     parser.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. train.epochs=2")
     parser.add_argument("--config", default=None if default_config is None else str(default_config),
-                        help=f"YAML config (default: {default_config or 'the dataclass defaults, the small config'})")  # fmt: skip
+                        metavar="NAME|FILE", help=f"a shipped config by name ({names}) or a "
+                        f"YAML file (default: {default_config or 'the dataclass defaults, the small config'})")  # fmt: skip
     parser.add_argument("--resume", action="store_true", help="continue from <out_dir>/last.pt")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
-    parser.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
+    parser.add_argument("--print-config", action="store_true",
+                        help="print the resolved config as YAML (which --config reads back) and exit")  # fmt: skip
+    parser.set_defaults(recipe=recipe)
 
 
 def check_overrides(overrides) -> None:
@@ -111,30 +203,35 @@ def parse_recipe(schema: type[T], argv=None, *, description: str = "", default_c
     args = parser.parse_args(argv)
     try:
         check_overrides(args.overrides)
-        return load_config(schema, args.config, args.overrides), args
+        return load_config(schema, args.config, args.overrides, recipe=args.recipe), args
     except (ValueError, FileNotFoundError) as exc:  # a bad key, type or file: the message, no traceback
         parser.error(str(exc))
 
 
-def run_recipe(run, config, args, show=None) -> int:
-    """Print the config (``--print-config``) or ``run(config, resume=..., progress=...)`` and ``show`` its result."""
+def run_recipe(run, config, args, show=None, *, write_config: bool = False) -> int:
+    """Print the config as YAML (``--print-config``) or ``run(config, resume=..., progress=...)`` and ``show`` its
+    result. ``write_config`` first writes ``<out_dir>/config.yaml`` (from the main process of a ``torchrun``),
+    for recipes whose run does not write it itself (the pretraining, evaluation and experiment runs do)."""
     if args.print_config:
-        print(config_dict(config))
+        print(config_yaml(config), end="")
         return 0
+    if write_config and os.environ.get("RANK", "0") == "0":
+        dump_config(config, Path(config.out_dir) / "config.yaml")
     result = run(config, resume=args.resume, progress=not args.quiet)
     if show is not None:
         show(result)
     return 0
 
 
-def recipe_main(schema: type[T], run, *, description: str, default_config=None, argv=None, show=None) -> int:
-    """A whole recipe script: parse its command line, run it, and turn a bad value or a missing file into
-    ``error: ...`` and exit status 2 (no traceback)."""
+def recipe_main(schema: type[T], run, *, description: str, default_config=None, argv=None, show=None,
+                write_config: bool = False) -> int:  # fmt: skip
+    """A whole recipe script: parse its command line, run it (see :func:`run_recipe`), and turn a bad value or a
+    missing file into ``error: ...`` and exit status 2 (no traceback)."""
     import sys
 
     config, args = parse_recipe(schema, argv, description=description, default_config=default_config)
     try:
-        return run_recipe(run, config, args, show)
+        return run_recipe(run, config, args, show, write_config=write_config)
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

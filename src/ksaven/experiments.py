@@ -69,7 +69,7 @@ ORACLE_ROW = "Oracle (reference)"
 
 @dataclasses.dataclass
 class ExperimentsConfig:
-    """The grid and its scale (``recipes/configs/experiments.yaml`` mirrors these defaults, a laptop-sized
+    """The grid and its scale (``ksaven/configs/experiments.yaml`` mirrors these defaults, a laptop-sized
     grid whose cells have the quickstart's scale, taken from ``QuickstartConfig``; ``experiments_paper.yaml`` is
     the paper's scale, for GPUs)."""
 

@@ -22,7 +22,7 @@ def recipe(*args, cwd):
 
 
 def test_the_default_yaml_is_the_dataclass_defaults():
-    loaded = load_config(EvaluateConfig, RECIPES / "configs" / "evaluate.yaml")
+    loaded = load_config(EvaluateConfig, "evaluate")
     assert config_dict(loaded) == config_dict(EvaluateConfig())
 
 

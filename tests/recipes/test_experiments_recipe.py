@@ -25,14 +25,15 @@ TINY = dict(variants=["savi", "audiogoal"], num_houses=6, audio_spectrograms=48,
 
 
 def test_the_default_yaml_is_the_dataclass_defaults():
-    loaded = load_config(ExperimentsConfig, RECIPES / "configs" / "experiments.yaml")
+    loaded = load_config(ExperimentsConfig, "experiments")
     assert config_dict(loaded) == config_dict(ExperimentsConfig())
-    paper = load_config(ExperimentsConfig, RECIPES / "configs" / "experiments_paper.yaml")
+    paper = load_config(ExperimentsConfig, "experiments_paper")
     assert paper.stage1_frames + paper.stage2_frames == 300_000_000 and paper.memory_size == 150
     assert (paper.model.d_model, paper.num_episodes, paper.num_houses, paper.audio_width) == (256, 1000, 85, 64)
     assert (paper.epochs, paper.minibatches, paper.lr, paper.curriculum) == (2, 2, 2.5e-4, [])  # SAVi's PPO
 
 
+@pytest.mark.slow  # minutes on 2 cores: the grid composes the stage and evaluation recipes tested on their own
 def test_a_tiny_grid_trains_evaluates_tabulates_and_a_second_run_retrains_nothing(tmp_path, capsys):
     from ksaven.checkpoints import load_checkpoint
 

@@ -19,8 +19,8 @@ TINY_AUDIO = ["data.train=24", "data.val=8", "data.test=8", "data.unheard=8", "d
 
 @pytest.mark.parametrize("name, schema", [("pretrain_audio", AudioPretrainConfig), ("pretrain_vision", VisionPretrainConfig)])
 def test_the_default_yaml_is_the_dataclass_defaults(name, schema):
-    assert config_dict(load_config(schema, RECIPES / "configs" / f"{name}.yaml")) == config_dict(schema())
-    full = load_config(schema, RECIPES / "configs" / f"{name}_full.yaml")  # every key of the full config exists
+    assert config_dict(load_config(schema, name)) == config_dict(schema())
+    full = load_config(schema, f"{name}_full")  # every key of the full config exists
     assert full.model.width == 64
 
 

@@ -26,7 +26,7 @@ def recipe(*args, cwd):
 
 
 def test_the_yaml_is_the_dataclass_defaults_and_bad_settings_are_named(tmp_path):
-    assert config_dict(load_config(Stage0Config, RECIPES / "configs" / "stage0.yaml")) == config_dict(Stage0Config())
+    assert config_dict(load_config(Stage0Config, "stage0")) == config_dict(Stage0Config())
     with pytest.raises(ValueError, match=r"imitation.teacher=\[1.5\]"):
         check_imitation(ImitationConfig(teacher=[1.5]))
     with pytest.raises(ValueError, match="less than one batch"):
@@ -51,12 +51,13 @@ def test_a_tiny_stage0_run_imitates_and_stage1_starts_from_it(tmp_path, fake_che
     assert run.returncode == 0, run.stderr
     state = load_checkpoint(tmp_path / "s0" / "last.pt", "ppo")
     assert (state["stage"], state["frames"], state["rounds"]) == (0, 96, 2)
+    assert load_config(Stage0Config, tmp_path / "s0" / "config.yaml").imitation.total_frames == 96
     assert "'rounds': 2" in run.stdout and "'train/buffer_frames': 96.0" in run.stdout  # both rounds' frames
     # the teacher's most common action is about half of its labels; after 20 passes the student matches more
     accuracy = float(run.stdout.split("'train/accuracy': ")[1].split(",")[0])
     assert accuracy > 0.6, run.stdout
     # stage 1 starts from its weights; a checkpoint of another stage or model is refused
-    config = load_config(Stage1Config, RECIPES / "configs" / "stage1.yaml", [
+    config = load_config(Stage1Config, "stage1", [
         f"out_dir={tmp_path}/s1", *checkpoints, "num_envs=2", "num_houses=6", "max_steps=12", "model.d_model=16",
         "model.location_width=4", "ppo.total_frames=16", "ppo.frames_per_batch=16", "ppo.logger=''", "ppo.eval_every=0",
         f"init_checkpoint={tmp_path}/s0/last.pt", "ppo.lr=0.0", "ppo.location_lr=0.0"])  # fmt: skip

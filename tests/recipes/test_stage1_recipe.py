@@ -19,12 +19,12 @@ def recipe(*args, cwd):
 def test_the_default_yamls_are_the_dataclass_defaults():
     from ksaven.train.stage2 import Stage2Config
 
-    assert config_dict(load_config(Stage1Config, RECIPES / "configs" / "stage1.yaml")) == config_dict(Stage1Config())
-    assert load_config(Stage1Config, RECIPES / "configs" / "stage1_paper.yaml").model.d_model == 256
-    assert config_dict(load_config(Stage2Config, RECIPES / "configs" / "stage2.yaml")) == config_dict(Stage2Config())
-    assert load_config(Stage2Config, RECIPES / "configs" / "stage2_paper.yaml").memory_size == 150
+    assert config_dict(load_config(Stage1Config, "stage1")) == config_dict(Stage1Config())
+    assert load_config(Stage1Config, "stage1_paper").model.d_model == 256
+    assert config_dict(load_config(Stage2Config, "stage2")) == config_dict(Stage2Config())
+    assert load_config(Stage2Config, "stage2_paper").memory_size == 150
     for schema, name in ((Stage1Config, "stage1_paper"), (Stage2Config, "stage2_paper")):  # SAVi's PPO
-        ppo = load_config(schema, RECIPES / "configs" / f"{name}.yaml").ppo
+        ppo = load_config(schema, name).ppo
         assert (ppo.epochs, ppo.minibatches, ppo.lr, ppo.curriculum) == (2, 2, 2.5e-4, []), name
     assert Stage1Config().ppo.curriculum and not Stage2Config().ppo.curriculum
     assert (Stage2Config().ppo.epochs, Stage2Config().ppo.lr) == (2, 2.5e-4)  # stage 2 fine-tunes with SAVi's PPO
@@ -50,3 +50,14 @@ def test_a_tiny_stage1_run_trains_and_checkpoints(tmp_path, fake_checkpoints):
                  "ppo.frames_per_batch=16", "ppo.logger=''", "--quiet", cwd=tmp_path)  # fmt: skip
     assert run.returncode == 0, run.stderr
     assert "'frames': 16" in run.stdout and (tmp_path / "run" / "last.pt").exists()
+    written = load_config(Stage1Config, tmp_path / "run" / "config.yaml")  # the run folder has its config
+    assert (written.out_dir, written.num_envs, written.ppo.total_frames) == (f"{tmp_path}/run", 2, 16)
+
+
+def test_a_shipped_config_by_name_from_any_folder_prints_yaml_that_reads_back(tmp_path):
+    run = recipe("--config", "paper", "--print-config", "num_envs=3", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    (tmp_path / "printed.yaml").write_text(run.stdout)
+    assert load_config(Stage1Config, tmp_path / "printed.yaml") == load_config(Stage1Config, "stage1_paper", ["num_envs=3"])
+    run = recipe("--config", "papr", cwd=tmp_path)
+    assert run.returncode == 2 and "unknown config 'papr' for stage1; the shipped ones are stage1, paper" in run.stderr

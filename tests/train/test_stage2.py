@@ -80,3 +80,25 @@ def test_stage2_collects_with_worker_processes_and_names_a_bad_split(stage1, tmp
         run_stage2(stage2_config(stage1, tmp_path / "x", num_envs=3, ppo=ppo), progress=False)
     with pytest.raises(ValueError, match="ppo.frames_per_batch=16 is not a whole number of steps of num_envs=6"):
         run_stage2(stage2_config(stage1, tmp_path / "y", num_envs=6, ppo=ppo), progress=False)
+
+
+def test_stage2_by_imitation_learns_with_the_memory_and_keeps_the_entry_frozen(stage1, tmp_path):
+    """trainer=imitation: DAgger with the stage-2 memory; each stored frame keeps the memory it read, so the
+    labelled frames train the SMT's attention over past entries while the entry stays exactly as it was."""
+    from ksaven.evaluate.trained import load_trained_agent
+    from ksaven.train.imitation import ImitationConfig
+
+    imitation = ImitationConfig(total_frames=32, frames_per_batch=16, teacher=[1.0, 0.0], epochs=3, batch_size=8,
+                                logger="")  # fmt: skip
+    start = load_checkpoint(f"{stage1.out_dir}/last.pt", "ppo")["model"]
+    config = stage2_config(stage1, tmp_path / "im", trainer="imitation", imitation=imitation)
+    summary = run_stage2(config, progress=False)
+    assert summary["rounds"] == 2 and summary["train/buffer_frames"] == 32.0
+    state = load_checkpoint(tmp_path / "im" / "last.pt", "ppo")
+    assert state["stage"] == 2 and state["config"]["trainer"] == "imitation"
+    after = state["model"]
+    assert all(torch.equal(start[k], after[k]) for k in start if k.startswith("entry."))
+    assert any(not torch.equal(start[k], after[k]) for k in start if k.startswith("smt."))
+    assert load_trained_agent(tmp_path / "im" / "last.pt").memory_size == 4
+    with pytest.raises(ValueError, match="trainer='dagger'"):
+        run_stage2(stage2_config(stage1, tmp_path / "bad", trainer="dagger"), progress=False)

@@ -16,7 +16,7 @@ test splits, for one or several agent seeds, and writes under ``out``:
 * ``comparison.md``, for each ``compare`` pair ``(a, b)``: the paired difference ``a - b`` on the same episodes
   per split, with its interval.
 
-``EvaluateConfig`` is what ``recipes/evaluate.py`` reads (``recipes/configs/evaluate.yaml`` mirrors its
+``EvaluateConfig`` is what ``recipes/evaluate.py`` reads (``ksaven/configs/evaluate.yaml`` mirrors its
 defaults); :func:`run_evaluate` runs one.
 """
 

@@ -94,7 +94,7 @@ class AudioModelConfig:
 
 @dataclasses.dataclass
 class AudioPretrainConfig:
-    """The ``pretrain_audio`` recipe (``recipes/configs/pretrain_audio.yaml`` mirrors these defaults)."""
+    """The ``pretrain_audio`` recipe (``ksaven/configs/pretrain_audio.yaml`` mirrors these defaults)."""
 
     out_dir: str = "ksaven_runs/pretrain_audio"  # checkpoints, logs and the report
     data_dir: str = ""  # where the spectrograms go ("": <out_dir>/data)

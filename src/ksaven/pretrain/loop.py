@@ -41,7 +41,7 @@ class TrainConfig:
     seed: int = 0  # seeds the weights and every epoch's order
     num_workers: int = 0  # data-loading processes (each with one thread)
     threads: int | None = None  # torch threads of the main process (None: cores left after the workers)
-    logger: str = "csv"  # "csv", "tensorboard" or "" (none)
+    logger: str = "csv"  # TorchRL's get_logger: "csv", "tensorboard", "wandb", "mlflow"; "" or "none": no logger
 
 
 @dataclasses.dataclass
@@ -70,18 +70,16 @@ def _set_generator_state(state: dict) -> None:
 
 
 def make_logger(kind: str, directory: Path, name: str):
-    """A TorchRL logger writing under ``directory`` (None for ``""``)."""
-    if not kind:
+    """TorchRL's logger of that ``kind`` (``torchrl.record.loggers.get_logger``: csv, tensorboard, wandb, mlflow)
+    writing under ``directory`` as experiment ``name``; None for ``""`` or ``"none"``."""
+    from torchrl.record.loggers import get_logger
+
+    from ksaven.config import check_logger
+
+    check_logger(kind)
+    if kind in ("", "none"):
         return None
-    if kind == "csv":
-        from torchrl.record.loggers import CSVLogger
-
-        return CSVLogger(exp_name=name, log_dir=str(directory))
-    if kind == "tensorboard":
-        from torchrl.record.loggers import TensorboardLogger
-
-        return TensorboardLogger(exp_name=name, log_dir=str(directory))
-    raise ValueError(f"unknown logger {kind!r}; expected 'csv', 'tensorboard' or ''")
+    return get_logger(kind, logger_name=str(directory), experiment_name=name)
 
 
 def fit(

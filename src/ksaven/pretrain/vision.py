@@ -67,7 +67,7 @@ class VisionModelConfig:
 
 @dataclasses.dataclass
 class VisionPretrainConfig:
-    """The ``pretrain_vision`` recipe (``recipes/configs/pretrain_vision.yaml`` mirrors these defaults)."""
+    """The ``pretrain_vision`` recipe (``ksaven/configs/pretrain_vision.yaml`` mirrors these defaults)."""
 
     out_dir: str = "ksaven_runs/pretrain_vision"
     data_dir: str = "ksaven_runs/data"  # where vision_<protocol>.npz and vision_unseen.npz are (or go)

@@ -130,9 +130,14 @@ def check_imitation(config: ImitationConfig) -> None:
 
 
 def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.PathLike, *, resume: bool = False,
-                    progress: bool = True, run_config: dict | None = None) -> dict:  # fmt: skip
+                    progress: bool = True, run_config: dict | None = None, memory_size: int = 1,
+                    stage: int = 0) -> dict:  # fmt: skip
     """Stage 0 of ``net`` (an ``SMTActorCritic``) on envs from ``make_env()``, which must carry the
-    ``OracleSensor`` (``make_agent_env(..., oracle=True)``); see the module docstring. Returns a summary."""
+    ``OracleSensor`` (``make_agent_env(..., oracle=True)``); see the module docstring. Returns a summary.
+
+    ``memory_size`` > 1 with ``stage=2`` is stage 2 by imitation (``Stage2Config.trainer="imitation"``): the
+    env carries the scene memory, the network's entry is frozen, and each stored frame keeps the memory it
+    read (``[S, E]`` float16: a few KB at the small memories a laptop trains)."""
     from torchrl.collectors import Collector
     from torchrl.data import LazyTensorStorage, ReplayBuffer
     from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
@@ -146,7 +151,7 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
     device = training_device(config.device)
     net.to(device)
     torch.manual_seed(config.seed)
-    modules = make_actor_critic(net)
+    modules = make_actor_critic(net, memory_size)
     groups = imitation_groups(net)
     lrs = {"policy": config.lr, "critic": config.lr, "locator": config.location_lr}
     optimizer = torch.optim.Adam([{"params": groups[name], "lr": lr} for name, lr in lrs.items()], eps=config.eps)
@@ -159,15 +164,15 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
     frames, done_rounds = 0, 0
     if resume and (directory / "last.pt").exists():
         state = load_checkpoint(directory / "last.pt", "ppo")
-        if (state.get("variant"), state.get("stage")) != (net.spec.name, 0):
+        if (state.get("variant"), state.get("stage")) != (net.spec.name, stage):
             raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage')} {state.get('variant')!r} run; "
-                             f"this is stage 0 of {net.spec.name!r}: choose another out_dir")  # fmt: skip
+                             f"this is stage {stage} of {net.spec.name!r}: choose another out_dir")  # fmt: skip
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         frames, done_rounds = state["frames"], state["rounds"]
         torch.manual_seed(config.seed + done_rounds)
         if done_rounds < rounds:
-            warnings.warn(f"{directory / 'last.pt'}: stage 0 resumes at round {done_rounds + 1} of {rounds} with "
+            warnings.warn(f"{directory / 'last.pt'}: stage {stage} resumes at round {done_rounds + 1} of {rounds} with "
                           "the frames of the earlier rounds gone (they are not checkpointed)", stacklevel=2)  # fmt: skip
     if done_rounds >= rounds:
         return {"frames": frames, "rounds": done_rounds}
@@ -180,7 +185,7 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
     env.set_seed(config.seed + done_rounds)
     mix = TeacherMix()
     devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
-    bar = tqdm(total=per_round * rounds, initial=frames, unit="frame", desc="imitation", disable=not progress)
+    bar = tqdm(total=per_round * rounds, initial=frames, unit="frame", desc=f"stage {stage} imitation", disable=not progress)
     summary: dict = {}
     parts = network_parts(net)
     started = time.perf_counter()
@@ -199,8 +204,8 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
                 ended += int(done.sum())
                 successes.append(batch[keys.NEXT, keys.METRICS, keys.SUCCESS].reshape(-1)[done].float())
                 rewards.append(batch[keys.NEXT, keys.REWARD].mean().item())
-                frames_kept, _ = compact_rollout(batch)
-                buffer.extend(frames_kept.exclude(keys.ADVANTAGE, keys.ACTION_LOG_PROB, keys.LOGITS))
+                kept = batch.exclude(keys.NEXT).reshape(-1) if memory_size > 1 else compact_rollout(batch)[0]
+                buffer.extend(kept.exclude(keys.ADVANTAGE, keys.ACTION_LOG_PROB, keys.LOGITS))
                 frames += batch.numel()
                 bar.update(batch.numel())
             collector.shutdown(close_env=False)
@@ -231,7 +236,7 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
                     logger.log_scalar(name, value, step=frames)
             save_checkpoint(directory / "last.pt", {
                 "model": net.state_dict(), "optimizer": optimizer.state_dict(), "frames": frames, "rounds": k + 1,
-                "variant": net.spec.name, "stage": 0, "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
+                "variant": net.spec.name, "stage": stage, "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
             bar.set_postfix_str(f"round {k + 1}, accuracy {record['train/accuracy']:.3f}, training episodes' "
                                 f"success {record.get('train/success', float('nan')):.3f}")  # fmt: skip
             summary = record

@@ -1,6 +1,6 @@
 """Stage 0 as a recipe config and one call: the student imitates the privileged oracle before PPO.
 
-``Stage0Config`` is what ``recipes/stage0.py`` reads (``recipes/configs/stage0.yaml`` mirrors its defaults).
+``Stage0Config`` is what ``recipes/stage0.py`` reads (``ksaven/configs/stage0.yaml`` mirrors its defaults).
 ``run_stage0`` builds the network of the variant and the env pipeline with the ``OracleSensor`` added, and
 trains with :func:`ksaven.train.imitation.train_imitation`; stage 1 starts from its ``last.pt``
 (``Stage1Config.init_checkpoint``). The paper has no stage 0: its configs leave it out.

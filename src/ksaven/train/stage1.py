@@ -1,6 +1,6 @@
 """Stage 1 of the two-stage schedule as a recipe config and one call: memory S = 1, everything trains.
 
-``Stage1Config`` is what ``recipes/stage1.py`` reads (``recipes/configs/stage1.yaml`` mirrors its defaults, a
+``Stage1Config`` is what ``recipes/stage1.py`` reads (``ksaven/configs/stage1.yaml`` mirrors its defaults, a
 small config for CPU runs; ``stage1_paper.yaml`` is the paper's scale, for GPUs). ``run_stage1`` checks the
 pretrained classifier checkpoints exist, builds the network of the variant and the env pipeline, and trains
 with :func:`ksaven.train.ppo.train_ppo`.

@@ -10,7 +10,11 @@ predictor, the SMT and the heads train in both. GEN^v, frozen in both, moves int
 ``GraphEmbedding`` transform holding a copy of the stage-1 GEN^v): rollouts store its 64 features and the
 PPO epochs do not run it again.
 
-``Stage2Config`` is what ``recipes/stage2.py`` reads (``recipes/configs/stage2.yaml`` mirrors its defaults).
+``trainer="imitation"`` trains the same stage by DAgger on the oracle's labels (``ksaven.train.imitation``,
+stage 0's trainer) instead of PPO: each stored frame keeps the memory it read, so the policy learns to attend
+over its past entries from the teacher's actions. Not the paper's; docs/learning.md has what it measured.
+
+``Stage2Config`` is what ``recipes/stage2.py`` reads (``ksaven/configs/stage2.yaml`` mirrors its defaults).
 """
 
 from __future__ import annotations
@@ -22,10 +26,12 @@ from pathlib import Path
 from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict
+from ksaven.train.imitation import ImitationConfig, train_imitation
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint, periodic_evaluation
 
 FREEZE = ("entry", "vision")
+TRAINERS = ("ppo", "imitation")
 
 
 @dataclasses.dataclass
@@ -49,6 +55,11 @@ class Stage2Config:
     #: 48k frames: the switch to a 16-entry memory alone costs most of stage 1's SR, and 16k frames did not win
     #: it back (SH/HS SR of training seeds 0 and 1: 6.5 and 4.7 after 16k frames, 8.5 and 8.0 after 48k; README)
     ppo: PPOConfig = dataclasses.field(default_factory=lambda: PPOConfig(total_frames=48_000))
+    #: ppo (the paper) or imitation: DAgger on the oracle's labels with the memory (``ksaven.train.imitation``)
+    trainer: str = "ppo"
+    #: the imitation trainer's settings (read only with trainer=imitation)
+    imitation: ImitationConfig = dataclasses.field(
+        default_factory=lambda: ImitationConfig(total_frames=16_000, teacher=[0.5, 0.0]))
 
 
 def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:
@@ -71,6 +82,8 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
     spec = variant(config.variant)
     if spec.policy != "smt":
         raise ValueError(f"variant {config.variant!r} has no scene memory: stage 2 is for the SMT agents")
+    if config.trainer not in TRAINERS:
+        raise ValueError(f"trainer={config.trainer!r}; expected one of {TRAINERS}")
     if config.memory_size < 2:
         raise ValueError(f"memory_size={config.memory_size}; stage 2 needs a memory of at least 2 entries (paper: 150)")
     if not Path(config.stage1_checkpoint).exists():
@@ -94,6 +107,16 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     world = World(config.world_seed, config.num_houses)
+    if config.trainer == "imitation":
+        if config.imitation.frames_per_batch % config.num_envs:
+            raise ValueError(f"imitation.frames_per_batch={config.imitation.frames_per_batch} is not a whole number "
+                             f"of steps of num_envs={config.num_envs} envs: choose a multiple of {config.num_envs}")  # fmt: skip
+        make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
+                                     world=world, seed=config.imitation.seed, max_steps=config.max_steps,
+                                     memory=(config.memory_size, spec.entry_dim), gen_v=frozen_copy(net.entry.gen_v),
+                                     families=config.families, view=config.model.view, oracle=True)  # fmt: skip
+        return train_imitation(net, make_env, config.imitation, config.out_dir, resume=resume, progress=progress,
+                               run_config=config_dict(config), memory_size=config.memory_size, stage=2)  # fmt: skip
     slots = worker_num_envs(config.num_envs, config.ppo.collector_workers, config.ppo.frames_per_batch)
     make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=world, seed=config.ppo.seed, max_steps=config.max_steps,

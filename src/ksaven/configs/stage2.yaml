@@ -49,3 +49,23 @@ ppo:
   device: cpu           # cpu or cuda (the env steps on the CPU either way)
   collector_workers: 1  # >1: TorchRL MultiSyncCollector processes sharing num_envs (on 2 cores, +5-8%)
 
+trainer: ppo            # ppo (the paper) or imitation: DAgger on the oracle's labels, with the memory (not the paper's)
+imitation:              # read only with trainer=imitation (ksaven.train.imitation.ImitationConfig)
+  total_frames: 16000
+  frames_per_batch: 1600
+  teacher: [0.5, 0.0]   # the probability the oracle's action is taken, one round each (DAgger's beta)
+  epochs: 4
+  batch_size: 512
+  lr: 0.0005
+  eps: 1.0e-05
+  max_grad_norm: 1.0
+  value_coef: 0.5
+  location_coef: 1.0
+  drr_coef: 1.0
+  location_lr: 0.001
+  location_max_grad_norm: 1.0
+  gamma: 0.99
+  lmbda: 0.95
+  seed: 0
+  logger: csv
+  device: cpu

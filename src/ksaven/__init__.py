@@ -7,12 +7,28 @@ is imported from its subpackage (``ksaven.world``, ``ksaven.envs``, ``ksaven.eva
 __version__ = "0.1.0"
 
 
+def _make_gym_env(**kwargs):
+    """The registered entry point: ``SemanticAudioNavGymEnv(**kwargs)``, imported without changing the
+    process's multiprocessing start method. The env's package imports torchrl, whose import sets ``spawn``
+    for the whole process when none was set; ``gymnasium.make`` puts back what the user had."""
+    import multiprocessing
+
+    before = multiprocessing.get_start_method(allow_none=True)
+    try:
+        from ksaven.envs.gym_env import SemanticAudioNavGymEnv
+    finally:
+        if multiprocessing.get_start_method(allow_none=True) != before:
+            multiprocessing.set_start_method(before, force=True)
+    return SemanticAudioNavGymEnv(**kwargs)
+
+
 def _register_gymnasium() -> None:
     import gymnasium
 
     gym_id = "ksaven/SemanticAudioNav-v0"
     if gym_id not in gymnasium.registry:
-        gymnasium.register(id=gym_id, entry_point="ksaven.envs.gym_env:SemanticAudioNavGymEnv")
+        # max_episode_steps is ksaven.world.episodes.MAX_STEPS, spelled here to keep `import ksaven` light
+        gymnasium.register(id=gym_id, entry_point="ksaven:_make_gym_env", max_episode_steps=500)
 
 
 _register_gymnasium()

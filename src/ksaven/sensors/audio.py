@@ -6,8 +6,9 @@ goal object to the agent's head (``ksaven.sensors.acoustics``). It is computed a
 where the agent stands now (the reference code replayed cached audio when an agent came back to a place;
 here only the impulse responses are cached, never the audio). The convolution runs over the clip's
 previous and current second (overlap-save), so reverberation carries over from one second to the next as
-it would in a room where the source has been sounding. Once the episode's sound duration has passed,
-the audio is exactly zero.
+it would in a room where the source has been sounding. Samples are clipped to [-1, 1], as a recorder
+saturates, so the audio stays in the range the spectrogram expects. Once the episode's sound duration has
+passed, the audio is exactly zero.
 
 ``drr`` float32 [1] (privileged): the direct-to-reverberant ratio of the current impulse response, 0 while
 the source is silent.
@@ -54,7 +55,7 @@ class AudioSensor(Sensor):
     """
 
     fields = (
-        Field(keys.AUDIO, (2, SAMPLE_RATE), np.float32),
+        Field(keys.AUDIO, (2, SAMPLE_RATE), np.float32, low=-1.0, high=1.0),
         Field(keys.DRR, (1,), np.float32, low=0.0, high=1.0, privileged=True),
     )
 
@@ -147,7 +148,7 @@ class AudioSensor(Sensor):
         """:meth:`render` for many receivers at once: ``requests`` are its arguments, a tuple each.
 
         Returns:
-            audio: float32 [len(requests), 2, 16000]; ratio: float32 [len(requests)], the DRRs.
+            audio: float32 [len(requests), 2, 16000], in [-1, 1]; ratio: float32 [len(requests)], the DRRs.
 
         One inverse FFT call for the batch and one forward call for its cache misses: a 24576-point
         transform per call costs far more than one more row (see :meth:`_spectra`).
@@ -165,7 +166,7 @@ class AudioSensor(Sensor):
         # headings 2 and 3 hear headings 0 and 1 with the ears swapped
         ears = torch.tensor([[1, 0] if request[4] >= 2 else [0, 1] for request in requests]).reshape(-1, 2)
         heard = y[torch.arange(len(requests))[:, None], ears, RIR_LENGTH - 1 : RIR_LENGTH - 1 + SAMPLE_RATE]
-        return heard.numpy(), np.array([ratio for _, ratio in rirs], dtype=np.float32)
+        return heard.clamp_(-1.0, 1.0).numpy(), np.array([ratio for _, ratio in rirs], dtype=np.float32)
 
     def observe(self, task, rows):
         rows = np.asarray(rows)

@@ -136,8 +136,8 @@ def mel_filterbank(
 
 
 def stft_pair(audio: torch.Tensor, window: torch.Tensor, hop_length: int = 160) -> torch.Tensor:
-    """One centred STFT per ear, frames first: ``torch.stft(x, n_fft, hop_length, window=window,
-    center=True, pad_mode="constant").transpose(-1, -2)`` for every sound of the batch, in one FFT call.
+    """One centred STFT per ear, frames first: ``torch.stft`` (``center=True``, zero padding) over every sound
+    of the batch, with the frame axis before the frequency axis.
 
     Args:
         audio: float [..., 2, S]: left ear then right ear.
@@ -152,9 +152,10 @@ def stft_pair(audio: torch.Tensor, window: torch.Tensor, hop_length: int = 160) 
         torch.Size([4, 2, 101, 257])
     """
     n_fft = window.shape[-1]
-    half = n_fft // 2
-    frames = torch.nn.functional.pad(audio, (half, half)).unfold(-1, n_fft, hop_length) * window
-    return torch.fft.rfft(frames)
+    batch = audio.shape[:-1]
+    stft = torch.stft(audio.reshape(-1, audio.shape[-1]), n_fft, hop_length, window=window, center=True,
+                      pad_mode="constant", return_complex=True)  # fmt: skip
+    return stft.reshape(*batch, *stft.shape[-2:]).transpose(-1, -2)
 
 
 def power_spectrum(stft: torch.Tensor) -> torch.Tensor:

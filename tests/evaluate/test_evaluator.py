@@ -59,6 +59,7 @@ def test_random_walk_stops_for_itself_on_a_viewpoint_and_otherwise_moves_as_the_
     assert HEADING_VECTORS.shape == (4, 2)
 
 
+@pytest.mark.slow  # minutes on 2 cores: 8,000 episodes of the 85-house world
 def test_reference_agents_on_the_default_world():
     """On the 1000 episodes of each test split of the default world, the oracle is perfect and the random
     walk's SR lies in [3%, 9%] (the paper's random baseline: 4.7 / 6.8 / 6.2 / 5.6)."""

@@ -79,6 +79,7 @@ def test_report_keeps_the_toilet_object_and_the_toilet_region_apart():
     assert "| toilet | 1.0000 | 0.0000 | 0 / 4 | 0 (0) | 0 (0) |" in text
 
 
+@pytest.mark.slow  # minutes on 2 cores: a learning check; the quickstart test trains the same code for an epoch
 def test_training_on_a_learnable_set_beats_the_baselines_and_loads_as_a_transform(tmp_path):
     from tensordict import TensorDict
 

@@ -12,8 +12,14 @@ writes ``goal_rel`` into two cells of the spectrogram's GCC-PHAT channel (lags -
 frame), and the replacement locator reads them back; everything else the network reads is unchanged.
 
     python benchmarks/learning_diagnostic.py [--frames 32000] [--variant ksaven] [--arms heard privileged]
-        [--out ksaven_runs/learning_diagnostic] [--audio-checkpoint ksaven_runs/pretrain_audio/best.pt]
+        [--trainer ppo|imitation] [--num-houses 85] [--out ksaven_runs/learning_diagnostic]
+        [--audio-checkpoint ksaven_runs/pretrain_audio/best.pt]
         [--vision-checkpoint ksaven_runs/pretrain_vision/best.pt]
+
+``--trainer imitation`` trains stage 0 (DAgger on the oracle, ``ksaven.train.imitation``, its default rounds)
+instead of PPO's stage 1: the rows are then its rounds, and the last round's (the teacher never acts) is the
+student's own success. With the privileged offset, the gap to the heard arm is what better hearing of where the
+goal is could give the policy as it is.
 
 Each arm's run (logs, ``last.pt``) is kept under ``--out``; a finished arm is read back, not trained again.
 
@@ -33,6 +39,7 @@ from torchrl.envs.transforms import Transform
 from ksaven import keys
 from ksaven.modules.variants import variant as variant_spec
 from ksaven.train.env import make_agent_env
+from ksaven.train.imitation import ImitationConfig, train_imitation
 from ksaven.train.policy import build_network
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.stage1 import SMALL_PPO
@@ -77,18 +84,24 @@ def run(arm: str, args, world: World, directory: Path) -> list[tuple[int, float]
         net.locator = PrivilegedLocator()
     vision = args.vision_checkpoint if variant_spec(args.variant).gen_v else None
 
+    imitation = args.trainer == "imitation"
+
     def make_env():
         env = make_agent_env(16, audio_checkpoint=args.audio_checkpoint, vision_checkpoint=vision, world=world,
-                             seed=0, max_steps=500)  # fmt: skip
+                             seed=0, max_steps=500, oracle=imitation)  # fmt: skip
         if arm == "privileged":
             env.append_transform(WriteGoalIntoSpectrogram())
         return env
 
-    # the small config's PPO, from the paper's starts (no curriculum): the two arms differ only in what they hear
-    config = PPOConfig(total_frames=args.frames, frames_per_batch=1600, eval_every=0, checkpoint_every=1000,
-                       **SMALL_PPO)  # fmt: skip
     start = time.perf_counter()
-    summary = train_ppo(net, make_env, config, directory / arm, resume=True, progress=True)
+    if imitation:
+        config = ImitationConfig(total_frames=args.frames)
+        summary = train_imitation(net, make_env, config, directory / arm, resume=True, progress=True)
+    else:
+        # the small config's PPO, from the paper's starts (no curriculum): the arms differ only in what they hear
+        config = PPOConfig(total_frames=args.frames, frames_per_batch=1600, eval_every=0, checkpoint_every=1000,
+                           **SMALL_PPO)  # fmt: skip
+        summary = train_ppo(net, make_env, config, directory / arm, resume=True, progress=True)
     if "interrupted" in summary:
         raise SystemExit(f"{arm}: interrupted; run the same command again to continue")
     print(f"{arm}: {args.frames} frames ({time.perf_counter() - start:.0f} s this time)")
@@ -106,25 +119,30 @@ def main() -> None:
     parser.add_argument("--out", default="ksaven_runs/learning_diagnostic")
     parser.add_argument("--variant", default="ksaven")
     parser.add_argument("--arms", nargs="+", default=["heard", "privileged"], choices=["heard", "privileged"])
+    parser.add_argument("--trainer", default="ppo", choices=["ppo", "imitation"])
+    parser.add_argument("--num-houses", type=int, default=85, help="the world's houses (the quickstart's: 12)")
     parser.add_argument("--audio-checkpoint", default="ksaven_runs/pretrain_audio/best.pt")
     parser.add_argument("--vision-checkpoint", default="ksaven_runs/pretrain_vision/best.pt")
     args = parser.parse_args()
     for path in (args.audio_checkpoint, args.vision_checkpoint):
         if not Path(path).exists():
             parser.error(f"{path} does not exist; run recipes/pretrain_audio.py and recipes/pretrain_vision.py first")
-    world = World(0, 85)
-    curves = {arm: dict(run(arm, args, world, Path(args.out))) for arm in args.arms}
+    world = World(0, args.num_houses)
+    out = Path(args.out) / args.trainer if args.trainer != "ppo" else Path(args.out)
+    curves = {arm: dict(run(arm, args, world, out)) for arm in args.arms}
     frames = sorted(set().union(*curves.values()))
-    print(f"\nsuccess of the training episodes that ended in each update ({args.variant}, stage 1, 16 envs, "
-          f"{torch.get_num_threads()} threads); means over blocks of 8 updates")  # fmt: skip
+    block = 1 if args.trainer == "imitation" else 8
+    what = "stage 0, one row a round" if block == 1 else "stage 1; means over blocks of 8 updates"
+    print(f"\nsuccess of the training episodes that ended in each update ({args.variant}, {args.num_houses} houses, "
+          f"16 envs, {torch.get_num_threads()} threads; {what})")  # fmt: skip
     print("frames   " + "  ".join(f"{arm:>10}" for arm in args.arms))
-    for i in range(0, len(frames), 8):
-        block = frames[i : i + 8]
+    for i in range(0, len(frames), block):
+        block_frames = frames[i : i + block]
         cells = []
         for arm in args.arms:
-            values = [curves[arm][f] for f in block if f in curves[arm]]
+            values = [curves[arm][f] for f in block_frames if f in curves[arm]]
             cells.append(f"{100 * sum(values) / max(1, len(values)):9.1f}%")
-        print(f"{block[-1]:>7}  " + "  ".join(cells))
+        print(f"{block_frames[-1]:>7}  " + "  ".join(cells))
 
 
 if __name__ == "__main__":

@@ -7,7 +7,15 @@ from pathlib import Path
 import pytest
 
 from ksaven import cli, config
-from ksaven.config import config_yaml, load_config, recipe_main, resolve_config, run_recipe, shipped_configs
+from ksaven.config import (
+    config_yaml,
+    load_config,
+    recipe_main,
+    resolve_config,
+    run_recipe,
+    shipped_configs,
+    write_run_config,
+)
 from ksaven.evaluate.recipe import EvaluateConfig
 from ksaven.experiments import ExperimentsConfig
 from ksaven.pretrain.audio import AudioPretrainConfig
@@ -75,28 +83,23 @@ def test_ksaven_version(capsys):
 
 
 @pytest.mark.parametrize("schema", [Stage0Config, Stage1Config, Stage2Config])
-def test_a_training_run_folder_gets_its_config_yaml(schema, tmp_path):
-    ran = []
+def test_a_training_run_folder_gets_its_config_yaml_from_the_main_process_only(schema, tmp_path, monkeypatch):
     resolved = load_config(schema, overrides=[f"out_dir={tmp_path}/run", "world_seed=3"])
-    args = argparse.Namespace(print_config=False, resume=False, quiet=True)
-    def run(config, **_):
-        ran.append((tmp_path / "run" / "config.yaml").exists())
-
-    assert run_recipe(run, resolved, args, write_config=True) == 0
-    assert ran == [True]  # written before the run starts, so a stopped run has it too
+    monkeypatch.setenv("RANK", "1")
+    assert write_run_config(resolved) is None and not (tmp_path / "run").exists()
+    monkeypatch.setenv("RANK", "0")
+    assert write_run_config(resolved) == tmp_path / "run" / "config.yaml"
     assert load_config(schema, tmp_path / "run" / "config.yaml") == resolved
-    (tmp_path / "run" / "config.yaml").unlink()
-    assert run_recipe(run, resolved, args) == 0 and ran == [True, False]  # pretraining and evaluation write their own
 
 
-def test_ksaven_train_writes_the_run_folders_config_yaml(tmp_path, monkeypatch, capsys):
-    import ksaven.train.stage2
+def test_a_refused_training_run_leaves_no_folder(tmp_path):
+    """The stages write config.yaml after their own checks (a tiny run's folder has it: tests/recipes)."""
+    from ksaven.train.stage1 import run_stage1
 
-    seen = []
-    monkeypatch.setattr(ksaven.train.stage2, "run_stage2", lambda config, **_: seen.append(config) or {"frames": 0})
-    assert cli.main(["train", "stage2", "--config", "paper", f"out_dir={tmp_path}/run", "--quiet"]) == 0
-    assert load_config(Stage2Config, tmp_path / "run" / "config.yaml") == seen[0]
-    assert seen[0].memory_size == 150 and seen[0].out_dir == f"{tmp_path}/run"
+    config = load_config(Stage1Config, overrides=[f"out_dir={tmp_path}/run", f"audio_checkpoint={tmp_path}/none.pt"])
+    with pytest.raises(FileNotFoundError, match="audio_checkpoint"):
+        run_stage1(config, progress=False)
+    assert not (tmp_path / "run").exists()
 
 
 def test_print_config_writes_nothing(tmp_path, capsys):

@@ -279,7 +279,7 @@ def cmd_recipe(args) -> int:
     schema, run, show = _recipe(args)
     check_overrides(args.overrides)
     config = load_config(schema, args.config, args.overrides, recipe=args.recipe)
-    return run_recipe(run, config, args, show, write_config=args.command == "train")  # pretraining writes its own
+    return run_recipe(run, config, args, show)
 
 
 def cmd_splits(args) -> int:

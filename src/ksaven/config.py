@@ -208,30 +208,34 @@ def parse_recipe(schema: type[T], argv=None, *, description: str = "", default_c
         parser.error(str(exc))
 
 
-def run_recipe(run, config, args, show=None, *, write_config: bool = False) -> int:
+def write_run_config(config) -> Path | None:
+    """``<out_dir>/config.yaml`` of a training run, from the main process of a ``torchrun`` (None elsewhere).
+    The stages call it after their own checks, so a refused run leaves no folder behind."""
+    if os.environ.get("RANK", "0") != "0":
+        return None
+    return dump_config(config, Path(config.out_dir) / "config.yaml")
+
+
+def run_recipe(run, config, args, show=None) -> int:
     """Print the config as YAML (``--print-config``) or ``run(config, resume=..., progress=...)`` and ``show`` its
-    result. ``write_config`` first writes ``<out_dir>/config.yaml`` (from the main process of a ``torchrun``),
-    for recipes whose run does not write it itself (the pretraining, evaluation and experiment runs do)."""
+    result."""
     if args.print_config:
         print(config_yaml(config), end="")
         return 0
-    if write_config and os.environ.get("RANK", "0") == "0":
-        dump_config(config, Path(config.out_dir) / "config.yaml")
     result = run(config, resume=args.resume, progress=not args.quiet)
     if show is not None:
         show(result)
     return 0
 
 
-def recipe_main(schema: type[T], run, *, description: str, default_config=None, argv=None, show=None,
-                write_config: bool = False) -> int:  # fmt: skip
+def recipe_main(schema: type[T], run, *, description: str, default_config=None, argv=None, show=None) -> int:
     """A whole recipe script: parse its command line, run it (see :func:`run_recipe`), and turn a bad value or a
     missing file into ``error: ...`` and exit status 2 (no traceback)."""
     import sys
 
     config, args = parse_recipe(schema, argv, description=description, default_config=default_config)
     try:
-        return run_recipe(run, config, args, show, write_config=write_config)
+        return run_recipe(run, config, args, show)
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -6,6 +6,7 @@ import pytest
 import torch
 
 from ksaven.checkpoints import load_checkpoint
+from ksaven.config import load_config
 from ksaven.train.policy import build_network
 from ksaven.train.ppo import PPOConfig
 from ksaven.train.stage1 import AgentModelConfig, Stage1Config, run_stage1
@@ -50,6 +51,7 @@ def test_stage2_trains_what_is_not_frozen(stage1, tmp_path):
     assert summary["updates"] == 1
     state = load_checkpoint(tmp_path / "s2" / "last.pt", "ppo")
     assert state["stage"] == 2 and state["variant"] == "ksaven"
+    assert load_config(Stage2Config, tmp_path / "s2" / "config.yaml").memory_size == 4  # the run folder's config
     after = state["model"]
     entry = [k for k in start if k.startswith("entry.") and start[k].is_floating_point()]
     assert all(torch.equal(start[k], after[k]) for k in entry), "stage 2 changed a frozen part"

@@ -14,7 +14,7 @@ import functools
 import torch
 
 from ksaven import ontology
-from ksaven.config import config_dict
+from ksaven.config import config_dict, write_run_config
 from ksaven.train.imitation import ImitationConfig, train_imitation
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint
 
@@ -57,5 +57,6 @@ def run_stage0(config: Stage0Config, *, resume: bool = False, progress: bool = T
     make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=world, seed=config.imitation.seed, max_steps=config.max_steps,
                                  families=config.families, view=config.model.view, oracle=True)  # fmt: skip
+    write_run_config(config)
     return train_imitation(net, make_env, config.imitation, config.out_dir, resume=resume, progress=progress,
                            run_config=config_dict(config))  # fmt: skip

@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 
 from ksaven import ontology
-from ksaven.config import config_dict
+from ksaven.config import config_dict, write_run_config
 from ksaven.train.ppo import PPOConfig, train_ppo
 
 
@@ -128,5 +128,6 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
                                  world=world, seed=config.ppo.seed, max_steps=config.max_steps,
                                  recurrent_size=config.model.hidden if spec.policy == "gru" else 0,
                                  families=config.families, view=config.model.view)  # fmt: skip
+    write_run_config(config)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
                      run_config=config_dict(config), evaluation=periodic_evaluation(config, world, audio, vision))  # fmt: skip

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
-from ksaven.config import config_dict
+from ksaven.config import config_dict, write_run_config
 from ksaven.train.imitation import ImitationConfig, train_imitation
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint, periodic_evaluation
@@ -115,6 +115,7 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
                                      world=world, seed=config.imitation.seed, max_steps=config.max_steps,
                                      memory=(config.memory_size, spec.entry_dim), gen_v=frozen_copy(net.entry.gen_v),
                                      families=config.families, view=config.model.view, oracle=True)  # fmt: skip
+        write_run_config(config)
         return train_imitation(net, make_env, config.imitation, config.out_dir, resume=resume, progress=progress,
                                run_config=config_dict(config), memory_size=config.memory_size, stage=2)  # fmt: skip
     slots = worker_num_envs(config.num_envs, config.ppo.collector_workers, config.ppo.frames_per_batch)
@@ -123,5 +124,6 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
                                  memory=(config.memory_size, spec.entry_dim), gen_v=frozen_copy(net.entry.gen_v),
                                  families=config.families, view=config.model.view)  # fmt: skip
     evaluation = periodic_evaluation(config, world, audio, vision, config.memory_size)
+    write_run_config(config)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
                      run_config=config_dict(config), memory_size=config.memory_size, stage=2, evaluation=evaluation)  # fmt: skip

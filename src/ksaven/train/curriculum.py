@@ -8,10 +8,8 @@ episodes keep every other rule of the paper's sampler, and evaluation episodes a
 Why: an agent that hears the goal must also learn to Stop on a viewpoint by itself, and from the paper's
 starts (median 9 m here) a young policy almost never reaches one, so the +10 of a success is almost never
 seen. Starts within 6 m make successes common early (the random walk's automatic-Stop success on them is ~3x
-its rate from the paper's starts), and the approach learned there carries over as the cap is lifted. Measured
-on 2 CPU cores (`README.md`, "Training"): K-SAVEN's stage 1 (training seed 0) reached SH/HS SR 6.2% with it
-(128k frames) and 0.5% without it (150k frames, the same network and PPO settings); training seed 1's stage 1
-reached 6.9%, and after stage 2's 48k frames seeds 0 to 3 reach 8.5, 8.0, 6.8 and 12.9% (the random walk: 4.2%).
+its rate from the paper's starts), and the approach learned there carries over as the cap is lifted
+(docs/training.md has what it measured).
 
 Examples:
     >>> start_distance_limit([[0.25, 6.0], [0.5, 10.0]], frames=0, total_frames=1000)

@@ -50,10 +50,8 @@ class Stage2Config:
     num_houses: int = ontology.NUM_HOUSES
     families: str = "default"  # the env's sounds: must be the stage-1 run's
     model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)  # must match stage 1's
-    #: SAVi's PPO (2 epochs of 2 minibatches at 2.5e-4): the small config's 4 x 4 at 5e-4, tried here, moved the
-    #: stage-1 policy too far (SR on SH/HS 6.2% after stage 1, 4.0% after 32k frames of stage 2; 6.5% with these).
-    #: 48k frames: the switch to a 16-entry memory alone costs most of stage 1's SR, and 16k frames did not win
-    #: it back (SH/HS SR of training seeds 0 and 1: 6.5 and 4.7 after 16k frames, 8.5 and 8.0 after 48k; README)
+    #: SAVi's PPO (2 epochs of 2 minibatches at 2.5e-4): the small config's 4 x 4 at 5e-4 moved the stage-1 policy
+    #: too far; 48k frames, as 16k did not win back what the switch to a 16-entry memory costs (docs/training.md)
     ppo: PPOConfig = dataclasses.field(default_factory=lambda: PPOConfig(total_frames=48_000))
     #: ppo (the paper) or imitation: DAgger on the oracle's labels with the memory (``ksaven.train.imitation``)
     trainer: str = "ppo"

@@ -104,3 +104,7 @@ def test_stage2_by_imitation_learns_with_the_memory_and_keeps_the_entry_frozen(s
     assert load_trained_agent(tmp_path / "im" / "last.pt").memory_size == 4
     with pytest.raises(ValueError, match="trainer='dagger'"):
         run_stage2(stage2_config(stage1, tmp_path / "bad", trainer="dagger"), progress=False)
+    odd = dataclasses.replace(imitation, frames_per_batch=15)
+    with pytest.raises(ValueError, match="imitation.frames_per_batch=15 is not a whole number of steps of num_envs=2"):
+        run_stage2(stage2_config(stage1, tmp_path / "odd", trainer="imitation", imitation=odd), progress=False)
+    assert not (tmp_path / "odd").exists()

@@ -105,22 +105,21 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     world = World(config.world_seed, config.num_houses)
-    if config.trainer == "imitation":
-        if config.imitation.frames_per_batch % config.num_envs:
-            raise ValueError(f"imitation.frames_per_batch={config.imitation.frames_per_batch} is not a whole number "
-                             f"of steps of num_envs={config.num_envs} envs: choose a multiple of {config.num_envs}")  # fmt: skip
-        make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
-                                     world=world, seed=config.imitation.seed, max_steps=config.max_steps,
-                                     memory=(config.memory_size, spec.entry_dim), gen_v=frozen_copy(net.entry.gen_v),
-                                     families=config.families, view=config.model.view, oracle=True)  # fmt: skip
+    imitation = config.trainer == "imitation"
+    if imitation and config.imitation.frames_per_batch % config.num_envs:
+        raise ValueError(f"imitation.frames_per_batch={config.imitation.frames_per_batch} is not a whole number "
+                         f"of steps of num_envs={config.num_envs} envs: choose a multiple of {config.num_envs}")  # fmt: skip
+    slots = config.num_envs if imitation else worker_num_envs(config.num_envs, config.ppo.collector_workers,
+                                                              config.ppo.frames_per_batch)  # fmt: skip
+    make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
+                                 world=world, seed=(config.imitation if imitation else config.ppo).seed,
+                                 max_steps=config.max_steps, memory=(config.memory_size, spec.entry_dim),
+                                 gen_v=frozen_copy(net.entry.gen_v), families=config.families, view=config.model.view,
+                                 oracle=imitation)  # the imitation's teacher  # fmt: skip
+    if imitation:
         write_run_config(config)
         return train_imitation(net, make_env, config.imitation, config.out_dir, resume=resume, progress=progress,
                                run_config=config_dict(config), memory_size=config.memory_size, stage=2)  # fmt: skip
-    slots = worker_num_envs(config.num_envs, config.ppo.collector_workers, config.ppo.frames_per_batch)
-    make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
-                                 world=world, seed=config.ppo.seed, max_steps=config.max_steps,
-                                 memory=(config.memory_size, spec.entry_dim), gen_v=frozen_copy(net.entry.gen_v),
-                                 families=config.families, view=config.model.view)  # fmt: skip
     evaluation = periodic_evaluation(config, world, audio, vision, config.memory_size)
     write_run_config(config)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,

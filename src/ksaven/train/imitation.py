@@ -24,9 +24,9 @@ Ramrakhya et al. 2023, pretrains by imitation and fine-tunes with RL). Each of `
 The student reads only what a policy may read (``ksaven.train.policy.input_keys``): the teacher's action and
 the privileged goal reach the losses and the mix, never the network. Its state (beliefs, previous action) is
 carried as in PPO, from the action actually taken. ``last.pt`` (kind ``ppo``, ``stage`` 0, or 2 for stage 2 by
-imitation with its memory) holds the weights
-after each round; stage 1 starts from it (``Stage1Config.init_checkpoint``). A resumed run continues at the
-next round with the buffer empty (frames are not checkpointed: 50 KB each), which it warns about.
+imitation with its memory) holds the weights after each round; stage 1 starts from it
+(``Stage1Config.init_checkpoint``). A resumed run continues at the next round with the buffer empty (frames
+are not checkpointed: 50 KB each), which it warns about.
 """
 
 from __future__ import annotations

@@ -118,8 +118,12 @@ def imitation_losses(net, modules, batch) -> dict[str, torch.Tensor]:
     return out
 
 
-def check_imitation(config: ImitationConfig) -> None:
-    """Refuse settings that cannot run, naming the field."""
+def check_imitation(config: ImitationConfig, num_envs: int | None = None) -> None:
+    """Refuse settings that cannot run, naming the field (with ``num_envs``, also a batch that is not a whole
+    number of the envs' steps)."""
+    if num_envs is not None and config.frames_per_batch % num_envs:
+        raise ValueError(f"imitation.frames_per_batch={config.frames_per_batch} is not a whole number of steps of "
+                         f"num_envs={num_envs} envs: choose a multiple of {num_envs}")  # fmt: skip
     if not config.teacher or any(not 0.0 <= b <= 1.0 for b in config.teacher):
         raise ValueError(f"imitation.teacher={config.teacher}: expected one probability in [0, 1] per round")
     per_round = config.total_frames / len(config.teacher)

@@ -15,7 +15,7 @@ import torch
 
 from ksaven import ontology
 from ksaven.config import config_dict, write_run_config
-from ksaven.train.imitation import ImitationConfig, train_imitation
+from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint
 
 
@@ -46,9 +46,7 @@ def run_stage0(config: Stage0Config, *, resume: bool = False, progress: bool = T
     if spec.policy != "smt":
         raise ValueError(f"variant {config.variant!r} is not an SMT agent; stage 0 trains the SMT agents")
     family_assignment(config.families)
-    if config.imitation.frames_per_batch % config.num_envs:
-        raise ValueError(f"imitation.frames_per_batch={config.imitation.frames_per_batch} is not a whole number of "
-                         f"steps of num_envs={config.num_envs} envs: choose a multiple of {config.num_envs}")  # fmt: skip
+    check_imitation(config.imitation, config.num_envs)
     torch.manual_seed(config.imitation.seed)
     net = build_network(config.variant, **config_dict(config.model))
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")

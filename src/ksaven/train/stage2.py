@@ -26,7 +26,7 @@ from pathlib import Path
 from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict, write_run_config
-from ksaven.train.imitation import ImitationConfig, train_imitation
+from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint, periodic_evaluation
 
@@ -106,9 +106,8 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     world = World(config.world_seed, config.num_houses)
     imitation = config.trainer == "imitation"
-    if imitation and config.imitation.frames_per_batch % config.num_envs:
-        raise ValueError(f"imitation.frames_per_batch={config.imitation.frames_per_batch} is not a whole number "
-                         f"of steps of num_envs={config.num_envs} envs: choose a multiple of {config.num_envs}")  # fmt: skip
+    if imitation:
+        check_imitation(config.imitation, config.num_envs)
     slots = config.num_envs if imitation else worker_num_envs(config.num_envs, config.ppo.collector_workers,
                                                               config.ppo.frames_per_batch)  # fmt: skip
     make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,

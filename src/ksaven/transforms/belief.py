@@ -10,21 +10,26 @@ provides the two input keys.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 from tensordict import TensorDictBase
+from tensordict.utils import NestedKey
 from torchrl.data import Bounded, Composite
 from torchrl.envs.transforms import Transform
 
 from ksaven import keys
+from ksaven.transforms.arguments import key_list
 from ksaven.transforms.functional import belief_update
 
 
 class ScoreBelief(Transform):
     """Args:
-        in_key: the scores ĉ_t, probabilities [..., K].
-        silent_key: bool [..., 1], True while the sound is off.
-        out_key: the belief c_t [..., K].
+        in_keys: ``[scores, silent]``: the scores ĉ_t, probabilities [..., K], and a bool [..., 1], True while
+            the sound is off (default ``keys.AUDIO_SCORES, keys.SILENT``).
+        out_keys: ``[belief]``, the belief c_t [..., K] (default ``keys.AUDIO_BELIEF``).
         delta: the weight of the previous belief (0.5 in the paper).
+        in_key, silent_key, out_key: single-key aliases of the above.
 
     Examples:
         >>> import torch
@@ -37,14 +42,21 @@ class ScoreBelief(Transform):
 
     def __init__(
         self,
-        in_key: str = keys.AUDIO_SCORES,
-        silent_key: str = keys.SILENT,
-        out_key: str = keys.AUDIO_BELIEF,
+        in_keys: Sequence[NestedKey] | None = None,
+        out_keys: NestedKey | Sequence[NestedKey] | None = None,
         delta: float = 0.5,
+        *,
+        in_key: NestedKey | None = None,
+        silent_key: NestedKey | None = None,
+        out_key: NestedKey | None = None,
     ):
         if not 0.0 <= delta <= 1.0:
             raise ValueError(f"delta must lie in [0, 1], got {delta}")
-        super().__init__(in_keys=[in_key, silent_key], out_keys=[out_key])
+        name = type(self).__name__
+        super().__init__(
+            in_keys=key_list(name, "in_keys", in_keys, [in_key, silent_key], [keys.AUDIO_SCORES, keys.SILENT]),
+            out_keys=key_list(name, "out_keys", out_keys, [out_key], [keys.AUDIO_BELIEF]),
+        )
         self.delta = float(delta)
 
     def _update(self, previous: torch.Tensor, source: TensorDictBase) -> torch.Tensor:

@@ -20,14 +20,17 @@ from __future__ import annotations
 import hashlib
 import os
 from collections import OrderedDict
+from collections.abc import Sequence
 
 import torch
 from tensordict import TensorDictBase
+from tensordict.utils import NestedKey
 from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from ksaven.checkpoints import load_checkpoint
 from ksaven.modules.resnet import fold_batch_norm, resnet18
+from ksaven.transforms.arguments import key_list
 
 KINDS = ("audio_classifier", "vision_classifier")
 
@@ -47,17 +50,31 @@ def load_classifier(checkpoint: str | os.PathLike) -> tuple[torch.nn.Module, dic
 
 
 class ClassifierScores(Transform):
-    """Write a frozen classifier's probabilities of ``in_key`` to ``out_key``.
+    """Write a frozen classifier's probabilities of ``in_keys[0]`` to ``out_keys[0]``.
 
     Args:
         checkpoint: a classifier checkpoint written by ``recipes/pretrain_audio.py`` or ``pretrain_vision.py``.
-        in_key: its input (a spectrogram or rgb).
-        out_key: where the probabilities go, float32 [..., num_outputs].
+        in_keys: ``[input]``, a spectrogram or rgb key (a single key is accepted; nested keys allowed).
+        out_keys: ``[scores]``, where the probabilities go, float32 [..., num_outputs].
         cache_size: scores kept for repeated inputs (0: no cache).
+        in_key, out_key: single-key aliases of the above.
     """
 
-    def __init__(self, checkpoint: str | os.PathLike, in_key: str, out_key: str, cache_size: int = 100_000):
-        super().__init__(in_keys=[in_key], out_keys=[out_key])
+    def __init__(
+        self,
+        checkpoint: str | os.PathLike,
+        in_keys: NestedKey | Sequence[NestedKey] | None = None,
+        out_keys: NestedKey | Sequence[NestedKey] | None = None,
+        cache_size: int = 100_000,
+        *,
+        in_key: NestedKey | None = None,
+        out_key: NestedKey | None = None,
+    ):
+        name = type(self).__name__
+        super().__init__(
+            in_keys=key_list(name, "in_keys", in_keys, [in_key], None),
+            out_keys=key_list(name, "out_keys", out_keys, [out_key], None),
+        )
         self.net, self.model_config = load_classifier(checkpoint)
         self.inference_net = fold_batch_norm(self.net).requires_grad_(False)
         cfg = self.model_config

@@ -34,16 +34,23 @@ from torchrl.envs.transforms import ObservationTransform
 
 from ksaven import keys
 from ksaven.modules.encoders import CROP, area_resize, centre_crop
+from ksaven.transforms.arguments import in_place_keys
 
 
 class CentreCrop(ObservationTransform):
-    """Crop ``in_keys`` (images ``[..., C, H, W]``) to their central ``size`` x ``size`` window, on steps and
-    resets, with the specs cropped to match."""
+    """Crop ``in_keys`` (images ``[..., C, H, W]``, default rgb and depth) to their central ``size`` x ``size``
+    window, written to ``out_keys`` (default: in place), on steps and resets, with the specs cropped to match."""
 
-    def __init__(self, size: int = CROP, in_keys: Sequence[NestedKey] = (keys.RGB, keys.DEPTH)):
+    def __init__(
+        self,
+        size: int = CROP,
+        in_keys: NestedKey | Sequence[NestedKey] | None = None,
+        out_keys: NestedKey | Sequence[NestedKey] | None = None,
+    ):
         if size < 1:
             raise ValueError(f"size={size}; an image needs at least one pixel")
-        super().__init__(in_keys=list(in_keys), out_keys=list(in_keys))
+        in_keys, out_keys = in_place_keys(type(self).__name__, in_keys or [keys.RGB, keys.DEPTH], out_keys)
+        super().__init__(in_keys=in_keys, out_keys=out_keys)
         self.size = int(size)
 
     def _shrink(self, image: torch.Tensor) -> torch.Tensor:
@@ -56,8 +63,8 @@ class CentreCrop(ObservationTransform):
         return self._call(tensordict_reset)
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
-        for key in self.in_keys:
-            observation_spec[key] = self._shrink_spec(observation_spec[key], key)
+        for key_in, key_out in zip(self.in_keys, self.out_keys):
+            observation_spec[key_out] = self._shrink_spec(observation_spec[key_in], key_in)
         return observation_spec
 
     def _shrink_spec(self, spec: TensorSpec, key: NestedKey) -> TensorSpec:
@@ -72,7 +79,7 @@ class CentreCrop(ObservationTransform):
         return out
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(size={self.size}, in_keys={self.in_keys})"
+        return f"{type(self).__name__}(size={self.size}, in_keys={self.in_keys}, out_keys={self.out_keys})"
 
 
 class AreaResize(CentreCrop):

@@ -7,13 +7,17 @@ it on their own envs: it reads and writes one key each, and imports nothing from
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 from tensordict import TensorDictBase
+from tensordict.utils import NestedKey
 from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from ksaven import keys
 from ksaven.modules.gen import GraphEncoderNetwork
+from ksaven.transforms.arguments import key_list
 
 
 class GraphEmbedding(Transform):
@@ -22,8 +26,10 @@ class GraphEmbedding(Transform):
 
     Args:
         gen: the trained GEN.
-        in_key: its input, scores [..., S] (S = 45 for ``scored="all"``, 21 for ``"objects"``).
-        out_key: where the graph vector [..., F] goes.
+        in_keys: ``[scores]``, its input [..., S] (S = 45 for ``scored="all"``, 21 for ``"objects"``; default
+            ``keys.VISION_SCORES``).
+        out_keys: ``[embedding]``, where the graph vector [..., F] goes (default ``keys.VISION_GEN``).
+        in_key, out_key: single-key aliases of the above.
 
     Examples:
         >>> import torch
@@ -36,8 +42,20 @@ class GraphEmbedding(Transform):
         torch.Size([2, 4, 64])
     """
 
-    def __init__(self, gen: GraphEncoderNetwork, in_key: str = keys.VISION_SCORES, out_key: str = keys.VISION_GEN):
-        super().__init__(in_keys=[in_key], out_keys=[out_key])
+    def __init__(
+        self,
+        gen: GraphEncoderNetwork,
+        in_keys: NestedKey | Sequence[NestedKey] | None = None,
+        out_keys: NestedKey | Sequence[NestedKey] | None = None,
+        *,
+        in_key: NestedKey | None = None,
+        out_key: NestedKey | None = None,
+    ):
+        name = type(self).__name__
+        super().__init__(
+            in_keys=key_list(name, "in_keys", in_keys, [in_key], [keys.VISION_SCORES]),
+            out_keys=key_list(name, "out_keys", out_keys, [out_key], [keys.VISION_GEN]),
+        )
         self.gen = gen.eval().requires_grad_(False)
 
     def train(self, mode: bool = True) -> GraphEmbedding:

@@ -8,6 +8,8 @@ holds the window and mel matrix as buffers and states the keys and specs. It imp
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 from tensordict import TensorDictBase
 from tensordict.utils import NestedKey
@@ -15,6 +17,7 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from ksaven import keys
+from ksaven.transforms.arguments import key_list
 from ksaven.transforms.functional import (
     binaural_spectrogram,
     mel_filterbank,
@@ -24,7 +27,7 @@ from ksaven.transforms.functional import (
 
 
 class BinauralSpectrogram(Transform):
-    """Write the binaural spectrogram of ``in_key`` and whether that sound is silent.
+    """Write the binaural spectrogram of ``in_keys[0]`` and whether that sound is silent.
 
     Channels: log-mel of the left ear, log-mel of the right ear (``log1p(mel power / power_floor)``, 0 for silence), and
     GCC-PHAT between the ears (row ``i`` = lag ``i - max_lag`` samples; a positive lag means the sound
@@ -36,9 +39,11 @@ class BinauralSpectrogram(Transform):
     rebuilt from the constructor arguments rather than saved in a ``state_dict``.
 
     Args:
-        in_key: binaural audio, float [..., 2, num_samples] (left, right), in [-1, 1].
-        out_key: where the spectrogram goes, float32 [..., 3, n_mels, T'] (see ``spectrogram_shape``).
-        silent_key: where the silence flag goes, bool [..., 1].
+        in_keys: ``[audio]``, binaural audio float [..., 2, num_samples] (left, right), in [-1, 1]
+            (default ``keys.AUDIO``; nested keys allowed).
+        out_keys: ``[spectrogram, silent]``: float32 [..., 3, n_mels, T'] (see ``spectrogram_shape``) and the
+            silence flag, bool [..., 1] (default ``keys.SPECTROGRAM, keys.SILENT``).
+        in_key, out_key, silent_key: single-key aliases of the above.
         sample_rate, num_samples, n_fft, hop_length, win_length, n_mels, time_pool, max_lag, power_floor: as in
             :func:`~ksaven.transforms.functional.binaural_spectrogram`; the defaults give [3, 65, 26].
         rows_per_block: sounds computed together (None: cache-sized blocks on CPU, all at once elsewhere).
@@ -54,10 +59,12 @@ class BinauralSpectrogram(Transform):
 
     def __init__(
         self,
-        in_key: NestedKey = keys.AUDIO,
-        out_key: NestedKey = keys.SPECTROGRAM,
-        silent_key: NestedKey = keys.SILENT,
+        in_keys: NestedKey | Sequence[NestedKey] | None = None,
+        out_keys: Sequence[NestedKey] | None = None,
         *,
+        in_key: NestedKey | None = None,
+        out_key: NestedKey | None = None,
+        silent_key: NestedKey | None = None,
         sample_rate: int = 16000,
         num_samples: int = 16000,
         n_fft: int = 512,
@@ -69,7 +76,11 @@ class BinauralSpectrogram(Transform):
         power_floor: float | None = None,
         rows_per_block: int | None = None,
     ):
-        super().__init__(in_keys=[in_key], out_keys=[out_key, silent_key])
+        name = type(self).__name__
+        super().__init__(
+            in_keys=key_list(name, "in_keys", in_keys, [in_key], [keys.AUDIO]),
+            out_keys=key_list(name, "out_keys", out_keys, [out_key, silent_key], [keys.SPECTROGRAM, keys.SILENT]),
+        )
         self.shape = spectrogram_shape(
             num_samples=num_samples, hop_length=hop_length, n_mels=n_mels, time_pool=time_pool, max_lag=max_lag
         )
@@ -104,7 +115,7 @@ class BinauralSpectrogram(Transform):
                 return next_tensordict
             raise KeyError(
                 f"{type(self).__name__}: no {self.in_keys[0]!r} in the tensordict (keys: "
-                f"{sorted(map(str, next_tensordict.keys(True, True)))}); add an audio sensor or pass in_key="
+                f"{sorted(map(str, next_tensordict.keys(True, True)))}); add an audio sensor or pass in_keys="
             )
         spectrogram, silent = self._apply_transform(audio)
         next_tensordict.set(self.out_keys[0], spectrogram)

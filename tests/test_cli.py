@@ -86,3 +86,25 @@ def test_train_stage1_names_a_missing_checkpoint(run, tmp_path):
 def test_train_stage2_names_a_missing_stage1_checkpoint(run, tmp_path):
     code, _, err = run("train", "stage2", f"stage1_checkpoint={tmp_path}/none.pt", "--quiet")
     assert code == 2 and "recipes/stage1.py" in err
+
+
+@pytest.mark.parametrize(
+    "command, where",
+    [(("train", "stage1"), ""), (("train", "stage0"), ""), (("pretrain", "audio"), "  "), (("pretrain", "vision"), "  ")],
+)
+def test_the_world_is_spelled_the_same_on_every_recipe(run, command, where):
+    import yaml
+
+    code, out, _ = run(*command, "--print-config", "--num-houses", "12", "--world-seed", "3")
+    assert code == 0 and f"\n{where}num_houses: 12\n" in out and f"\n{where}world_seed: 3\n" in out
+    loaded = yaml.safe_load(out)
+    world = loaded["data"] if where else loaded
+    assert (world["num_houses"], world["world_seed"]) == (12, 3)
+    code, out, _ = run(*command, "--print-config", "--num-houses", "12", f"{'data.' if where else ''}num_houses=7")
+    assert code == 0 and f"\n{where}num_houses: 7\n" in out  # a key=value override wins over the flag
+
+
+def test_world_flags_on_the_world_commands(run, tmp_path):
+    code, out, _ = run("houses", "build", "--num-houses", "2", "--world-seed", "5", "--quiet")
+    assert code == 0
+    assert cli.build_parser().parse_args(["houses", "build", "--seed", "4"]).world_seed == 4  # the old spelling

@@ -141,3 +141,35 @@ def test_make_logger_is_torchrls(tmp_path):
     assert make_logger("", tmp_path, "logs") is None and make_logger("none", tmp_path, "logs") is None
     with pytest.raises(ValueError, match="'neptune' is not a logger"):
         make_logger("neptune", tmp_path, "logs")
+
+
+@pytest.mark.parametrize(
+    "schema, override, message",
+    [
+        (Stage1Config, "ppo.checkpoint_every=0", "ppo.checkpoint_every=0 must be at least 1"),
+        (Stage1Config, "ppo.minibatches=0", "ppo.minibatches=0 must be at least 1"),
+        (Stage1Config, "ppo.frames_per_batch=0", "ppo.frames_per_batch=0 must be at least 1"),
+        (Stage1Config, "num_envs=0", "num_envs=0 must be at least 1"),
+        (Stage1Config, "ppo.total_frames=-5", "ppo.total_frames=-5 must be at least 1"),
+        (Stage1Config, "ppo.lr=-0.001", "ppo.lr=-0.001 must be >= 0"),
+        (Stage1Config, "ppo.max_grad_norm=0", "ppo.max_grad_norm=0.0 must be > 0"),
+        (Stage1Config, "world_seed=-1", "world_seed=-1 must be >= 0"),
+        (Stage1Config, "ppo.gamma=1.5", "ppo.gamma=1.5 must lie in"),
+        (Stage0Config, "imitation.batch_size=0", "imitation.batch_size=0 must be at least 1"),
+        (AudioPretrainConfig, "data.num_houses=0", "data.num_houses=0 must be at least 1"),
+        (VisionPretrainConfig, "train.lr=-1", "train.lr=-1.0 must be >= 0"),
+        (EvaluateConfig, "num_episodes=0", "num_episodes=0 must be at least 1"),
+    ],
+)
+def test_a_value_outside_its_domain_is_named_when_the_config_loads(schema, override, message):
+    with pytest.raises(ValueError, match=f"bad config for {schema.__name__}: {message}"):
+        load_config(schema, None, [override])
+
+
+@pytest.mark.parametrize(
+    "text, message", [("- 1\n- 2\n", "holds a list; a config is a mapping"), ("ppo: {lr: [\n", ":2 is not valid YAML")]
+)
+def test_a_yaml_file_that_is_not_a_config_is_named(tmp_path, text, message):
+    (tmp_path / "bad.yaml").write_text(text)
+    with pytest.raises(ValueError, match=message):
+        load_config(Stage1Config, tmp_path / "bad.yaml")

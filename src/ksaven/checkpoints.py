@@ -9,11 +9,13 @@ runs code when loaded.
 from __future__ import annotations
 
 import os
-import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import torch
+
+from ksaven.files import atomic_write
 
 CHECKPOINT_FORMAT = "ksaven-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -24,18 +26,25 @@ class CheckpointError(ValueError):
 
 
 def save_checkpoint(path: str | os.PathLike, payload: dict, kind: str) -> Path:
-    """Write ``payload`` (plus format, version and ``kind``) to ``path`` through a temporary file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
+    """Write ``payload`` (plus format, version and ``kind``) to ``path`` atomically (``ksaven.files.atomic_write``:
+    a temporary file, fsync, rename)."""
+    data = {**payload, "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "kind": kind}
+    return atomic_write(path, lambda f: torch.save(data, f))
+
+
+def _check_integrity(path: Path) -> None:
+    """torch.save writes a zip whose members carry CRC-32s that torch.load does not check; check them here."""
     try:
-        torch.save({**payload, "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "kind": kind}, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+        with zipfile.ZipFile(path) as archive:
+            bad = archive.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise CheckpointError(f"{path} is not a readable checkpoint ({type(exc).__name__}: {exc}); it is truncated "
+                              f"or not a ksaven checkpoint") from exc  # fmt: skip
+    except Exception as exc:  # zlib errors and the like, from a damaged member
+        raise CheckpointError(f"{path} is corrupt ({type(exc).__name__}: {exc}); delete it, or restore it from a copy") from exc
+    if bad is not None:
+        raise CheckpointError(f"{path} is corrupt: its member {bad} fails its CRC check; delete it, or restore it "
+                              f"from a copy")  # fmt: skip
 
 
 def load_checkpoint(path: str | os.PathLike, kind: str | None = None) -> dict:
@@ -43,6 +52,7 @@ def load_checkpoint(path: str | os.PathLike, kind: str | None = None) -> dict:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"checkpoint {path} does not exist")
+    _check_integrity(path)
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for corrupt or foreign files

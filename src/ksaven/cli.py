@@ -20,8 +20,9 @@
                                            name, or a YAML file; key=value overrides; --print-config as YAML)
     ksaven --version                       the installed version
 
-Every command takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven), ``--seed`` and
-``--num-houses`` for the world.
+Every command that builds a world takes ``--num-houses`` and ``--world-seed`` (``--seed`` is an alias), the
+training and pretraining recipes included (they set the config's ``num_houses`` and ``world_seed``), and every
+command that reads or writes the cache takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from ksaven.runtime import tune_allocator
 def _world(args):
     from ksaven.world import World
 
-    return World(seed=args.seed, num_houses=args.num_houses)
+    return World(seed=args.world_seed, num_houses=args.num_houses)
 
 
 def _splits(args) -> list[str]:
@@ -107,7 +108,7 @@ def cmd_quickstart(args) -> int:
     from ksaven.quickstart import VARIANTS, QuickstartConfig, run_quickstart
 
     config = QuickstartConfig(
-        out_dir=args.out, seed=args.seed, num_houses=args.num_houses, num_episodes=args.num_episodes,
+        out_dir=args.out, world_seed=args.world_seed, num_houses=args.num_houses, num_episodes=args.num_episodes,
         sh_hs_episodes=args.sh_hs_episodes, variants=tuple(args.variant or VARIANTS), stage0_frames=args.stage0_frames,
         stage1_frames=args.stage1_frames,
         stage2_frames=args.stage2_frames, eval_envs=args.num_envs, agent_seed=args.agent_seed, train=not args.no_train,
@@ -274,11 +275,12 @@ def _recipe(args):
 def cmd_recipe(args) -> int:
     """``ksaven pretrain audio|vision`` and ``ksaven train stage0|stage1|stage2``: the recipes, from the command
     line."""
-    from ksaven.config import check_overrides, load_config, run_recipe
+    from ksaven.config import check_overrides, load_config, run_recipe, world_overrides
 
     schema, run, show = _recipe(args)
     check_overrides(args.overrides)
-    config = load_config(schema, args.config, args.overrides, recipe=args.recipe)
+    overrides = [*world_overrides(schema, args), *args.overrides]  # key=value wins over the flags
+    config = load_config(schema, args.config, overrides, recipe=args.recipe)
     return run_recipe(run, config, args, show)
 
 
@@ -299,7 +301,7 @@ def cmd_splits(args) -> int:
 
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
-    parser.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    parser.add_argument("--world-seed", "--seed", dest="world_seed", type=int, default=0, help="the world's seed (0)")
     parser.add_argument("--num-houses", type=int, default=ontology.NUM_HOUSES, help="houses in the world (85)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -340,7 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
                                           "trained in two stages, evaluation on the four splits "
                                           "(about 20 min on 2 cores)")  # fmt: skip
     p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
-    p.add_argument("--seed", type=int, default=q.seed, help=f"world seed ({q.seed})")
+    p.add_argument("--world-seed", "--seed", dest="world_seed", type=int, default=q.world_seed, help=f"the world's seed ({q.world_seed})")
     p.add_argument("--num-houses", type=int, default=q.num_houses, help=f"houses in the world ({q.num_houses})")
     p.add_argument("--num-episodes", type=int, default=q.num_episodes,
                    help=f"episodes of each test split but SH/HS ({q.num_episodes})")

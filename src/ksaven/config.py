@@ -36,6 +36,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 import os
+import sys
 from importlib import resources
 from pathlib import Path
 from typing import TypeVar
@@ -69,6 +70,57 @@ def _check_loggers(config, prefix: str = "") -> None:
             _check_loggers(value, f"{prefix}{field.name}.")
         elif field.name == "logger":
             check_logger(value, prefix + field.name)
+
+
+#: The domain of every numeric setting the configs have, by field name (wherever it is nested).
+_POSITIVE_COUNTS = {
+    "audio_epochs", "audio_spectrograms", "audio_width", "batch_size", "channels", "checkpoint_every", "d_model",
+    "decoder_layers", "encoder_layers", "epochs", "eval_envs", "frames_per_batch", "heads", "hidden",
+    "location_width", "max_steps", "minibatches", "num_envs", "num_episodes", "num_houses", "shard_size",
+    "total_frames", "vision_epochs", "vision_width", "width", "collector_workers", "patience",
+    "classifier_patience", "memory_size",
+}  # fmt: skip
+_NON_NEGATIVE = {
+    "eval_every", "eval_episodes", "num_workers", "workers", "audio_workers", "shift", "train", "val", "test",
+    "unheard", "stage0_frames", "stage1_frames", "stage2_frames", "weight_decay", "entropy_coef", "value_coef",
+    "location_coef", "drr_coef", "jitter", "lr", "location_lr",  # a learning rate of 0 freezes, for checks
+}  # fmt: skip
+_POSITIVE_REALS = {"eps", "max_grad_norm", "location_max_grad_norm", "clip_epsilon"}
+_FRACTIONS = {"gamma", "lmbda", "val_share", "threshold"}
+
+
+def domain_error(name: str, value) -> str | None:
+    """Why ``value`` is not allowed for a setting called ``name`` (None if it is, or if ``name`` has no domain).
+
+    Examples:
+        >>> domain_error("lr", -0.001)
+        'must be >= 0'
+        >>> domain_error("world_seed", 3) is None
+        True
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    if name in _POSITIVE_COUNTS and value < 1:
+        return "must be at least 1"
+    if (name in _NON_NEGATIVE or name.endswith("seed")) and value < 0:
+        return "must be >= 0"
+    if name in _POSITIVE_REALS and not value > 0:
+        return "must be > 0"
+    if name in _FRACTIONS and not 0 <= value <= 1:
+        return "must lie in [0, 1]"
+    if isinstance(value, float) and value != value:
+        return "must be a number, not NaN"
+    return None
+
+
+def _check_domains(config, prefix: str = "") -> None:
+    """:func:`domain_error` on every field of a dataclass config; the first bad one is raised, named in full."""
+    for field in dataclasses.fields(config):
+        value = getattr(config, field.name)
+        if dataclasses.is_dataclass(value):
+            _check_domains(value, f"{prefix}{field.name}.")
+        elif (why := domain_error(field.name, value)) is not None:
+            raise ValueError(f"{prefix}{field.name}={value} {why}")
 
 
 def shipped_configs(recipe: str | None = None) -> dict[str, Path]:
@@ -116,7 +168,7 @@ def load_config(schema: type[T], path: str | os.PathLike | None = None, override
         if path is not None:
             if not path.exists():
                 raise FileNotFoundError(f"config file {path} does not exist")
-            config = OmegaConf.merge(config, OmegaConf.load(path))
+            config = OmegaConf.merge(config, _read_yaml(path))
         if overrides:
             config = OmegaConf.merge(config, OmegaConf.from_dotlist(list(overrides)))
         loaded = OmegaConf.to_object(config)
@@ -127,9 +179,29 @@ def load_config(schema: type[T], path: str | os.PathLike | None = None, override
         raise ValueError(message) from exc
     try:
         _check_loggers(loaded)
+        _check_domains(loaded)
     except ValueError as exc:
         raise ValueError(f"bad config for {schema.__name__}: {exc}") from None
     return loaded
+
+
+def _read_yaml(path: Path):
+    """A config file as OmegaConf reads it; a syntax error or a file that is not a mapping is named with the fix."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}" if mark is not None else str(path)
+        raise ValueError(f"config file {where} is not valid YAML ({getattr(exc, 'problem', None) or exc}); fix it "
+                         f"or pass another --config") from None  # fmt: skip
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ValueError(f"config file {path} holds a {type(data).__name__}; a config is a mapping of keys to values "
+                         f"(key: value lines), as --print-config writes")  # fmt: skip
+    return OmegaConf.create(data)
 
 
 def _keys(schema, prefix: str = "") -> list[str]:
@@ -164,7 +236,8 @@ def dump_config(config, path: str | os.PathLike) -> Path:
 
 def add_recipe_arguments(parser, default_config: str | os.PathLike | None = None) -> None:
     """The options every recipe (and its ``ksaven`` sub-command) takes:
-    ``[key=value ...] [--config NAME|FILE] [--resume] [--quiet] [--print-config]``.
+    ``[key=value ...] [--config NAME|FILE] [--resume | --overwrite] [--quiet] [--print-config] [--num-houses N]
+    [--world-seed S]``.
 
     ``default_config`` is the recipe's shipped config by name (``"stage1"``); the recipe's other shipped
     configs are then named by their suffix (``--config paper``). It is kept as ``args.recipe``."""
@@ -174,11 +247,46 @@ def add_recipe_arguments(parser, default_config: str | os.PathLike | None = None
     parser.add_argument("--config", default=None if default_config is None else str(default_config),
                         metavar="NAME|FILE", help=f"a shipped config by name ({names}) or a "
                         f"YAML file (default: {default_config or 'the dataclass defaults, the small config'})")  # fmt: skip
-    parser.add_argument("--resume", action="store_true", help="continue from <out_dir>/last.pt")
+    parser.add_argument("--resume", action="store_true", help="continue the run in out_dir from its last.pt")
+    parser.add_argument("--overwrite", action="store_true", help="replace the run out_dir holds (without it, a "
+                        "folder that holds a run is refused)")  # fmt: skip
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--print-config", action="store_true",
                         help="print the resolved config as YAML (which --config reads back) and exit")  # fmt: skip
+    parser.add_argument("--num-houses", type=int, default=None, help="houses in the world (sets the config's "
+                        "num_houses wherever it is, e.g. data.num_houses)")  # fmt: skip
+    parser.add_argument("--world-seed", type=int, default=None, help="the world's seed (sets world_seed likewise)")
     parser.set_defaults(recipe=recipe)
+
+
+WORLD_FIELDS = ("num_houses", "world_seed")
+
+
+def world_overrides(schema, args) -> list[str]:
+    """``key=value`` overrides for ``--num-houses`` / ``--world-seed``: the world is spelled ``num_houses`` and
+    ``world_seed`` in every config, at the top of the training configs and under ``data`` in pretraining.
+
+    Examples:
+        >>> import argparse, dataclasses
+        >>> @dataclasses.dataclass
+        ... class Data:
+        ...     num_houses: int = 85
+        >>> @dataclasses.dataclass
+        ... class Recipe:
+        ...     data: Data = dataclasses.field(default_factory=Data)
+        >>> world_overrides(Recipe, argparse.Namespace(num_houses=12, world_seed=None))
+        ['data.num_houses=12']
+    """
+    out = []
+    for name in WORLD_FIELDS:
+        value = getattr(args, name, None)
+        if value is None:
+            continue
+        found = [key for key in _keys(schema) if key.rsplit(".", 1)[-1] == name]
+        if not found:
+            raise ValueError(f"--{name.replace('_', '-')}: {schema.__name__} has no {name} (it builds no world)")
+        out += [f"{key}={value}" for key in found]
+    return out
 
 
 def check_overrides(overrides) -> None:
@@ -203,7 +311,8 @@ def parse_recipe(schema: type[T], argv=None, *, description: str = "", default_c
     args = parser.parse_args(argv)
     try:
         check_overrides(args.overrides)
-        return load_config(schema, args.config, args.overrides, recipe=args.recipe), args
+        overrides = [*world_overrides(schema, args), *args.overrides]  # key=value wins over the flags
+        return load_config(schema, args.config, overrides, recipe=args.recipe), args
     except (ValueError, FileNotFoundError) as exc:  # a bad key, type or file: the message, no traceback
         parser.error(str(exc))
 
@@ -222,9 +331,29 @@ def run_recipe(run, config, args, show=None) -> int:
     if args.print_config:
         print(config_yaml(config), end="")
         return 0
-    result = run(config, resume=args.resume, progress=not args.quiet)
+    import inspect
+
+    kwargs = dict(resume=args.resume, progress=not args.quiet)
+    if getattr(args, "overwrite", False):
+        if "overwrite" not in inspect.signature(run).parameters:
+            raise ValueError("--overwrite: this recipe reuses what is finished and never overwrites a run")
+        kwargs["overwrite"] = True
+    try:
+        result = run(config, **kwargs)
+    except KeyboardInterrupt:
+        from ksaven.run_directory import rerun_command
+
+        print(f"interrupted; `{rerun_command('--resume', drop=('--overwrite',))}` continues from the last checkpoint",
+              file=sys.stderr)  # fmt: skip
+        return 130
     if show is not None:
         show(result)
+    if isinstance(result, dict) and result.get("interrupted"):
+        from ksaven.run_directory import rerun_command
+
+        print(f"stopped by {result['interrupted']}; `{rerun_command('--resume', drop=('--overwrite',))}` continues it",
+              file=sys.stderr)  # fmt: skip
+        return 130  # so `stage1 && stage2` does not go on with a partial stage 1
     return 0
 
 

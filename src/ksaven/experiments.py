@@ -423,7 +423,7 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
             if have[cell, stage] >= total:
                 did.append(f"stage {stage} already trained ({have[cell, stage]:,} frames)")
                 continue
-            summary = (run_stage1 if stage == 1 else run_stage2)(step, resume=True, progress=progress)
+            summary = (run_stage1 if stage == 1 else run_stage2)(step, resume="auto", progress=progress)
             if summary.get("interrupted"):
                 steps.done(f"stage {stage} stopped at {summary['frames']:,} frames ({summary['interrupted']}); "
                            "rerun the same command to continue")  # fmt: skip

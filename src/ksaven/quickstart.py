@@ -34,7 +34,7 @@ class QuickstartConfig:
     """The quickstart's scale. Each field is a ``ksaven quickstart`` option of the same name."""
 
     out_dir: str = "ksaven_runs/quickstart"
-    seed: int = 0  # the world's
+    world_seed: int = 0  # the world's
     num_houses: int = 12  # 10 seen, 2 unseen
     num_episodes: int = 100  # per test split, but SH/HS
     #: SH/HS, the split of the README's check: at 100 episodes the 95% interval of an SR near 10% spans about
@@ -77,7 +77,7 @@ def step_configs(config: QuickstartConfig) -> dict:
     from ksaven.train.stage2 import Stage2Config
 
     root = Path(config.out_dir)
-    world = dict(world_seed=config.seed, num_houses=config.num_houses)
+    world = dict(world_seed=config.world_seed, num_houses=config.num_houses)
     n = config.audio_spectrograms
     audio = AudioPretrainConfig(
         out_dir=str(root / "pretrain_audio"),
@@ -140,9 +140,9 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     frames = (config.stage0_frames, config.stage1_frames, config.stage2_frames)
     stages = tuple(s for s, n in enumerate(frames) if n)
     steps = StepTimer(3 + (4 + len(stages) * len(config.variants) if config.train else 0))
-    world = World(seed=config.seed, num_houses=config.num_houses)
+    world = World(seed=config.world_seed, num_houses=config.num_houses)
     seen, unseen = world.house_indices("seen"), world.house_indices("unseen")
-    print(f"ksaven quickstart: {config.num_houses} houses of world seed {config.seed} ({len(seen)} seen, "
+    print(f"ksaven quickstart: {config.num_houses} houses of world seed {config.world_seed} ({len(seen)} seen, "
           f"{len(unseen)} unseen), {config.sh_hs_episodes} episodes of SH/HS and {config.num_episodes} of each other "
           "test split"
           + (f", {' and '.join(config.variants)} trained for {' + '.join(f'{frames[s]:,}' for s in stages)} frames "
@@ -191,7 +191,7 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
                 if _trained_frames(last) >= total:
                     steps.done("already trained")
                     continue
-                print_summary(run(step, resume=True, progress=progress))
+                print_summary(run(step, resume="auto", progress=progress))
                 steps.done()
             agents.append(str(root / variant / f"stage{stages[-1]}" / "last.pt"))  # the last stage trained
 

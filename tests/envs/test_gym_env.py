@@ -222,6 +222,10 @@ def test_bad_action_is_a_clear_error(env_kwargs):
     env.reset()
     with pytest.raises(ValueError, match="action 7 is not in Discrete\\(4\\)"):
         env.step(7)
+    for bad in (1.5, "1", True, float("nan"), np.array([1])):  # none is silently turned into an action
+        with pytest.raises(ValueError, match="is not in Discrete"):
+            env.step(bad)
+    env.step(np.float64(2.0))  # an integral value of any numeric type is that action
 
 
 def test_make_with_no_arguments_and_the_module_prefix():

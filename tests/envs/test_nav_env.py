@@ -123,6 +123,11 @@ def test_bad_actions_are_clear_errors():
         env.step(td.set(keys.ACTION, torch.tensor([1, 4])))
     with pytest.raises(ValueError, match="action has shape \\(3,\\)"):
         env.step(_with_action(td, torch.tensor([1, 1, 1])))
+    with pytest.raises(ValueError, match="actions must be integers"):
+        env.step(_with_action(td, torch.tensor([1.0, float("nan")])))
+    for one_hot in (torch.zeros(2, 4), torch.full((2, 4), float("nan")), torch.ones(2, 4)):
+        with pytest.raises(ValueError, match="a single 1 and 3 zeros"):  # not Stop, which argmax would give
+            env.step(_with_action(td, one_hot))
 
 
 def _with_action(td, action):

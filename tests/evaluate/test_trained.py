@@ -195,3 +195,18 @@ def test_checkpoints_of_several_training_seeds_make_one_row(tmp_path, fake_check
     assert cli.main([*common, "--agent", "mixed=s0.pt,k.pt", "--out", "res2"]) == 2
     assert "ksaven stage 1, savi stage 1" in capsys.readouterr().err
     assert not (tmp_path / "res2").exists()  # refused before anything ran
+
+
+def test_the_knowledge_graph_trained_with_travels_in_the_checkpoint(tmp_path, fake_checkpoints):
+    from ksaven.kg import KnowledgeGraph
+    from ksaven.kg.triples import graph_triples, write_triples
+
+    triples = write_triples(graph_triples(KnowledgeGraph.from_tables())[::2], tmp_path / "kg_half.csv")
+    model = {**MODEL, "knowledge_graph": str(triples)}
+    trained = _checkpoint(tmp_path / "last.pt", fake_checkpoints, model=model).entry.gen_v.adjacency
+    paper = build_network("ksaven", **MODEL).entry.gen_v.adjacency
+    assert not torch.equal(trained, paper)
+    triples.unlink()  # evaluation reads the graph from the weights, not from the file
+    agent = load_trained_agent(tmp_path / "last.pt")
+    assert torch.equal(agent.net.entry.gen_v.adjacency, trained)
+    assert agent.info["knowledge_graph"] == str(triples)

@@ -44,3 +44,17 @@ def test_bad_triples_name_the_line(tmp_path):
         read_triples(tmp_path / "t.jsonl")
     with pytest.raises(ValueError, match="use a .csv or .jsonl suffix"):
         write_triples([], tmp_path / "t.txt")
+
+
+def test_load_graph_reads_the_paper_or_a_triples_file_and_names_bad_ones(tmp_path):
+    from ksaven.kg.triples import load_graph
+
+    paper = KnowledgeGraph.from_tables()
+    assert load_graph("paper") == paper
+    fewer = graph_triples(paper)[::2]
+    assert load_graph(write_triples(fewer, tmp_path / "half.jsonl")) == graph_from_triples(fewer) != paper
+    with pytest.raises(FileNotFoundError, match="knowledge_graph=.*missing.csv.*kg build"):
+        load_graph(tmp_path / "missing.csv")
+    (tmp_path / "graph.txt").write_text("x")
+    with pytest.raises(ValueError, match=r"\.csv or \.jsonl"):
+        load_graph(tmp_path / "graph.txt")

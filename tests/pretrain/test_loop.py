@@ -68,3 +68,17 @@ def test_checkpoint_errors(tmp_path):
     torch.save({"x": 1}, tmp_path / "foreign.pt")
     with pytest.raises(CheckpointError, match="not a ksaven checkpoint"):
         load_checkpoint(tmp_path / "foreign.pt")
+
+
+def test_a_resumed_run_logs_each_epoch_once(tmp_path):
+    run(tmp_path / "full", epochs=4)
+    run(tmp_path / "cut", epochs=2)
+    logs = sorted((tmp_path / "cut").rglob("*.csv"))
+    with logs[0].open("a") as f:  # a kill after epoch 2 was logged, before its checkpoint
+        f.write("2,0.123\n")
+    run(tmp_path / "cut", epochs=4, resume=True, net=model())
+    for path in logs:
+        steps = [line.split(",")[0] for line in path.read_text().splitlines()]
+        assert steps == ["0", "1", "2", "3"], (path, steps)
+    with pytest.raises(ValueError, match="already holds a run"):
+        run(tmp_path / "cut", epochs=4)

@@ -22,6 +22,7 @@ model:                  # must be the model of the stages after it
   hidden: 128
   ears: mid-side
   view: resize
+  knowledge_graph: paper  # or a triples file (.csv / .jsonl) from `ksaven kg build`, or your own
 imitation:
   total_frames: 32000
   frames_per_batch: 1600

@@ -102,6 +102,8 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
 
     Args:
         world: the houses (the default world of 85 if None).
+        num_houses, world_seed: the world to build when ``world`` is None (85 houses, seed 0 by default); the
+            same spelling as the configs and the ``ksaven`` command line.
         episodes: ``None``/``"train"`` (sampled training episodes), a split name, an ``EpisodeSet`` or an
             ``EpisodeSource`` (then reseeded like the sampled stream, see ``seed``).
         object_split: which objects are heard.
@@ -127,6 +129,8 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
         self,
         *,
         world: World | None = None,
+        num_houses: int | None = None,
+        world_seed: int | None = None,
         episodes=None,
         object_split: str = "default",
         seed: int | None = None,
@@ -139,7 +143,11 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not supported; expected None or 'rgb_array'")
         _one_thread_if_forked()
-        self.world = World() if world is None else world
+        if world is not None and (num_houses is not None or world_seed is not None):
+            raise ValueError("pass world= or num_houses= / world_seed=, not both")
+        if world is None:
+            world = World(seed=world_seed or 0, **({} if num_houses is None else {"num_houses": num_houses}))
+        self.world = world
         source = episode_source(self.world, episodes, object_split=object_split)
         self.task = NavTask(1, self.world, source, default_sensors() if sensors is None else sensors, max_steps)
         self._stream_seeded = seed is not None
@@ -188,7 +196,10 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
         return self._observation(), self._info()
 
     def step(self, action):
-        if not self.action_space.contains(np.int64(action) if np.isscalar(action) else action):
+        value = np.asarray(action)
+        integral = value.shape == () and (np.issubdtype(value.dtype, np.integer) or (
+            np.issubdtype(value.dtype, np.floating) and np.isfinite(value) and value == np.round(value)))  # fmt: skip
+        if not integral or value.dtype == np.bool_ or not self.action_space.contains(np.int64(value)):
             raise ValueError(f"action {action!r} is not in {self.action_space}: expected an int in 0..{NUM_ACTIONS - 1}")
         result = self.task.step(np.array([int(action)]))
         info = self._info()

@@ -167,6 +167,9 @@ class SemanticAudioVisualNavEnv(EnvBase):
         action = tensordict.get(keys.ACTION)
         if action.shape != self.batch_size:
             if action.shape == (*self.batch_size, NUM_ACTIONS):  # one-hot
+                if not (((action == 0) | (action == 1)).all() and (action.sum(-1) == 1).all()):
+                    raise ValueError(f"a one-hot action must hold a single 1 and {NUM_ACTIONS - 1} zeros per env, "
+                                     f"got {action.tolist()}")  # fmt: skip
                 action = action.long().argmax(-1)
             else:
                 raise ValueError(

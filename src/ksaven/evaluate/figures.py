@@ -338,7 +338,7 @@ def select_trajectories(table: dict[str, dict[str, list]], world, episodes, *, s
                 raise ValueError(f"episode {i} of {agent} ({r.scene_id}, {r.object_category}) is not episode {i} of "
                                  f"the episode set ({ep.scene_id}, {ep.object_category}, start node "
                                  f"{ep.start_node}); pass the world and episode options the evaluation used "
-                                 "(--seed, --num-houses, --object-split, --episode-seed)")  # fmt: skip
+                                 "(--world-seed, --num-houses, --object-split, --episode-seed)")  # fmt: skip
         if i in oracle:
             path, planned = list(oracle[i].path), False
         else:

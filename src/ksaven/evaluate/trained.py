@@ -138,8 +138,10 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     path = Path(path)
     state = load_checkpoint(path, "ppo")
     config = state["config"]
-    # a checkpoint without `ears` or `view` was made before them, with the ears as they are and the centre crop
-    net = build_network(state["variant"], **{"ears": "left-right", "view": "crop", **config["model"]})
+    # a checkpoint without `ears` or `view` was made before them, with the ears as they are and the centre crop;
+    # the knowledge graph comes from the weights (each GEN's adjacency buffer), not from a file that may have moved
+    model = {"ears": "left-right", "view": "crop", **config["model"], "knowledge_graph": "paper"}
+    net = build_network(state["variant"], **model)
     net.load_state_dict(state["model"])
     audio = _classifier(audio_checkpoint or config["audio_checkpoint"], "audio_checkpoint", path)
     vision = vision_checkpoint or config.get("vision_checkpoint")
@@ -148,7 +150,8 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     memory = int(config.get("memory_size", 1)) if stage == 2 else 1
     agent = TrainedAgent(net, audio_checkpoint=audio, vision_checkpoint=vision, memory_size=memory, greedy=greedy,
                          seed=seed, families=config.get("families", "default"), mute=mute)  # fmt: skip
-    agent.info.update(checkpoint=str(path), stage=stage, frames=int(state.get("frames", 0)))
+    agent.info.update(checkpoint=str(path), stage=stage, frames=int(state.get("frames", 0)),
+                      knowledge_graph=config["model"].get("knowledge_graph", "paper"))
     return agent
 
 

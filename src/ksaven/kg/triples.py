@@ -130,3 +130,25 @@ def read_triples(path: str | os.PathLike) -> list[Triple]:
     else:
         raise ValueError(f"cannot tell the format of {path}: use a .csv or .jsonl suffix")
     return out
+
+
+PAPER = "paper"
+
+
+def load_graph(source: str | os.PathLike = PAPER) -> KnowledgeGraph:
+    """The graph an agent uses: ``"paper"`` (the appendix's tables) or a triples file (``.csv`` / ``.jsonl``,
+    as ``ksaven kg build`` and ``ksaven kg export`` write, or a user's).
+
+    Examples:
+        >>> load_graph("paper").num_edges == KnowledgeGraph.from_tables().num_edges
+        True
+    """
+    if str(source) == PAPER:
+        return KnowledgeGraph.from_tables()
+    path = Path(source)
+    if not path.exists():
+        raise FileNotFoundError(f"knowledge_graph={source}: no such file; give a triples file (.csv or .jsonl, "
+                                f"from `ksaven kg build` or `ksaven kg export`) or '{PAPER}' for the paper's tables")  # fmt: skip
+    if path.suffix not in (".csv", ".jsonl"):
+        raise ValueError(f"knowledge_graph={source}: expected a .csv or .jsonl triples file, or '{PAPER}'")
+    return graph_from_triples(read_triples(path))

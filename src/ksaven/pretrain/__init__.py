@@ -9,16 +9,18 @@ from __future__ import annotations
 from pathlib import Path
 
 
-def run_pretraining(config, *, resume: bool = False, progress: bool = True) -> dict:
-    """Train the classifier a config is for (an ``AudioPretrainConfig`` or ``VisionPretrainConfig``)."""
-    from ksaven.config import dump_config
+def run_pretraining(config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False) -> dict:
+    """Train the classifier a config is for (an ``AudioPretrainConfig`` or ``VisionPretrainConfig``); ``resume``
+    and ``overwrite`` as :func:`ksaven.run_directory.claim_run_directory` reads them."""
     from ksaven.pretrain.audio import AudioPretrainConfig, train_audio_classifier
     from ksaven.pretrain.vision import VisionPretrainConfig, train_vision_classifier
 
     trainers = {AudioPretrainConfig: train_audio_classifier, VisionPretrainConfig: train_vision_classifier}
     if type(config) not in trainers:
         raise TypeError(f"no pretraining for a {type(config).__name__}; expected one of {[t.__name__ for t in trainers]}")
-    dump_config(config, Path(config.out_dir) / "config.yaml")
+    from ksaven.run_directory import start_run
+
+    resume = start_run(config, resume, overwrite)
     report = trainers[type(config)](config, resume=resume, progress=progress)
     print((Path(config.out_dir) / "report.md").read_text())
     print(f"checkpoint: {report['checkpoint']}")
@@ -30,5 +32,5 @@ def pretrain_unless_done(config, *, progress: bool = True) -> bool:
     ``report.md`` a finished run writes last; True when it trained."""
     if (Path(config.out_dir) / "report.md").exists():
         return False
-    run_pretraining(config, resume=True, progress=progress)
+    run_pretraining(config, resume="auto", progress=progress)
     return True

@@ -392,7 +392,7 @@ def _markdown(report: dict, seconds: float) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- training
-def train_audio_classifier(config: AudioPretrainConfig, *, resume: bool = False, progress: bool = True) -> dict:
+def train_audio_classifier(config: AudioPretrainConfig, *, resume: bool | str = False, progress: bool = True) -> dict:
     """Generate the data, train, and report (see the module docstring). Returns the report."""
     from ksaven.modules.resnet import resnet18
 

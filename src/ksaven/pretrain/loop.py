@@ -27,6 +27,7 @@ from torch.utils.data import DataLoader, Dataset
 from tqdm.auto import tqdm
 
 from ksaven.checkpoints import load_checkpoint, save_checkpoint
+from ksaven.run_directory import claim_run_directory, trim_logs
 
 
 @dataclasses.dataclass
@@ -94,7 +95,7 @@ def fit(
     model_config: dict,
     run_config: dict | None = None,
     metrics_fn: Callable[[torch.Tensor, torch.Tensor], dict[str, float]] | None = None,
-    resume: bool = False,
+    resume: bool | str = False,
     progress: bool = True,
 ) -> FitResult:
     """Train ``model`` on ``train_set`` ((input, target) pairs), early-stopping on ``val_set``.
@@ -106,7 +107,7 @@ def fit(
         model_config: what rebuilds the model (stored in the checkpoints).
         run_config: the resolved config of the run (stored in the checkpoints).
         metrics_fn: ``metrics(val_outputs, val_targets) -> {name: value}``, logged each epoch.
-        resume: continue from ``directory/last.pt``.
+        resume: continue from ``directory/last.pt`` (see :func:`ksaven.run_directory.claim_run_directory`).
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -116,7 +117,7 @@ def fit(
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     history: list[dict] = []
     start, best_val, best_epoch, bad = 0, math.inf, -1, 0
-    if resume and (directory / "last.pt").exists():
+    if claim_run_directory(directory, resume):
         state = load_checkpoint(directory / "last.pt", kind)
         if state["model_config"] != model_config:
             raise ValueError(f"{directory / 'last.pt'} was made for the model {state['model_config']}, not {model_config}")
@@ -124,6 +125,7 @@ def fit(
         optimizer.load_state_dict(state["optimizer"])
         history, best_val, best_epoch, bad = state["history"], state["best_val_loss"], state["best_epoch"], state["bad_epochs"]
         start = state["epoch"] + 1
+        trim_logs(directory / "logs", state["epoch"])  # what was logged after the checkpoint is logged again
         _set_generator_state(state["generators"])
     logger = make_logger(config.logger, directory, "logs")
     val_loader = DataLoader(val_set, batch_size=config.batch_size, shuffle=False, num_workers=workers,
@@ -164,9 +166,9 @@ def fit(
             "best_val_loss": best_val, "best_epoch": best_epoch, "bad_epochs": bad, "generators": _generator_state(),
             "model_config": model_config, "config": run_config or {},
         }  # fmt: skip
-        save_checkpoint(directory / "last.pt", payload, kind)
-        if improved:
+        if improved:  # best first: a kill between the two leaves last.pt behind, and its resume redoes this epoch
             save_checkpoint(directory / "best.pt", payload, kind)
+        save_checkpoint(directory / "last.pt", payload, kind)
     else:
         stopped = bad >= config.patience
     return FitResult(history, best_epoch, best_val, stopped, directory)

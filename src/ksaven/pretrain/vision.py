@@ -316,7 +316,7 @@ def load_or_build(world, protocol: str, houses: str | None, path: Path, progress
     return data
 
 
-def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool = False, progress: bool = True) -> dict:
+def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool | str = False, progress: bool = True) -> dict:
     """Build the data sets if needed, train, and report (see the module docstring). Returns the report."""
     from ksaven.checkpoints import load_checkpoint
     from ksaven.modules.resnet import resnet18

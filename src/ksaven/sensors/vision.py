@@ -27,6 +27,7 @@ import os
 import shutil
 import tempfile
 import warnings
+import zipfile
 from collections import OrderedDict
 from pathlib import Path
 
@@ -35,6 +36,7 @@ from filelock import FileLock
 
 from ksaven import keys
 from ksaven.cache import cache_root
+from ksaven.files import FileFormatError, umask
 from ksaven.sensors.base import Field, Sensor
 from ksaven.world import camera
 from ksaven.world.house import HouseWorld
@@ -61,8 +63,13 @@ class HouseViews:
     def labels(self) -> dict[str, np.ndarray]:
         """``{"objects", "regions", "instances"}`` label maps (read from disk on first call)."""
         if self._labels is None:
-            with np.load(self.directory / "labels.npz") as f:
-                self._labels = {name: f[name] for name in LABELS}
+            path = self.directory / "labels.npz"
+            try:
+                with np.load(path) as f:
+                    self._labels = {name: f[name] for name in LABELS}
+            except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+                raise FileFormatError(f"view labels {path} are corrupt ({type(exc).__name__}: {exc}); delete "
+                                      f"{self.directory} and the views are rendered again") from exc  # fmt: skip
         return self._labels
 
 
@@ -153,6 +160,7 @@ class ViewCache:
             meta = {"format": VIEW_FORMAT, "renderer": _renderer_version(), "house": house.house_id,
                     "hash": house.content_hash, "nodes": int(rendered[keys.RGB].shape[0])}  # fmt: skip
             (tmp / "meta.json").write_text(json.dumps(meta))
+            os.chmod(tmp, 0o777 & ~umask())  # mkdtemp makes it private; a shared cache must be readable
             os.replace(tmp, directory)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)

@@ -43,6 +43,7 @@ from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import load_checkpoint, save_checkpoint
+from ksaven.run_directory import claim_run_directory, trim_logs
 from ksaven.train.parameters import network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
 from ksaven.train.ppo import GradientLog, auxiliary_losses, training_device, update_step
@@ -134,7 +135,7 @@ def check_imitation(config: ImitationConfig, num_envs: int | None = None) -> Non
         raise ValueError(f"imitation.batch_size={config.batch_size} and imitation.epochs={config.epochs} must be >= 1")
 
 
-def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.PathLike, *, resume: bool = False,
+def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.PathLike, *, resume: bool | str = False,
                     progress: bool = True, run_config: dict | None = None, memory_size: int = 1,
                     stage: int = 0) -> dict:  # fmt: skip
     """Stage 0 of ``net`` (an ``SMTActorCritic``) on envs from ``make_env()``, which must carry the
@@ -167,7 +168,7 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
     rounds = len(config.teacher)
     per_round = -(-config.total_frames // rounds // config.frames_per_batch) * config.frames_per_batch
     frames, done_rounds = 0, 0
-    if resume and (directory / "last.pt").exists():
+    if claim_run_directory(directory, resume):
         state = load_checkpoint(directory / "last.pt", "ppo")
         if (state.get("variant"), state.get("stage")) != (net.spec.name, stage):
             raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage')} {state.get('variant')!r} run; "
@@ -175,6 +176,7 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         frames, done_rounds = state["frames"], state["rounds"]
+        trim_logs(directory / "logs", frames)  # what was logged after the checkpoint is logged again
         torch.manual_seed(config.seed + done_rounds)
         if done_rounds < rounds:
             warnings.warn(f"{directory / 'last.pt'}: stage {stage} resumes at round {done_rounds + 1} of {rounds} with "

@@ -163,12 +163,14 @@ def policy_primers(num_envs: int, recurrent_size: int = 0, memory: tuple[int, in
 
 def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_layers: int = 1, decoder_layers: int = 1,
                   vision_kind: str = "cnn", audio_kind: str = "cnn", location_width: int = 16,
-                  hidden: int = 128, ears: str = "mid-side", view: str = "resize") -> Network:  # fmt: skip
-    """The network of variant ``name``: an ``SMTActorCritic`` with the GENs it has (built over the paper's
-    knowledge graph and the shipped node embeddings), or a ``Seq2SeqActorCritic`` of ``hidden`` units for the
-    AudioGoal baselines."""
-    from ksaven.kg import KnowledgeGraph
+                  hidden: int = 128, ears: str = "mid-side", view: str = "resize",
+                  knowledge_graph: str = "paper") -> Network:  # fmt: skip
+    """The network of variant ``name``: an ``SMTActorCritic`` with the GENs it has (built over
+    ``knowledge_graph``, see :func:`ksaven.kg.triples.load_graph`, and the shipped node embeddings), or a
+    ``Seq2SeqActorCritic`` of ``hidden`` units for the AudioGoal baselines. The graph's adjacency is a buffer of
+    each GEN, so a checkpoint's ``state_dict`` carries the graph it was trained with."""
     from ksaven.kg.embeddings import load_node_embeddings
+    from ksaven.kg.triples import load_graph
     from ksaven.modules.gen import GraphEncoderNetwork
     from ksaven.modules.variants import variant
 
@@ -179,7 +181,7 @@ def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_laye
     if spec.policy != "smt":
         raise ValueError(f"variant {name!r} has no network to train; the trainable variants are "
                          f"{[n for n, v in VARIANTS.items() if v.policy in ('smt', 'gru')]}")  # fmt: skip
-    graph, embeddings = KnowledgeGraph.from_tables(), load_node_embeddings()
+    graph, embeddings = load_graph(knowledge_graph), load_node_embeddings()
     gen_v = GraphEncoderNetwork.from_graph(graph, embeddings, scored="all") if spec.gen_v else None
     gen_b = GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects") if spec.gen_b else None
     return SMTActorCritic(spec, gen_v, gen_b, d_model=d_model, heads=heads, encoder_layers=encoder_layers,

@@ -58,6 +58,7 @@ from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
+from ksaven.run_directory import claim_run_directory, trim_logs
 from ksaven.train import distributed
 from ksaven.train.curriculum import check_curriculum, start_distance_limit
 from ksaven.train.parameters import Movement, clip_groups, grad_norm, network_parts, parameter_groups
@@ -215,7 +216,7 @@ def rollout_record(batch) -> dict[str, float]:
     return record
 
 
-def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *, resume: bool = False,
+def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *, resume: bool | str = False,
               progress: bool = True, run_config: dict | None = None, memory_size: int = 1,
               stage: int = 1, evaluation: Callable[[torch.nn.Module], dict[str, float]] | None = None) -> dict:  # fmt: skip
     """Train ``net`` (``SMTActorCritic`` or ``Seq2SeqActorCritic``) on envs from ``make_env()`` (see
@@ -248,7 +249,9 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     parts = network_parts(net)
     movement = Movement(parts)
     frames, updates, state = 0, 0, None
-    if resume and (directory / "last.pt").exists():
+    # the main process checks the folder; the other ranks follow the checkpoint it found
+    resuming = claim_run_directory(directory, resume) if ctx.main else bool(resume) and (directory / "last.pt").exists()
+    if resuming:
         state = load_checkpoint(directory / "last.pt", "ppo")
         if (state.get("variant"), state.get("stage", 1)) != (net.spec.name, stage):
             raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run; "
@@ -256,6 +259,8 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         frames, updates = state["frames"], state["updates"]
+        if ctx.main:
+            trim_logs(directory / "logs", frames)  # what was logged after the checkpoint is logged again
     distributed.broadcast_parameters(net, ctx)  # every rank starts from rank 0's weights
     logger = make_logger(config.logger, directory, "logs") if ctx.main else None
 

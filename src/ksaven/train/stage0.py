@@ -14,7 +14,8 @@ import functools
 import torch
 
 from ksaven import ontology
-from ksaven.config import config_dict, write_run_config
+from ksaven.config import config_dict
+from ksaven.run_directory import start_run
 from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint
 
@@ -34,7 +35,8 @@ class Stage0Config:
     imitation: ImitationConfig = dataclasses.field(default_factory=ImitationConfig)
 
 
-def run_stage0(config: Stage0Config, *, resume: bool = False, progress: bool = True) -> dict:
+def run_stage0(config: Stage0Config, *, resume: bool | str = False, progress: bool = True,
+               overwrite: bool = False) -> dict:
     """Train stage 0 of ``config.variant`` (see the module docstring); returns the training summary."""
     from ksaven.modules.variants import variant
     from ksaven.sensors.sounds import family_assignment
@@ -55,6 +57,6 @@ def run_stage0(config: Stage0Config, *, resume: bool = False, progress: bool = T
     make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
                                  world=world, seed=config.imitation.seed, max_steps=config.max_steps,
                                  families=config.families, view=config.model.view, oracle=True)  # fmt: skip
-    write_run_config(config)
+    resume = start_run(config, resume, overwrite)
     return train_imitation(net, make_env, config.imitation, config.out_dir, resume=resume, progress=progress,
                            run_config=config_dict(config))  # fmt: skip

@@ -15,7 +15,8 @@ from pathlib import Path
 import torch
 
 from ksaven import ontology
-from ksaven.config import config_dict, write_run_config
+from ksaven.config import config_dict
+from ksaven.run_directory import start_run
 from ksaven.train.ppo import PPOConfig, train_ppo
 
 
@@ -33,6 +34,9 @@ class AgentModelConfig:
     #: the vision encoder reads the whole view averaged down to 64 x 64 (SAVi's resize of a square frame); crop:
     #: its central 64 x 64, where a goal near the view's edge is lost
     view: str = "resize"
+    #: the graph the GENs read: "paper" (the appendix's tables) or a triples file (.csv / .jsonl) from `ksaven kg
+    #: build` or a user's; checkpoints carry it (each GEN's adjacency buffer)
+    knowledge_graph: str = "paper"
 
 
 #: The small config's PPO, for laptop budgets: four epochs of four minibatches at 5e-4, the settings with which
@@ -106,7 +110,8 @@ def load_stage0(net, config: Stage1Config) -> None:
     net.load_state_dict(state["model"])
 
 
-def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = True) -> dict:
+def run_stage1(config: Stage1Config, *, resume: bool | str = False, progress: bool = True,
+               overwrite: bool = False) -> dict:
     """Train stage 1 of ``config.variant`` (see the module docstring); returns the training summary."""
     from ksaven.modules.variants import variant
     from ksaven.sensors.sounds import family_assignment
@@ -128,6 +133,6 @@ def run_stage1(config: Stage1Config, *, resume: bool = False, progress: bool = T
                                  world=world, seed=config.ppo.seed, max_steps=config.max_steps,
                                  recurrent_size=config.model.hidden if spec.policy == "gru" else 0,
                                  families=config.families, view=config.model.view)  # fmt: skip
-    write_run_config(config)
+    resume = start_run(config, resume, overwrite)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
                      run_config=config_dict(config), evaluation=periodic_evaluation(config, world, audio, vision))  # fmt: skip

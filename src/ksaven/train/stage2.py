@@ -25,7 +25,8 @@ from pathlib import Path
 
 from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
-from ksaven.config import config_dict, write_run_config
+from ksaven.config import config_dict
+from ksaven.run_directory import start_run
 from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint, periodic_evaluation
@@ -70,7 +71,8 @@ def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:
     return [name for name, p in net.named_parameters() if not p.requires_grad]
 
 
-def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = True) -> dict:
+def run_stage2(config: Stage2Config, *, resume: bool | str = False, progress: bool = True,
+               overwrite: bool = False) -> dict:
     """Train stage 2 of ``config.variant`` from ``config.stage1_checkpoint``; returns the training summary."""
     from ksaven.modules.variants import variant
     from ksaven.train.env import frozen_copy, make_agent_env, worker_num_envs
@@ -116,10 +118,10 @@ def run_stage2(config: Stage2Config, *, resume: bool = False, progress: bool = T
                                  gen_v=frozen_copy(net.entry.gen_v), families=config.families, view=config.model.view,
                                  oracle=imitation)  # the imitation's teacher  # fmt: skip
     if imitation:
-        write_run_config(config)
+        resume = start_run(config, resume, overwrite)
         return train_imitation(net, make_env, config.imitation, config.out_dir, resume=resume, progress=progress,
                                run_config=config_dict(config), memory_size=config.memory_size, stage=2)  # fmt: skip
     evaluation = periodic_evaluation(config, world, audio, vision, config.memory_size)
-    write_run_config(config)
+    resume = start_run(config, resume, overwrite)
     return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
                      run_config=config_dict(config), memory_size=config.memory_size, stage=2, evaluation=evaluation)  # fmt: skip

@@ -77,3 +77,36 @@ def test_corrupt_view_labels_are_named(tmp_path):
                        directory=tmp_path)  # fmt: skip
     with pytest.raises(FileFormatError, match="labels.npz are corrupt.*rendered again"):
         views.labels()
+
+
+def test_damaged_views_are_rendered_again(tmp_path):
+    from ksaven.sensors.vision import ViewCache
+    from ksaven.world.house import generate_house
+
+    house = generate_house(11, "tiny", size_class="small")
+    cache = ViewCache(tmp_path)
+    views = cache.views(house)
+    directory, good = views.directory, np.array(views.rgb)
+    raw = bytearray((directory / "rgb.npy").read_bytes())
+    raw[-5000:] = bytes(len(raw[-5000:]))  # the last pixels zeroed: the right size and header, other bytes
+    (directory / "rgb.npy").write_bytes(bytes(raw))
+    with pytest.warns(UserWarning, match="rgb.npy does not match the digest"):
+        again = ViewCache(tmp_path).views(house)
+    assert np.array_equal(np.array(again.rgb), good)
+
+
+def test_a_damaged_audio_shard_is_named_and_made_again(tmp_path):
+    from ksaven.pretrain.audio import AudioDataConfig, SpectrogramSet, generate_audio_data
+
+    data = AudioDataConfig(num_houses=6, train=8, val=0, test=0, unheard=0, shard_size=4, workers=0)
+    root = generate_audio_data(data, tmp_path / "data", progress=False)
+    shard = root / "train" / "shard_00001"
+    good = np.load(shard / "spectrograms.npy")
+    with (shard / "spectrograms.npy").open("r+b") as f:
+        f.seek(-100, 2)
+        f.write(bytes(100))
+    with pytest.raises(FileFormatError, match="shard_00001/spectrograms.npy does not match.*makes the damaged shard anew"):
+        SpectrogramSet(root, "train")
+    with pytest.warns(UserWarning, match="making .*shard_00001 again"):
+        generate_audio_data(data, root, progress=False)
+    assert np.array_equal(np.load(shard / "spectrograms.npy"), good) and len(SpectrogramSet(root, "train")) == 8

@@ -2,6 +2,7 @@
 duplicate rows."""
 
 import pytest
+import torch
 
 from ksaven import cli
 from ksaven.run_directory import RunDirectoryError, claim_run_directory, holds_run, rerun_command, trim_logs
@@ -94,3 +95,29 @@ def test_an_out_dir_that_cannot_be_written_is_named_before_any_work(tmp_path, mo
     monkeypatch.setattr(shutil, "disk_usage", lambda _: usage._replace(free=2**20))
     with pytest.raises(RunDirectoryError, match="1 MiB free"):
         claim_run_directory(tmp_path / "full")
+
+
+def test_a_resume_under_other_settings_names_them(tmp_path):
+    from ksaven.pretrain.loop import TrainConfig, fit
+    from tests.pretrain.test_loop import model, problem
+
+    train, val = problem()
+
+    def run(epochs, lr, **kwargs):
+        config = TrainConfig(lr=lr, batch_size=16, epochs=epochs, logger="")
+        return fit(model(), torch.nn.functional.cross_entropy, train, val, config=config, directory=tmp_path,
+                   kind="toy", model_config={"hidden": 16}, run_config={"train": {"lr": lr, "epochs": epochs}},
+                   progress=False, **kwargs)  # fmt: skip
+
+    run(1, 1e-2)
+    before = (tmp_path / "last.pt").read_bytes()
+    with pytest.raises(RunDirectoryError, match=r"trained with other settings: train.lr=0.01 \(now 0.001\)"):
+        run(2, 1e-3, resume=True)
+    assert (tmp_path / "last.pt").read_bytes() == before
+    assert len(run(2, 1e-2, resume=True).history) == 2  # more epochs is a resume, not another run
+
+
+def test_swapped_classifier_checkpoints_are_named(recipe_run, fake_checkpoints, tmp_path):
+    audio, vision = fake_checkpoints
+    code, err = recipe_run(f"out_dir={tmp_path}/r", f"audio_checkpoint={vision}", f"vision_checkpoint={audio}")
+    assert code == 2 and f"audio_checkpoint={vision} holds a 'vision_classifier' checkpoint" in err and "swapped" in err

@@ -36,7 +36,8 @@ def rerun_command(*add: str, drop: tuple[str, ...] = ()) -> str:
     """This process's command line with ``add`` appended and ``drop`` removed, quoted for a shell (for the
     messages that tell a user what to type)."""
     argv = [a for a in sys.argv if a not in drop]
-    argv[0] = "ksaven" if Path(argv[0]).name in ("ksaven", "__main__.py") else f"python {argv[0]}"
+    program = Path(argv[0])
+    argv[0] = "ksaven" if program.name == "ksaven" or program.parts[-2:] == ("ksaven", "cli.py") else f"python {argv[0]}"
     return " ".join([argv[0], *map(shlex.quote, argv[1:]), *[a for a in add if a not in argv]])
 
 
@@ -136,3 +137,41 @@ def start_run(config, resume: bool | str = False, overwrite: bool = False) -> bo
     resuming = claim_run_directory(config.out_dir, resume, overwrite)
     write_run_config(config)
     return resuming
+
+
+#: Settings a resumed run may change: how long it runs, how often it checkpoints, evaluates and logs, where its
+#: processes run; anything else would make the checkpoint's config a false record of what trained it.
+RESUMABLE_CHANGES = ("out_dir", "total_frames", "epochs", "patience", "checkpoint_every", "eval_every", "eval_episodes",
+                     "logger", "device", "collector_workers", "num_workers", "threads")  # fmt: skip
+
+
+def _flatten(config, prefix: str = "") -> dict:
+    out = {}
+    for key, value in (config or {}).items():
+        if isinstance(value, dict):
+            out.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def check_resumed_config(saved: dict, current: dict, checkpoint: str | os.PathLike) -> None:
+    """Refuse to resume ``checkpoint`` (whose run had config ``saved``) under a ``current`` config that differs in
+    any setting but :data:`RESUMABLE_CHANGES`, naming each differing key with both values.
+
+    Examples:
+        >>> check_resumed_config({"ppo": {"lr": 1e-3, "total_frames": 8}}, {"ppo": {"lr": 1e-3, "total_frames": 16}}, "last.pt")
+        >>> check_resumed_config({"ppo": {"lr": 1e-3}}, {"ppo": {"lr": 5e-4}}, "last.pt")
+        Traceback (most recent call last):
+        ...
+        ksaven.run_directory.RunDirectoryError: last.pt was trained with other settings: ppo.lr=0.001 (now 0.0005); resume with the run's config (its config.yaml), or start a new run in another out_dir
+    """
+    if not saved or not current:
+        return
+    old, new = _flatten(saved), _flatten(current)
+    differing = [key for key in sorted(set(old) | set(new))
+                 if old.get(key) != new.get(key) and key.rsplit(".", 1)[-1] not in RESUMABLE_CHANGES]  # fmt: skip
+    if differing:
+        changes = ", ".join(f"{key}={old.get(key)!r} (now {new.get(key)!r})".replace("'", "") for key in differing)
+        raise RunDirectoryError(f"{checkpoint} was trained with other settings: {changes}; resume with the run's "
+                                f"config (its config.yaml), or start a new run in another out_dir")  # fmt: skip

@@ -108,26 +108,42 @@ def test_periodic_evaluation_is_logged_under_eval(tmp_path, checkpoints):
 def _run(tmp_path, checkpoints, total, resume=False, evaluation=None, eval_every=0):
     torch.manual_seed(123)  # the network's initial weights are the run's
     net = tiny_net()
-    config = PPOConfig(total_frames=total, frames_per_batch=16, checkpoint_every=100, eval_every=eval_every, logger="")
+    config = PPOConfig(total_frames=total, frames_per_batch=16, checkpoint_every=100, eval_every=eval_every, logger="csv")
     summary = train_ppo(net, env_factory(checkpoints), config, tmp_path, resume=resume, progress=False,
                         evaluation=evaluation)  # fmt: skip
     return net, summary
 
 
+UPDATES = 20  # an uninterrupted run's; the interrupted ones resume for at least 15 more
+
+
 @pytest.fixture(scope="module")
 def uninterrupted(fake_checkpoints, tmp_path_factory):
-    """The weights after four updates of a run nothing stopped."""
-    return _run(tmp_path_factory.mktemp("whole"), fake_checkpoints, 64)[0].state_dict()
+    """The weights and logs of a run of UPDATES updates nothing stopped."""
+    directory = tmp_path_factory.mktemp("whole")
+    return _run(directory, fake_checkpoints, 16 * UPDATES)[0].state_dict(), _logs(directory)
 
 
-def test_a_resumed_run_matches_the_uninterrupted_one(tmp_path, checkpoints, uninterrupted):
-    """To float rounding: the classifier caches are not checkpointed, so a resumed run batches other rows
-    through the classifiers, which moves their scores by ~1e-7."""
-    _run(tmp_path / "split", checkpoints, 32)  # stops at 2 of 4 updates, checkpointing at its end
-    resumed, summary = _run(tmp_path / "split", checkpoints, 64, resume=True)
-    assert summary["frames"] == 64 and summary["updates"] == 4
-    for name, value in uninterrupted.items():
-        torch.testing.assert_close(resumed.state_dict()[name], value, rtol=1e-4, atol=1e-5, msg=name)
+def _logs(directory):
+    """Every CSV log but the timings, as text."""
+    root = directory / "logs"
+    return {str(p.relative_to(root)): p.read_text() for p in sorted(root.rglob("*.csv")) if "time" not in p.parts}
+
+
+def _same_run(resumed, directory, uninterrupted):
+    weights, logs = uninterrupted
+    for name, value in weights.items():  # bit for bit: nothing that feeds an update is lost or recomputed
+        assert torch.equal(resumed.state_dict()[name], value), name
+    assert _logs(directory) == logs  # every row once, with the same values
+
+
+def test_a_resumed_run_is_the_uninterrupted_one_bit_for_bit(tmp_path, checkpoints, uninterrupted):
+    _run(tmp_path / "split", checkpoints, 64)  # stops at 4 updates, checkpointing at its end
+    with (tmp_path / "split" / "logs" / "scalars" / "train" / "entropy.csv").open("a") as f:
+        f.write("80,0.5\n")  # as if killed after logging update 5, before its checkpoint
+    resumed, summary = _run(tmp_path / "split", checkpoints, 16 * UPDATES, resume=True)
+    assert summary["frames"] == 16 * UPDATES and summary["updates"] == UPDATES
+    _same_run(resumed, tmp_path / "split", uninterrupted)
 
 
 def test_sigterm_stops_after_the_update_with_a_checkpoint_and_resume_continues(tmp_path, checkpoints, uninterrupted):
@@ -143,10 +159,9 @@ def test_sigterm_stops_after_the_update_with_a_checkpoint_and_resume_continues(t
     assert signal.getsignal(signal.SIGTERM) is previous, "the run puts the signal handlers back"
     state = load_checkpoint(tmp_path / "run" / "last.pt", "ppo")
     assert state["updates"] == 2 and state["collection"]["env"]["task"]["next_episode"] > 0
-    resumed, summary = _run(tmp_path / "run", checkpoints, 64, resume=True)
-    assert summary["updates"] == 4
-    for name, value in uninterrupted.items():
-        torch.testing.assert_close(resumed.state_dict()[name], value, rtol=1e-4, atol=1e-5, msg=name)
+    resumed, summary = _run(tmp_path / "run", checkpoints, 16 * UPDATES, resume=True)
+    assert summary["updates"] == UPDATES
+    _same_run(resumed, tmp_path / "run", uninterrupted)
 
 
 @pytest.mark.parametrize("name", ["audiogoal", "ksaven-gen-b", "ksaven-gen-v", "ksaven-both-gens",

@@ -26,6 +26,15 @@ def test_corrupt_cached_house_is_rebuilt_with_a_warning(tmp_path):
     assert HouseWorld.load(world.house_path(1)) == original
 
 
+def test_another_houses_file_in_its_place_is_rebuilt(tmp_path):
+    world = World(num_houses=3, cache_dir=tmp_path)
+    original, other = world.house(1), world.house(2)
+    world.house_path(1).write_bytes(world.house_path(2).read_bytes())
+    with pytest.warns(UserWarning, match="holds house_002 of seed \\[0, 2\\], not house_001"):
+        rebuilt = World(num_houses=3, cache_dir=tmp_path).house(1)
+    assert rebuilt == original != other and HouseWorld.load(world.house_path(1)) == original
+
+
 def test_bad_house_index(tmp_path):
     with pytest.raises(IndexError, match="house index 7 is out of range for a world of 3 houses"):
         World(num_houses=3, cache_dir=None).house(7)

@@ -22,8 +22,9 @@ Data
 
 Storage
     ``<data_dir>/<set>/shard_XXXXX/`` holds ``spectrograms.npy`` float16 [n, 3, 65, 26] (10 KB a sample),
-    ``labels.npy`` int64 [n] (the object's index in ``ontology.OBJECTS``) and ``info.npy`` int32 [n, 7] (house,
-    object instance, node, heading, clip, second, label), written to a temporary folder and renamed into place, so an interrupted generation resumes
+    ``labels.npy`` int64 [n] (the object's index in ``ontology.OBJECTS``), ``info.npy`` int32 [n, 7] (house,
+    object instance, node, heading, clip, second, label) and ``digests.json`` (their BLAKE2b digests, checked
+    on every read: a damaged shard is made again), written to a temporary folder and renamed into place, so an interrupted generation resumes
     at the first missing shard; the sets are read through memory maps, so a set larger than memory trains
     as well. ``<data_dir>/data.json`` names the data config; reusing the folder with another one is an
     error. Shards are made by ``workers`` processes (spawned, so a script that calls this needs the
@@ -47,6 +48,7 @@ import multiprocessing
 import os
 import shutil
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +58,7 @@ from tqdm.auto import tqdm
 
 from ksaven import ontology
 from ksaven.config import config_dict
+from ksaven.files import FileFormatError, check_digests, file_digest
 from ksaven.pretrain import metrics
 from ksaven.pretrain.loop import TrainConfig, fit, predict
 
@@ -203,11 +206,29 @@ def _make_shard(data: AudioDataConfig, name: str, start: int, stop: int, directo
     tmp.mkdir(parents=True)
     for field, array in arrays.items():
         np.save(tmp / f"{field}.npy", array)
+    digests = {f"{field}.npy": file_digest(tmp / f"{field}.npy") for field in arrays}
+    (tmp / "digests.json").write_text(json.dumps(digests, indent=1))  # before info.npy counts: see _shard_ok
     try:
         os.replace(tmp, final)
     except OSError:  # another process finished the same shard first
         shutil.rmtree(tmp, ignore_errors=True)
     return stop - start
+
+
+def _shard_ok(shard: Path) -> bool:
+    """Whether ``shard`` is complete and its files match their digests; a damaged one is removed (with a
+    warning) so that it is made again."""
+    if not (shard / "info.npy").exists():
+        return False
+    try:
+        check_digests(shard, json.loads((shard / "digests.json").read_text()))
+        return True
+    except FileNotFoundError:  # a shard written before digests is trusted
+        return True
+    except (ValueError, OSError) as exc:
+        warnings.warn(f"making {shard} again: {exc}", stacklevel=3)
+        shutil.rmtree(shard, ignore_errors=True)
+        return False
 
 
 def _shard_ranges(total: int, size: int) -> list[tuple[int, int]]:
@@ -239,7 +260,7 @@ def generate_audio_data(data: AudioDataConfig, directory: str | os.PathLike, *, 
     jobs = []
     for name in SETS:
         for i, (start, stop) in enumerate(_shard_ranges(getattr(data, name), data.shard_size)):
-            if not (_shard_dir(root, name, i) / "info.npy").exists():
+            if not _shard_ok(_shard_dir(root, name, i)):
                 jobs.append((name, start, stop, str(_shard_dir(root, name, i))))
     if not jobs:
         return root
@@ -279,6 +300,13 @@ class SpectrogramSet(Dataset):
         shards = sorted((Path(directory) / name).glob("shard_*"))
         if not shards:
             raise FileNotFoundError(f"no {name!r} spectrograms under {directory}; run generate_audio_data first")
+        for shard in shards:
+            if (shard / "digests.json").exists():
+                try:
+                    check_digests(shard, json.loads((shard / "digests.json").read_text()))
+                except ValueError as exc:
+                    raise FileFormatError(f"{exc}; run generate_audio_data (or the pretrain_audio recipe) again and "
+                                          f"it makes the damaged shard anew") from exc  # fmt: skip
         self.channels = channels
         self.spectrograms = [np.load(s / "spectrograms.npy", mmap_mode="r") for s in shards]
         self.labels = np.concatenate([np.load(s / "labels.npy") for s in shards])

@@ -27,7 +27,7 @@ from torch.utils.data import DataLoader, Dataset
 from tqdm.auto import tqdm
 
 from ksaven.checkpoints import load_checkpoint, save_checkpoint
-from ksaven.run_directory import claim_run_directory, trim_logs
+from ksaven.run_directory import check_resumed_config, claim_run_directory, trim_logs
 
 
 @dataclasses.dataclass
@@ -41,7 +41,7 @@ class TrainConfig:
     patience: int = 3  # stop after this many epochs without a better validation loss
     seed: int = 0  # seeds the weights and every epoch's order
     num_workers: int = 0  # data-loading processes (each with one thread)
-    threads: int | None = None  # torch threads of the main process (None: cores left after the workers)
+    threads: int | None = None  # main-process torch threads (None: $OMP_NUM_THREADS, else the cores workers leave)
     logger: str = "csv"  # TorchRL's get_logger: "csv", "tensorboard", "wandb", "mlflow"; "" or "none": no logger
 
 
@@ -109,10 +109,35 @@ def fit(
         metrics_fn: ``metrics(val_outputs, val_targets) -> {name: value}``, logged each epoch.
         resume: continue from ``directory/last.pt`` (see :func:`ksaven.run_directory.claim_run_directory`).
     """
+    threads = torch.get_num_threads()  # the caller's setting is put back: later work in this process keeps it
+    default = os.environ.get("OMP_NUM_THREADS") or max(1, (os.cpu_count() or 1) - max(0, int(config.num_workers)))
+    torch.set_num_threads(int(config.threads or default))
+    try:
+        return _fit(model, loss_fn, train_set, val_set, config=config, directory=directory, kind=kind,
+                    model_config=model_config, run_config=run_config, metrics_fn=metrics_fn, resume=resume,
+                    progress=progress)  # fmt: skip
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _fit(
+    model: torch.nn.Module,
+    loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
+    train_set: Dataset,
+    val_set: Dataset,
+    *,
+    config: TrainConfig,
+    directory: str | os.PathLike,
+    kind: str,
+    model_config: dict,
+    run_config: dict | None = None,
+    metrics_fn: Callable[[torch.Tensor, torch.Tensor], dict[str, float]] | None = None,
+    resume: bool | str = False,
+    progress: bool = True,
+) -> FitResult:
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     workers = max(0, int(config.num_workers))
-    torch.set_num_threads(config.threads or max(1, (os.cpu_count() or 1) - workers))
     torch.manual_seed(config.seed)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     history: list[dict] = []
@@ -121,6 +146,7 @@ def fit(
         state = load_checkpoint(directory / "last.pt", kind)
         if state["model_config"] != model_config:
             raise ValueError(f"{directory / 'last.pt'} was made for the model {state['model_config']}, not {model_config}")
+        check_resumed_config(state.get("config"), run_config, directory / "last.pt")
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         history, best_val, best_epoch, bad = state["history"], state["best_val_loss"], state["best_epoch"], state["bad_epochs"]

@@ -43,6 +43,14 @@ FFT_SIZE = 24576  # 3 * 2^13 >= SAMPLE_RATE + RIR_LENGTH - 1 (see the module doc
 _BINS = FFT_SIZE // 2 + 1
 
 
+def _even(rows: int) -> int:
+    """``rows`` rounded up to an even count. MKL transforms the odd last row of a batch on another code path,
+    whose rounding differs; with an even count each row's transform is the same bits whatever else is in the
+    call, so the audio does not depend on which spectra the caches held (and a resumed run hears what the
+    uninterrupted one heard)."""
+    return rows + rows % 2
+
+
 class AudioSensor(Sensor):
     """One second of binaural audio per step, and the privileged DRR.
 
@@ -109,7 +117,7 @@ class AudioSensor(Sensor):
         if not rir_missing and not clip_missing:
             return rir_out, clip_out
         window_length = SAMPLE_RATE + RIR_LENGTH - 1
-        signals = np.zeros((2 * len(rir_missing) + len(clip_missing), window_length), dtype=np.float32)
+        signals = np.zeros((_even(2 * len(rir_missing) + len(clip_missing)), window_length), dtype=np.float32)
         ratios = []
         for j, (house_index, obj, node, parity) in enumerate(rir_missing):
             if house_index not in self._models:
@@ -159,7 +167,7 @@ class AudioSensor(Sensor):
             [(index, house, obj, node, heading % 2) for index, house, obj, node, heading, *_ in requests],
             [(category, clip, second) for *_, category, clip, second in requests],
         )
-        product = torch.empty(len(requests), 2, _BINS, dtype=torch.complex64)
+        product = torch.empty(len(requests), 2, _BINS, dtype=torch.complex64)  # 2 rows each: an even count
         for j, ((spectrum, _), window) in enumerate(zip(rirs, windows)):
             torch.mul(spectrum, window, out=product[j])
         y = torch.fft.irfft(product, n=FFT_SIZE)

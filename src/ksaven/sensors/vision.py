@@ -36,12 +36,13 @@ from filelock import FileLock
 
 from ksaven import keys
 from ksaven.cache import cache_root
-from ksaven.files import FileFormatError, umask
+from ksaven.files import FileFormatError, check_digests, file_digest, umask
 from ksaven.sensors.base import Field, Sensor
 from ksaven.world import camera
 from ksaven.world.house import HouseWorld
 
 VIEW_FORMAT = 1  # layout of a view directory; part of the meta check
+VIEW_FILES = ("rgb.npy", "depth.npy", "labels.npz")  # hashed into meta.json, checked on load
 LABELS = ("objects", "regions", "instances")
 _RES = camera.RESOLUTION
 
@@ -158,7 +159,8 @@ class ViewCache:
                 instances=rendered["instances"].astype(np.int16),
             )
             meta = {"format": VIEW_FORMAT, "renderer": _renderer_version(), "house": house.house_id,
-                    "hash": house.content_hash, "nodes": int(rendered[keys.RGB].shape[0])}  # fmt: skip
+                    "hash": house.content_hash, "nodes": int(rendered[keys.RGB].shape[0]),
+                    "digests": {name: file_digest(tmp / name) for name in VIEW_FILES}}  # fmt: skip
             (tmp / "meta.json").write_text(json.dumps(meta))
             os.chmod(tmp, 0o777 & ~umask())  # mkdtemp makes it private; a shared cache must be readable
             os.replace(tmp, directory)
@@ -179,6 +181,7 @@ class ViewCache:
                 raise ValueError(f"arrays of shape {rgb.shape} and {depth.shape} for a house of {n} nodes")
             if not (directory / "labels.npz").exists():
                 raise ValueError("labels.npz is missing")
+            check_digests(directory, meta.get("digests", {}))  # a cache written before digests is trusted
             return HouseViews(rgb=rgb, depth=depth, directory=directory)
         except (OSError, ValueError, json.JSONDecodeError) as exc:
             warnings.warn(f"rebuilding the views in {directory}: {exc}", stacklevel=4)

@@ -43,7 +43,7 @@ from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import load_checkpoint, save_checkpoint
-from ksaven.run_directory import claim_run_directory, trim_logs
+from ksaven.run_directory import check_resumed_config, claim_run_directory, trim_logs
 from ksaven.train.parameters import network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
 from ksaven.train.ppo import GradientLog, auxiliary_losses, training_device, update_step
@@ -173,6 +173,7 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
         if (state.get("variant"), state.get("stage")) != (net.spec.name, stage):
             raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage')} {state.get('variant')!r} run; "
                              f"this is stage {stage} of {net.spec.name!r}: choose another out_dir")  # fmt: skip
+        check_resumed_config(state.get("config"), run_config or dataclasses.asdict(config), directory / "last.pt")
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         frames, done_rounds = state["frames"], state["rounds"]

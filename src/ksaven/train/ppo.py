@@ -58,7 +58,7 @@ from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
-from ksaven.run_directory import claim_run_directory, trim_logs
+from ksaven.run_directory import check_resumed_config, claim_run_directory, trim_logs
 from ksaven.train import distributed
 from ksaven.train.curriculum import check_curriculum, start_distance_limit
 from ksaven.train.parameters import Movement, clip_groups, grad_norm, network_parts, parameter_groups
@@ -256,6 +256,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         if (state.get("variant"), state.get("stage", 1)) != (net.spec.name, stage):
             raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run; "
                              f"this is stage {stage} of {net.spec.name!r}: choose another out_dir")  # fmt: skip
+        check_resumed_config(state.get("config"), run_config or dataclasses.asdict(config), directory / "last.pt")
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         frames, updates = state["frames"], state["updates"]
@@ -420,7 +421,8 @@ def _base_env(env):
 def collection_state(collector) -> dict:
     """What resuming needs to collect exactly as the uninterrupted run would have: the env's snapshot (episodes,
     positions, generators), the collector's carried tensordict (the last observation and the policy's state:
-    beliefs, memory), and torch's RNG (actions are sampled from it, minibatches shuffled by it).
+    beliefs, memory), the classifiers' score caches, and torch's RNG (actions are sampled from it, minibatches
+    shuffled by it).
 
     The carried tensordict is the collector's ``_carrier``: TorchRL 0.14 keeps the state between batches
     there and has no public way to set it (``Collector.state_dict`` holds the transforms' parameters and the
@@ -431,10 +433,21 @@ def collection_state(collector) -> dict:
     if not hasattr(collector, "_carrier"):  # a MultiSyncCollector
         return {"workers": collector.num_workers}
     state = {"env": to_checkpoint_data(_base_env(collector.env).snapshot()), "carrier": collector._carrier.to_dict(),
-             "torch_rng": torch.get_rng_state()}  # fmt: skip
+             "torch_rng": torch.get_rng_state(), "score_caches": [t.cache_state() for t in _score_caches(collector.env)]}  # fmt: skip
     if torch.cuda.is_available() and torch.cuda.is_initialized():  # a policy on a GPU samples from its generator
         state["cuda_rng"] = torch.cuda.get_rng_state()
     return state
+
+
+def _score_caches(env) -> list:
+    """The ``ClassifierScores`` transforms of ``env``'s pipeline, in order (their caches are collection state)."""
+    from torchrl.envs.transforms import Compose
+
+    from ksaven.transforms import ClassifierScores
+
+    transform = getattr(env, "transform", None)
+    parts = list(transform) if isinstance(transform, Compose) else [transform]
+    return [t for t in parts if isinstance(t, ClassifierScores)]
 
 
 def restore_collection(collector, state: dict) -> None:
@@ -450,6 +463,9 @@ def restore_collection(collector, state: dict) -> None:
         raise ValueError(f"the checkpoint's collector state lacks {sorted(map(str, missing))}, which this run's env "
                          "and policy carry; resume with the config that wrote it")  # fmt: skip
     carrier.update(saved)
+    caches = _score_caches(collector.env)
+    for transform, cache in zip(caches, state.get("score_caches", [])):
+        transform.load_cache_state(cache)
     torch.set_rng_state(state["torch_rng"])
     if "cuda_rng" in state and torch.cuda.is_available():
         torch.cuda.set_rng_state(state["cuda_rng"])

@@ -72,9 +72,17 @@ class Stage1Config:
 
 
 def _checkpoint(path: str, option: str, recipe: str) -> str:
+    """``path``, checked to be the classifier ``option`` names (``recipe`` trains it)."""
+    from ksaven.checkpoints import load_checkpoint
+
     if not Path(path).exists():
         raise FileNotFoundError(f"{option}={path} does not exist; train it with `python recipes/{recipe}.py` "
                                 f"or point {option}=... at a checkpoint")  # fmt: skip
+    kind = recipe.removeprefix("pretrain_") + "_classifier"
+    found = load_checkpoint(path).get("kind")
+    if found != kind:
+        raise ValueError(f"{option}={path} holds a {found!r} checkpoint, not the {kind!r} of "
+                         f"`python recipes/{recipe}.py`: are the audio and vision checkpoints swapped?")  # fmt: skip
     return path
 
 

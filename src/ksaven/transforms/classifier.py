@@ -124,6 +124,19 @@ class ClassifierScores(Transform):
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         return self._call(tensordict_reset)
 
+    def cache_state(self) -> dict[str, torch.Tensor]:
+        """The score cache as tensors, oldest first: ``digests`` uint8 [n, 16] and ``scores`` [n, K]. Scores a
+        network computed in a batch differ from the same inputs' in another batch by float rounding, so a run
+        that resumes exactly restores its cache with :meth:`load_cache_state`."""
+        if not self._cache:
+            return {"digests": torch.zeros(0, 16, dtype=torch.uint8), "scores": torch.zeros(0, self.net.fc.out_features)}
+        digests = torch.frombuffer(bytearray(b"".join(self._cache)), dtype=torch.uint8).reshape(-1, 16)
+        return {"digests": digests, "scores": torch.stack(list(self._cache.values()))}
+
+    def load_cache_state(self, state: dict[str, torch.Tensor]) -> None:
+        """Replace the cache by one :meth:`cache_state` returned."""
+        self._cache = OrderedDict((bytes(d.tolist()), s.clone()) for d, s in zip(state["digests"], state["scores"]))
+
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         source = observation_spec[self.in_keys[0]]
         channels = source.shape[-3]

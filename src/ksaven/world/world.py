@@ -121,20 +121,20 @@ class World:
         if path is None:
             return self._generate(index)
         if not force and path.exists():
-            house = self._try_load(path)
+            house = self._try_load(path, index)
             if house is not None:
                 return house
         path.parent.mkdir(parents=True, exist_ok=True)
         with FileLock(str(path) + ".lock"):
             if not force and path.exists():  # another process built it while we waited
-                house = self._try_load(path)
+                house = self._try_load(path, index)
                 if house is not None:
                     return house
             house = self._generate(index)
             house.save(path)
         return house
 
-    def _try_load(self, path: Path) -> HouseWorld | None:
+    def _try_load(self, path: Path, index: int) -> HouseWorld | None:
         try:
             house = HouseWorld.load(path)
         except FileFormatError as exc:
@@ -142,6 +142,11 @@ class World:
             return None
         if house.generator_version != GENERATOR_VERSION:
             warnings.warn(f"rebuilding {path}: written by generator version {house.generator_version}", stacklevel=3)
+            return None
+        expected = (self.house_id(index), (self.seed, index))
+        if (house.house_id, tuple(house.seed)) != expected:  # another house's file put in its place
+            warnings.warn(f"rebuilding {path}: it holds {house.house_id} of seed {list(house.seed)}, not "
+                          f"{expected[0]} of seed {list(expected[1])}", stacklevel=3)  # fmt: skip
             return None
         return house
 

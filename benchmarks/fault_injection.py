@@ -92,7 +92,9 @@ def same_weights(a: dict, b: dict) -> bool:
 def run_cases(c: Cases) -> None:
     ref = c.root / "reference"
     result = c.ksaven(*c.base(ref))
-    c.record("an uninterrupted run (the reference)", result.returncode == 0, result.stderr + "\nexit 0")
+    c.record("an uninterrupted run (the reference)", result.returncode == 0, result.stderr + f"\nexit {result.returncode}")
+    if result.returncode != 0:
+        raise SystemExit(f"the reference run failed:\n{result.stderr[-3000:]}")
     reference = weights(ref), logs(ref)
     hashes = {ref / "last.pt": digest(ref / "last.pt")}
 
@@ -106,10 +108,12 @@ def run_cases(c: Cases) -> None:
             time.sleep(0.05)
         process.send_signal(signal.SIGKILL)
         process.wait()
-        resumed = c.ksaven(*c.base(run, "--resume"))
+        # before the first checkpoint there is nothing to resume: the message says to start again with --overwrite
+        again = "--resume" if (run / "last.pt").exists() else "--overwrite"
+        resumed = c.ksaven(*c.base(run, again))
         same = resumed.returncode == 0 and same_weights(weights(run), reference[0]) and logs(run) == reference[1]
-        c.record(f"kill -9 after update {stop_after}, then --resume: weights and logs equal the reference's", same,
-                 resumed.stderr + "\nbitwise equal, no duplicate rows")  # fmt: skip
+        c.record(f"kill -9 after update {stop_after}, then {again}: weights and logs equal the reference's", same,
+                 resumed.stderr + ("\nbitwise equal, no duplicate rows" if same else f"\nexit {resumed.returncode}"))  # fmt: skip
 
     # a kill during a checkpoint's write leaves a partial temporary; last.pt is whole and the next save removes it
     run = c.root / "killed0"
@@ -167,7 +171,7 @@ def run_cases(c: Cases) -> None:
     c.record("SIGTERM: a checkpoint, then exit 130 with the command that resumes",
              process.returncode == 130 and "--resume" in err and (run / "last.pt").exists(), err or "")  # fmt: skip
     result = c.ksaven(*c.base(run, "--overwrite"))
-    c.record("--overwrite replaces a run", result.returncode == 0, result.stderr + "\nexit 0")
+    c.record("--overwrite replaces a run", result.returncode == 0, result.stderr + f"\nexit {result.returncode}")
 
     previous = os.umask(0o022)
     mode = (ref / "last.pt").stat().st_mode & 0o777

@@ -121,3 +121,11 @@ def test_swapped_classifier_checkpoints_are_named(recipe_run, fake_checkpoints, 
     audio, vision = fake_checkpoints
     code, err = recipe_run(f"out_dir={tmp_path}/r", f"audio_checkpoint={vision}", f"vision_checkpoint={audio}")
     assert code == 2 and f"audio_checkpoint={vision} holds a 'vision_classifier' checkpoint" in err and "swapped" in err
+
+
+def test_resume_of_a_run_killed_before_its_first_checkpoint_says_to_start_again(tmp_path, monkeypatch):
+    run = a_run(tmp_path / "run")
+    (run / "last.pt").unlink()
+    monkeypatch.setattr("sys.argv", ["ksaven", "train", "stage1", "--resume"])
+    with pytest.raises(RunDirectoryError, match=r"logs but no last.pt.*`ksaven train stage1 --overwrite`"):
+        claim_run_directory(run, resume=True)

@@ -81,7 +81,7 @@ def _fsync_directory(directory: Path) -> None:
 
 
 def file_digest(path: str | os.PathLike) -> str:
-    """The BLAKE2b-128 hex digest of a file's bytes, read in 4 MiB blocks (about 0.4 GB/s on these cores)."""
+    """The BLAKE2b-128 hex digest of a file's bytes, read in 4 MiB blocks."""
     digest = hashlib.blake2b(digest_size=16)
     with open(path, "rb") as f:
         while block := f.read(1 << 22):

@@ -67,6 +67,9 @@ def claim_run_directory(directory: str | os.PathLike, resume: bool | str = False
                 path.unlink()
         return False
     if resume is True:
+        if not checkpoint.exists() and holds_run(directory):
+            raise RunDirectoryError(f"--resume: {directory} has logs but no last.pt (the run stopped before its first "
+                                    f"checkpoint); start it again with `{rerun_command('--overwrite', drop=('--resume',))}`")  # fmt: skip
         if not checkpoint.exists():
             raise RunDirectoryError(f"--resume: {checkpoint} does not exist, so there is nothing to resume; check "
                                     f"out_dir, or start a new run there without --resume: {rerun_command(drop=('--resume',))}")  # fmt: skip

@@ -82,3 +82,11 @@ def test_a_resumed_run_logs_each_epoch_once(tmp_path):
         assert steps == ["0", "1", "2", "3"], (path, steps)
     with pytest.raises(ValueError, match="already holds a run"):
         run(tmp_path / "cut", epochs=4)
+
+
+def test_fit_puts_back_the_callers_thread_count(tmp_path):
+    before = torch.get_num_threads()
+    train, val = problem()
+    fit(model(), torch.nn.functional.cross_entropy, train, val, directory=tmp_path, kind="toy", model_config={},
+        config=TrainConfig(epochs=1, batch_size=16, logger="", threads=before + 1), progress=False)  # fmt: skip
+    assert torch.get_num_threads() == before

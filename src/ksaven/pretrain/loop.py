@@ -15,6 +15,7 @@ remaining cores, so 2 cores are not oversubscribed.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import random
@@ -83,6 +84,24 @@ def make_logger(kind: str, directory: Path, name: str):
     return get_logger(kind, logger_name=str(directory), experiment_name=name)
 
 
+def _caller_threads(fit_fn):
+    """Run ``fit_fn`` with ``config.threads`` torch threads (default ``$OMP_NUM_THREADS``, else the cores the data
+    workers leave), then put the caller's count back, so later work in the process is not oversubscribed."""
+
+    @functools.wraps(fit_fn)
+    def wrapper(*args, config: TrainConfig, **kwargs):
+        threads = torch.get_num_threads()
+        default = os.environ.get("OMP_NUM_THREADS") or max(1, (os.cpu_count() or 1) - max(0, int(config.num_workers)))
+        torch.set_num_threads(int(config.threads or default))
+        try:
+            return fit_fn(*args, config=config, **kwargs)
+        finally:
+            torch.set_num_threads(threads)
+
+    return wrapper
+
+
+@_caller_threads
 def fit(
     model: torch.nn.Module,
     loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
@@ -109,32 +128,6 @@ def fit(
         metrics_fn: ``metrics(val_outputs, val_targets) -> {name: value}``, logged each epoch.
         resume: continue from ``directory/last.pt`` (see :func:`ksaven.run_directory.claim_run_directory`).
     """
-    threads = torch.get_num_threads()  # the caller's setting is put back: later work in this process keeps it
-    default = os.environ.get("OMP_NUM_THREADS") or max(1, (os.cpu_count() or 1) - max(0, int(config.num_workers)))
-    torch.set_num_threads(int(config.threads or default))
-    try:
-        return _fit(model, loss_fn, train_set, val_set, config=config, directory=directory, kind=kind,
-                    model_config=model_config, run_config=run_config, metrics_fn=metrics_fn, resume=resume,
-                    progress=progress)  # fmt: skip
-    finally:
-        torch.set_num_threads(threads)
-
-
-def _fit(
-    model: torch.nn.Module,
-    loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
-    train_set: Dataset,
-    val_set: Dataset,
-    *,
-    config: TrainConfig,
-    directory: str | os.PathLike,
-    kind: str,
-    model_config: dict,
-    run_config: dict | None = None,
-    metrics_fn: Callable[[torch.Tensor, torch.Tensor], dict[str, float]] | None = None,
-    resume: bool | str = False,
-    progress: bool = True,
-) -> FitResult:
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     workers = max(0, int(config.num_workers))

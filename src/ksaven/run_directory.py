@@ -24,6 +24,8 @@ import shutil
 import sys
 from pathlib import Path
 
+from ksaven.files import atomic_write
+
 #: What a trainer writes into its folder; ``overwrite=True`` removes these and nothing else.
 RUN_FILES = ("last.pt", "best.pt", "logs", "config.yaml", "report.json", "report.md")
 
@@ -87,6 +89,12 @@ def claim_run_directory(directory: str | os.PathLike, resume: bool | str = False
     return False
 
 
+def follows_checkpoint(directory: str | os.PathLike, resume: bool | str) -> bool:
+    """Whether a process that does not claim the folder (a ``torchrun`` rank other than 0) resumes: the main
+    process has checked ``directory`` with :func:`claim_run_directory`, so only the checkpoint's presence counts."""
+    return bool(resume) and (Path(directory) / "last.pt").exists()
+
+
 #: The free space a run folder needs before training starts (a small config's checkpoint is a few MB).
 MIN_FREE_BYTES = 64 * 2**20
 
@@ -117,9 +125,8 @@ def trim_logs(directory: str | os.PathLike, last_step: float) -> int:
         kept = [line for line in lines if not _after(line, last_step)]
         if len(kept) != len(lines):
             dropped += len(lines) - len(kept)
-            tmp = path.with_name(f".{path.name}.tmp")
-            tmp.write_text("".join(kept))
-            os.replace(tmp, path)
+            text = "".join(kept).encode()
+            atomic_write(path, lambda f, text=text: f.write(text))
     return dropped
 
 
@@ -136,7 +143,7 @@ def start_run(config, resume: bool | str = False, overwrite: bool = False) -> bo
     from ksaven.config import write_run_config
 
     if os.environ.get("RANK", "0") != "0":
-        return resume is True or (resume == "auto" and (Path(config.out_dir) / "last.pt").exists())
+        return follows_checkpoint(config.out_dir, resume)
     resuming = claim_run_directory(config.out_dir, resume, overwrite)
     write_run_config(config)
     return resuming

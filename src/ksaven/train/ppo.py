@@ -58,7 +58,7 @@ from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
-from ksaven.run_directory import check_resumed_config, claim_run_directory, trim_logs
+from ksaven.run_directory import check_resumed_config, claim_run_directory, follows_checkpoint, trim_logs
 from ksaven.train import distributed
 from ksaven.train.curriculum import check_curriculum, start_distance_limit
 from ksaven.train.parameters import Movement, clip_groups, grad_norm, network_parts, parameter_groups
@@ -250,7 +250,7 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     movement = Movement(parts)
     frames, updates, state = 0, 0, None
     # the main process checks the folder; the other ranks follow the checkpoint it found
-    resuming = claim_run_directory(directory, resume) if ctx.main else bool(resume) and (directory / "last.pt").exists()
+    resuming = claim_run_directory(directory, resume) if ctx.main else follows_checkpoint(directory, resume)
     if resuming:
         state = load_checkpoint(directory / "last.pt", "ppo")
         if (state.get("variant"), state.get("stage", 1)) != (net.spec.name, stage):

@@ -19,12 +19,14 @@ from ksaven.config import (
 from ksaven.evaluate.recipe import EvaluateConfig
 from ksaven.experiments import ExperimentsConfig
 from ksaven.pretrain.audio import AudioPretrainConfig
+from ksaven.pretrain.locator import LocatorPretrainConfig
 from ksaven.pretrain.vision import VisionPretrainConfig
 from ksaven.train.stage0 import Stage0Config
 from ksaven.train.stage1 import Stage1Config
 from ksaven.train.stage2 import Stage2Config
 
-SCHEMAS = {"pretrain_audio": AudioPretrainConfig, "pretrain_vision": VisionPretrainConfig, "stage0": Stage0Config,
+SCHEMAS = {"pretrain_audio": AudioPretrainConfig, "pretrain_vision": VisionPretrainConfig,
+           "pretrain_locator": LocatorPretrainConfig, "stage0": Stage0Config,
            "stage1": Stage1Config, "stage2": Stage2Config, "evaluate": EvaluateConfig, "experiments": ExperimentsConfig}  # fmt: skip
 
 

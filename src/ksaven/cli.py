@@ -15,7 +15,7 @@
     ksaven render difficulty RESULTS       success by geodesic distance, from `ksaven evaluate`'s output
     ksaven render trajectories RESULTS     agents' paths on the top-down map for chosen episodes (--episode N)
     ksaven splits                          list the house, object, clip and episode splits
-    ksaven pretrain audio|vision           the classifiers, as recipes/pretrain_*.py; train stage0|stage1|stage2:
+    ksaven pretrain audio|vision|locator   frozen perception, as recipes/pretrain_*.py; train stage0|stage1|stage2:
                                            the agents, as recipes/stage*.py (--config paper: a shipped config by
                                            name, or a YAML file; key=value overrides; --print-config as YAML)
     ksaven --version                       the installed version
@@ -259,9 +259,11 @@ def _recipe(args):
     if args.command == "pretrain":
         from ksaven.pretrain import run_pretraining
         from ksaven.pretrain.audio import AudioPretrainConfig
+        from ksaven.pretrain.locator import LocatorPretrainConfig
         from ksaven.pretrain.vision import VisionPretrainConfig
 
-        return (AudioPretrainConfig if args.what == "audio" else VisionPretrainConfig), run_pretraining, None
+        schemas = {"audio": AudioPretrainConfig, "vision": VisionPretrainConfig, "locator": LocatorPretrainConfig}
+        return schemas[args.what], run_pretraining, None
     from ksaven.train.ppo import print_summary
     from ksaven.train.stage0 import Stage0Config, run_stage0
     from ksaven.train.stage1 import Stage1Config, run_stage1
@@ -462,11 +464,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=os.path.join("ksaven_runs", "data", "vision.npz"), help="the .npz to write")
     p.set_defaults(func=cmd_dataset_vision)
 
-    pretrain = sub.add_parser("pretrain", help="train the frozen classifiers").add_subparsers(dest="what", required=True)
+    pretrain = sub.add_parser("pretrain", help="train the frozen perception").add_subparsers(dest="what", required=True)
     train = sub.add_parser("train", help="train an agent").add_subparsers(dest="what", required=True)
     for group, what, recipe, help_text in (
         (pretrain, "audio", "pretrain_audio", "the audio classifier (the same as recipes/pretrain_audio.py)"),
         (pretrain, "vision", "pretrain_vision", "the vision classifier (the same as recipes/pretrain_vision.py)"),
+        (pretrain, "locator", "pretrain_locator", "the location predictor, offline (as recipes/pretrain_locator.py)"),
         (train, "stage0", "stage0", "stage 0 of an SMT agent: imitation of the oracle (as recipes/stage0.py)"),
         (train, "stage1", "stage1", "stage 1 of an SMT agent or a seq2seq baseline (as recipes/stage1.py)"),
         (train, "stage2", "stage2", "stage 2 of an SMT agent, from its stage-1 checkpoint (as recipes/stage2.py)"),

@@ -135,6 +135,23 @@ def test_location_predictor_outputs():
     assert loc.shape == (2, 5, 2) and drr.shape == (2, 5, 1) and ((drr > 0) & (drr < 1)).all()
 
 
+def test_the_predictor_runs_on_the_sounding_rows_only():
+    torch.manual_seed(0)
+    net = LocationPredictor(width=4)
+    x = torch.randn(2, 3, 3, 65, 26, requires_grad=True)
+    silent = torch.tensor([[[True], [False], [False]], [[True], [True], [False]]])
+    location, drr = net.sounding(x, silent)
+    full_location, full_drr = net(x)
+    assert location.shape == (2, 3, 2) and drr.shape == (2, 3, 1)
+    heard = ~silent.squeeze(-1)
+    torch.testing.assert_close(location[heard], full_location[heard], rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(drr[heard], full_drr[heard], rtol=1e-5, atol=1e-6)
+    assert (location[~heard] == 0).all() and (drr[~heard] == 0).all()
+    (location.sum() + drr.sum()).backward()
+    assert (x.grad[~heard] == 0).all() and (x.grad[heard] != 0).any()
+    assert net.sounding(x, torch.ones(2, 3, 1, dtype=torch.bool))[0].abs().sum() == 0  # all silent: no pass
+
+
 def test_smt_ignores_masked_entries_and_survives_an_empty_memory():
     torch.manual_seed(0)
     smt = SceneMemoryTransformer(entry_dim=10, query_dim=6, d_model=16, heads=4).eval()

@@ -10,6 +10,7 @@ import pytest
 
 from ksaven.config import config_dict, load_config
 from ksaven.pretrain.audio import AudioPretrainConfig
+from ksaven.pretrain.locator import LocatorPretrainConfig
 from ksaven.pretrain.vision import VisionPretrainConfig
 
 RECIPES = Path(__file__).resolve().parents[2] / "recipes"
@@ -22,6 +23,10 @@ def test_the_default_yaml_is_the_dataclass_defaults(name, schema):
     assert config_dict(load_config(schema, name)) == config_dict(schema())
     full = load_config(schema, f"{name}_full")  # every key of the full config exists
     assert full.model.width == 64
+
+
+def test_the_locator_yaml_is_the_dataclass_defaults():
+    assert config_dict(load_config(LocatorPretrainConfig, "pretrain_locator")) == config_dict(LocatorPretrainConfig())
 
 
 def recipe(name, *args, cwd):
@@ -53,3 +58,33 @@ def test_the_audio_recipe_runs_and_resumes_exactly(tmp_path):
     assert len(history) == 2
     assert history[1]["train/loss"] == pytest.approx(expected[1]["train/loss"], rel=1e-5)
     assert json.loads((tmp_path / "r" / "report.json").read_text())["epochs_run"] == 2
+
+
+def test_the_locator_from_the_command_line_trains_an_agents_frozen_predictor(tmp_path, fake_checkpoints, capsys):
+    """``ksaven pretrain locator``, then a stage-0 run with ``model.locator_checkpoint``: the agent's predictor
+    is the pretrained one, unchanged by training, and the agent loads without the file (its weights carry it)."""
+    import torch
+
+    from ksaven import cli
+    from ksaven.checkpoints import load_checkpoint
+    from ksaven.evaluate.trained import load_trained_agent
+    from ksaven.train.stage0 import Stage0Config, run_stage0
+
+    tiny = [a for a in TINY_AUDIO if not a.startswith(("data.unheard", "data.num_houses"))]
+    code = cli.main(["pretrain", "locator", *tiny, "data.unheard=0", "train.epochs=1", f"out_dir={tmp_path}/loc",
+                     "--num-houses", "6", "--quiet"])  # fmt: skip
+    assert code == 0 and "Location predictor" in capsys.readouterr().out
+    pretrained = load_checkpoint(tmp_path / "loc" / "best.pt", "location_predictor")["model"]
+    audio, vision = fake_checkpoints
+    config = load_config(Stage0Config, "stage0", [
+        f"out_dir={tmp_path}/s0", f"audio_checkpoint={audio}", f"vision_checkpoint={vision}", "variant=savi",
+        "num_envs=2", "num_houses=6", "max_steps=12", "model.d_model=16", "model.location_width=4",
+        f"model.locator_checkpoint={tmp_path}/loc/best.pt", "imitation.total_frames=48", "imitation.frames_per_batch=24",
+        "imitation.teacher=[1.0,0.0]", "imitation.batch_size=16", "imitation.logger=''"])  # fmt: skip
+    run_stage0(config, progress=False)
+    trained = load_checkpoint(tmp_path / "s0" / "last.pt", "ppo")["model"]
+    for name, value in pretrained.items():
+        torch.testing.assert_close(trained[f"locator.{name}"], value)
+    (tmp_path / "loc" / "best.pt").unlink()
+    agent = load_trained_agent(tmp_path / "s0" / "last.pt")
+    torch.testing.assert_close(agent.net.locator.state_dict()["net.fc.weight"], pretrained["net.fc.weight"])

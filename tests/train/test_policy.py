@@ -168,9 +168,10 @@ def test_the_one_pass_loss_equals_clip_ppo_with_the_critic_and_a_separate_locato
     one = dict(SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, entropy_coeff=0.05, critic_coeff=0.5)(batch.clone()))
     reference = dict(ClipPPOLoss(modules.actor, modules.critic, entropy_coeff=0.05, critic_coeff=0.5)(batch.clone()))
     location, drr = net.locator(batch[keys.SPECTROGRAM])
-    sounding = batch[keys.SOUND_ON].reshape(-1)
-    reference["loss_location"] = torch.nn.functional.mse_loss(location[sounding], batch[keys.GOAL_REL][sounding])
-    reference["loss_drr"] = torch.nn.functional.mse_loss(drr, batch[keys.DRR])
+    heard = batch[keys.SOUND_ON].reshape(-1) & ~batch[keys.SILENT].reshape(-1)  # the predictor runs on these only
+    assert heard.any() and not heard.all()
+    reference["loss_location"] = torch.nn.functional.mse_loss(location[heard], batch[keys.GOAL_REL][heard])
+    reference["loss_drr"] = torch.nn.functional.mse_loss(drr[heard], batch[keys.DRR][heard])
     names = sorted(k for k in reference if k.startswith("loss_"))
     assert names == sorted(k for k in one if k.startswith("loss_"))
     assert {"loss_objective", "loss_critic", "loss_entropy", "loss_location", "loss_drr"} <= set(names)

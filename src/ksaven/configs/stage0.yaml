@@ -23,11 +23,12 @@ model:                  # must be the model of the stages after it
   ears: mid-side
   view: resize
   knowledge_graph: paper  # or a triples file (.csv / .jsonl) from `ksaven kg build`, or your own
+  locator_checkpoint: ''  # '' = trained with the agent; a `ksaven pretrain locator` best.pt: loaded, frozen
 imitation:
   total_frames: 32000
   frames_per_batch: 1600
   teacher: [1.0, 0.5, 0.25, 0.0]   # the probability the oracle's action is taken, one round each (DAgger's beta)
-  epochs: 4             # passes over every round's frames after each round
+  epochs: 8             # passes over every round's frames after each round (8 beat 4: docs/learning.md)
   batch_size: 512
   lr: 0.0005
   eps: 1.0e-05

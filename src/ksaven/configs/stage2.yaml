@@ -24,6 +24,7 @@ model:
   ears: mid-side        # the audio networks read mid + side of the ears; left-right: as they are (the paper)
   view: resize          # the vision encoder reads the whole view at 64 x 64 (SAVi's resize); crop: its centre
   knowledge_graph: paper  # or a triples file (.csv / .jsonl) from `ksaven kg build`, or your own
+  locator_checkpoint: ''  # '' = trained with the agent; a `ksaven pretrain locator` best.pt: loaded, frozen
 ppo:
   total_frames: 48000   # 16k did not win back what the switch to a 16-entry memory costs (README)
   frames_per_batch: 1600

@@ -139,8 +139,9 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     state = load_checkpoint(path, "ppo")
     config = state["config"]
     # a checkpoint without `ears` or `view` was made before them, with the ears as they are and the centre crop;
-    # the knowledge graph comes from the weights (each GEN's adjacency buffer), not from a file that may have moved
-    model = {"ears": "left-right", "view": "crop", **config["model"], "knowledge_graph": "paper"}
+    # the knowledge graph and a pretrained location predictor come from the weights (each GEN's adjacency buffer,
+    # the locator's parameters), not from files that may have moved
+    model = {"ears": "left-right", "view": "crop", **config["model"], "knowledge_graph": "paper", "locator_checkpoint": ""}
     net = build_network(state["variant"], **model)
     net.load_state_dict(state["model"])
     audio = _classifier(audio_checkpoint or config["audio_checkpoint"], "audio_checkpoint", path)

@@ -2,7 +2,7 @@
 
 One step (``SMTActorCritic.forward``), for a variant with an SMT policy (``ksaven.modules.variants``):
 
-1. the location predictor reads the spectrogram: l̂_t (ahead, left) and the DRR;
+1. the location predictor reads the spectrogram of the steps that sound: l̂_t (ahead, left) and the DRR;
 2. the location belief l_t = δ l̂_t + (1 - δ) f_p(l_{t-1}) (held while ``silent``; l̂_t at an episode's first
    step), δ = 0.5 or the predicted DRR (``ksaven.modules.location``);
 3. the memory entry e_t and the belief query are assembled (``ksaven.modules.entries``);
@@ -130,7 +130,7 @@ class SMTActorCritic(nn.Module):
     ) -> StepOutput:
         """One step for a batch of any shape (see the module docstring); returns a :class:`StepOutput`."""
         is_init, silent = is_init.bool(), silent.bool()
-        location_hat, drr_hat = self.locator(spectrogram)  # with gradient: the auxiliary losses train on them
+        location_hat, drr_hat = self.locator.sounding(spectrogram, silent)  # with gradient: the auxiliary losses
         with torch.no_grad():  # the belief is state: the predictor learns from its own losses only
             delta = drr_hat.detach() if self.spec.delta == DELTA_FROM_DRR else float(self.spec.delta)
             location = location_belief(prev_location, location_hat.detach(), prev_pose, pose, silent, delta,

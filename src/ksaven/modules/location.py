@@ -68,6 +68,7 @@ class LocationPredictor(nn.Module):
 
     def __init__(self, width: int = 16, in_channels: int = 3, ears: str = "mid-side"):
         super().__init__()
+        self.width = int(width)
         self.ears = EarChannels(ears)
         self.net = resnet18(in_channels, 3, width=width, stem="image", norm="group")
 
@@ -75,3 +76,16 @@ class LocationPredictor(nn.Module):
         batch = spectrogram.shape[:-3]
         out = self.net(self.ears(spectrogram).reshape(-1, *spectrogram.shape[-3:])).reshape(*batch, 3)
         return out[..., :2], torch.sigmoid(out[..., 2:])
+
+    def sounding(self, spectrogram: torch.Tensor, silent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """:meth:`forward` on the rows that are not ``silent`` [..., 1] and zeros on the others: a silent step's
+        estimate is never read (the belief is carried, ``location_belief``), and most steps are silent, so
+        the network runs on the few that sound. Group norm makes each row's output independent of the rest."""
+        batch = spectrogram.shape[:-3]
+        rows = ~silent.reshape(-1).bool()
+        location = spectrogram.new_zeros(rows.numel(), 2, dtype=torch.float32)
+        drr = spectrogram.new_zeros(rows.numel(), 1, dtype=torch.float32)
+        if rows.any():
+            heard, ratio = self(spectrogram.reshape(-1, *spectrogram.shape[-3:])[rows])
+            location, drr = location.index_put((rows,), heard), drr.index_put((rows,), ratio)
+        return location.reshape(*batch, 2), drr.reshape(*batch, 1)

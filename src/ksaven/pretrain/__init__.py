@@ -1,7 +1,8 @@
-"""Pretraining of the perception modules: data sets, the supervised loop, the audio and vision classifiers.
+"""Pretraining of the perception modules: data sets, the supervised loop, the audio and vision classifiers and
+the location predictor.
 
-:func:`run_pretraining` is what ``recipes/pretrain_audio.py``, ``recipes/pretrain_vision.py`` and
-``ksaven pretrain audio|vision`` run: write the resolved config, train, print the report.
+:func:`run_pretraining` is what ``recipes/pretrain_audio.py``, ``pretrain_vision.py``, ``pretrain_locator.py`` and
+``ksaven pretrain audio|vision|locator`` run: write the resolved config, train, print the report.
 """
 
 from __future__ import annotations
@@ -10,12 +11,14 @@ from pathlib import Path
 
 
 def run_pretraining(config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False) -> dict:
-    """Train the classifier a config is for (an ``AudioPretrainConfig`` or ``VisionPretrainConfig``); ``resume``
+    """Train what a config is for (an ``AudioPretrainConfig``, ``VisionPretrainConfig`` or ``LocatorPretrainConfig``); ``resume``
     and ``overwrite`` as :func:`ksaven.run_directory.claim_run_directory` reads them."""
     from ksaven.pretrain.audio import AudioPretrainConfig, train_audio_classifier
+    from ksaven.pretrain.locator import LocatorPretrainConfig, train_locator
     from ksaven.pretrain.vision import VisionPretrainConfig, train_vision_classifier
 
-    trainers = {AudioPretrainConfig: train_audio_classifier, VisionPretrainConfig: train_vision_classifier}
+    trainers = {AudioPretrainConfig: train_audio_classifier, VisionPretrainConfig: train_vision_classifier,
+                LocatorPretrainConfig: train_locator}
     if type(config) not in trainers:
         raise TypeError(f"no pretraining for a {type(config).__name__}; expected one of {[t.__name__ for t in trainers]}")
     from ksaven.run_directory import start_run

@@ -23,7 +23,9 @@ Data
 Storage
     ``<data_dir>/<set>/shard_XXXXX/`` holds ``spectrograms.npy`` float16 [n, 3, 65, 26] (10 KB a sample),
     ``labels.npy`` int64 [n] (the object's index in ``ontology.OBJECTS``), ``info.npy`` int32 [n, 7] (house,
-    object instance, node, heading, clip, second, label) and ``digests.json`` (their BLAKE2b digests, checked
+    object instance, node, heading, clip, second, label), ``targets.npy`` float32 [n, 3] (the object's centre
+    in the receiver's frame, metres ahead and left, as the privileged ``goal_rel``, and the DRR: what
+    ``ksaven.pretrain.locator`` trains on) and ``digests.json`` (their BLAKE2b digests, checked
     on every read: a damaged shard is made again), written to a temporary folder and renamed into place, so an interrupted generation resumes
     at the first missing shard; the sets are read through memory maps, so a set larger than memory trains
     as well. ``<data_dir>/data.json`` names the data config; reusing the folder with another one is an
@@ -173,18 +175,25 @@ class _Generator:
 
     def shard(self, start: int, stop: int) -> dict[str, np.ndarray]:
         from ksaven.sensors.audio import AudioSensor
+        from ksaven.sensors.state import to_frame
         from ksaven.transforms.functional import binaural_spectrogram
 
         sensor = AudioSensor(self.sounds)  # one per shard: its caches stay bounded by the shard
         info = np.array([self.draw(i) for i in range(start, stop)], dtype=np.int32).reshape(-1, len(_INFO))
         spectrogram = np.empty((len(info), *SHAPE), dtype=np.float16)
+        targets = np.empty((len(info), 3), dtype=np.float32)
         for block in range(0, len(info), 64):
-            audio, _ = sensor.render_many([
+            audio, ratio = sensor.render_many([
                 (int(h), self.world.house(int(h)), int(o), int(n), int(d), ontology.OBJECTS[c], int(k), int(s))
                 for h, o, n, d, k, s, c in info[block : block + 64]
             ])  # fmt: skip
             spectrogram[block : block + 64] = binaural_spectrogram(torch.from_numpy(audio))[0].numpy()
-        return {"spectrograms": spectrogram, "labels": info[:, -1].astype(np.int64), "info": info}
+            targets[block : block + 64, 2] = ratio
+        for row, (h, o, n, d, *_) in enumerate(info):
+            house = self.world.house(int(h))
+            offset = house.objects[int(o)].center[:2] - house.nav.positions[int(n)]
+            targets[row, :2] = to_frame(offset[None], np.array([int(d)]))[0]
+        return {"spectrograms": spectrogram, "labels": info[:, -1].astype(np.int64), "info": info, "targets": targets}
 
 
 _WORKER: dict[str, _Generator] = {}

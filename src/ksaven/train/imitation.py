@@ -58,7 +58,9 @@ class ImitationConfig:
     frames_per_batch: int = 1600  # a collector batch (100 steps of 16 envs)
     #: the probability that the teacher's action is taken, one round each (DAgger's β_i)
     teacher: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.5, 0.25, 0.0])
-    epochs: int = 4  # passes over the aggregated frames after each round
+    #: passes over the aggregated frames after each round: the student is short of updates more than of frames
+    #: (8 against 4 at 32k frames: docs/learning.md)
+    epochs: int = 8
     batch_size: int = 512
     lr: float = 5e-4
     eps: float = 1e-5

@@ -24,6 +24,8 @@ Examples:
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import NamedTuple
 
 import torch
@@ -164,11 +166,12 @@ def policy_primers(num_envs: int, recurrent_size: int = 0, memory: tuple[int, in
 def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_layers: int = 1, decoder_layers: int = 1,
                   vision_kind: str = "cnn", audio_kind: str = "cnn", location_width: int = 16,
                   hidden: int = 128, ears: str = "mid-side", view: str = "resize",
-                  knowledge_graph: str = "paper") -> Network:  # fmt: skip
+                  knowledge_graph: str = "paper", locator_checkpoint: str = "") -> Network:  # fmt: skip
     """The network of variant ``name``: an ``SMTActorCritic`` with the GENs it has (built over
     ``knowledge_graph``, see :func:`ksaven.kg.triples.load_graph`, and the shipped node embeddings), or a
     ``Seq2SeqActorCritic`` of ``hidden`` units for the AudioGoal baselines. The graph's adjacency is a buffer of
-    each GEN, so a checkpoint's ``state_dict`` carries the graph it was trained with."""
+    each GEN, so a checkpoint's ``state_dict`` carries the graph it was trained with. ``locator_checkpoint``
+    (a ``location_predictor`` checkpoint): the location predictor's weights, frozen (:func:`load_locator`)."""
     from ksaven.kg.embeddings import load_node_embeddings
     from ksaven.kg.triples import load_graph
     from ksaven.modules.gen import GraphEncoderNetwork
@@ -184,6 +187,28 @@ def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_laye
     graph, embeddings = load_graph(knowledge_graph), load_node_embeddings()
     gen_v = GraphEncoderNetwork.from_graph(graph, embeddings, scored="all") if spec.gen_v else None
     gen_b = GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects") if spec.gen_b else None
-    return SMTActorCritic(spec, gen_v, gen_b, d_model=d_model, heads=heads, encoder_layers=encoder_layers,
-                          decoder_layers=decoder_layers, vision_kind=vision_kind, audio_kind=audio_kind,
-                          location_width=location_width, ears=ears, view=view)  # fmt: skip
+    net = SMTActorCritic(spec, gen_v, gen_b, d_model=d_model, heads=heads, encoder_layers=encoder_layers,
+                         decoder_layers=decoder_layers, vision_kind=vision_kind, audio_kind=audio_kind,
+                         location_width=location_width, ears=ears, view=view)  # fmt: skip
+    if locator_checkpoint:
+        load_locator(net, locator_checkpoint)
+    return net
+
+
+def load_locator(net: SMTActorCritic, checkpoint: str | os.PathLike) -> None:
+    """Load a ``location_predictor`` checkpoint (``ksaven.pretrain.locator``) into ``net.locator`` and freeze it
+    (``requires_grad=False``: its parameter group is empty, its losses train nothing)."""
+    from ksaven.checkpoints import load_checkpoint
+
+    if not Path(checkpoint).exists():
+        raise FileNotFoundError(f"model.locator_checkpoint={checkpoint} does not exist; make it with `ksaven pretrain "
+                                f"locator` (recipes/pretrain_locator.py), or set model.locator_checkpoint='' to "
+                                f"train the predictor with the agent")  # fmt: skip
+    data = load_checkpoint(checkpoint, "location_predictor")
+    cfg = data["model_config"]
+    want = {"width": net.locator.width, "ears": net.locator.ears.ears}
+    if {k: cfg.get(k) for k in want} != want:
+        raise ValueError(f"model.locator_checkpoint={checkpoint} holds a predictor of {cfg}; this agent's has {want} "
+                         f"(model.location_width, model.ears): pretrain one with those settings")  # fmt: skip
+    net.locator.load_state_dict(data["model"])
+    net.locator.requires_grad_(False)

@@ -126,19 +126,22 @@ class LossNotFinite(RuntimeError):
 
 def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
     """The location predictor's losses on ``batch`` (holding the actor pass's ``location_estimate`` and
-    ``drr_estimate``): location MSE on sounding frames, DRR MSE on all (none for the seq2seq baselines, which
-    have no location predictor)."""
+    ``drr_estimate``): location and DRR MSE on the frames the predictor heard (sounding and not silent: it
+    runs on no others, ``LocationPredictor.sounding``); none for the seq2seq baselines, which have no
+    location predictor."""
     if not hasattr(net, "locator"):
         return {}
     location, drr = batch[keys.LOCATION_ESTIMATE], batch[keys.DRR_ESTIMATE]
-    sounding = batch[keys.SOUND_ON].reshape(-1).bool()
+    heard = (batch[keys.SOUND_ON].bool() & ~batch[keys.SILENT].bool()).reshape(-1)
+    location, drr = location.reshape(-1, 2), drr.reshape(-1, 1)
     out = {}
-    if sounding.any():
-        out["loss_location"] = torch.nn.functional.mse_loss(location[sounding], batch[keys.GOAL_REL][sounding])
+    if heard.any():
+        out["loss_location"] = torch.nn.functional.mse_loss(location[heard], batch[keys.GOAL_REL].reshape(-1, 2)[heard])
     else:
         out["loss_location"] = location.sum() * 0.0
     if net.spec.drr_head:
-        out["loss_drr"] = torch.nn.functional.mse_loss(drr, batch[keys.DRR])
+        out["loss_drr"] = (torch.nn.functional.mse_loss(drr[heard], batch[keys.DRR].reshape(-1, 1)[heard]) if heard.any()
+                           else drr.sum() * 0.0)  # fmt: skip
     return out
 
 

@@ -37,6 +37,9 @@ class AgentModelConfig:
     #: the graph the GENs read: "paper" (the appendix's tables) or a triples file (.csv / .jsonl) from `ksaven kg
     #: build` or a user's; checkpoints carry it (each GEN's adjacency buffer)
     knowledge_graph: str = "paper"
+    #: "" trains the location predictor with the agent (the paper's); a checkpoint of `ksaven pretrain locator`
+    #: loads one trained offline on far more spectrograms than episodes hear, and freezes it (docs/learning.md)
+    locator_checkpoint: str = ""
 
 
 #: The small config's PPO, for laptop budgets: four epochs of four minibatches at 5e-4, the settings with which

@@ -56,9 +56,9 @@ class Stage2Config:
     ppo: PPOConfig = dataclasses.field(default_factory=lambda: PPOConfig(total_frames=48_000))
     #: ppo (the paper) or imitation: DAgger on the oracle's labels with the memory (``ksaven.train.imitation``)
     trainer: str = "ppo"
-    #: the imitation trainer's settings (read only with trainer=imitation)
+    #: the imitation trainer's settings (read only with trainer=imitation; 4 epochs, as it was measured)
     imitation: ImitationConfig = dataclasses.field(
-        default_factory=lambda: ImitationConfig(total_frames=16_000, teacher=[0.5, 0.0]))
+        default_factory=lambda: ImitationConfig(total_frames=16_000, teacher=[0.5, 0.0], epochs=4))
 
 
 def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:

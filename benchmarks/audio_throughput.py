@@ -83,8 +83,10 @@ def main() -> None:
     rng = np.random.default_rng(0)
 
     house = world.house(1)
-    calls = [(int(rng.integers(len(house.objects))), int(rng.integers(house.nav.num_nodes)), int(rng.integers(4)))
-             for _ in range(300)]  # fmt: skip
+    calls = [
+        (int(rng.integers(len(house.objects))), int(rng.integers(house.nav.num_nodes)), int(rng.integers(4)))
+        for _ in range(300)
+    ]
 
     def rirs():
         model = AcousticModel(house)  # nothing cached
@@ -97,15 +99,19 @@ def main() -> None:
     clips = [(c, k) for c in ontology.OBJECTS for k in ontology.clip_indices("train")]
     for category, clip in clips:
         library.clip(category, clip)
-    print(f"every train clip made: {len(clips)} clips in {time.perf_counter() - start:.1f} s (not in the figures "
-          f"below)")  # fmt: skip
+    print(
+        f"every train clip made: {len(clips)} clips in {time.perf_counter() - start:.1f} s (not in the figures below)"
+    )
 
     n = 32
 
     def make(vision: bool, audio: bool, spectrogram: bool, always: bool):
-        sensors = [AudioSensor(library) if isinstance(s, AudioSensor) else s for s in default_sensors()
-                   if (vision or not isinstance(s, VisionSensor)) and (audio or not isinstance(s, AudioSensor))]
-        env = SemanticAudioVisualNavEnv(n, world=world, sensors=sensors)  # fmt: skip
+        sensors = [
+            AudioSensor(library) if isinstance(s, AudioSensor) else s
+            for s in default_sensors()
+            if (vision or not isinstance(s, VisionSensor)) and (audio or not isinstance(s, AudioSensor))
+        ]
+        env = SemanticAudioVisualNavEnv(n, world=world, sensors=sensors)
         if always:
             env.task.source = AlwaysSounding(env.task.source)
         transforms = [BinauralSpectrogram(), ExcludeTransform(keys.AUDIO)] if spectrogram else []
@@ -125,8 +131,10 @@ def main() -> None:
             for name, audio, spectrogram in stages:
                 rate, share = best_rate(make(vision, audio, spectrogram, always))
                 rates[vision, always, name] = rate
-                print(f"{env_name}, N = {n}, random walk, {case}, {name}: {rate:,.0f} steps/s "
-                      f"({share:.0%} of steps sounding)")  # fmt: skip
+                print(
+                    f"{env_name}, N = {n}, random walk, {case}, {name}: {rate:,.0f} steps/s "
+                    f"({share:.0%} of steps sounding)"
+                )
 
     audio = torch.randn(n, 2, 16000) * 0.05
     transform = BinauralSpectrogram()
@@ -144,10 +152,12 @@ def main() -> None:
             total = per_step["audio + spectrogram"]
             case = "sound on every step" if always else "the task's durations"
             env_name = "default env" if vision else "hearing env"
-            print(f"where a step's {total:.0f} µs go per env ({env_name}, {case}): task, other sensors and TorchRL "
-                  f"{per_step['without audio']:.0f} µs ({per_step['without audio'] / total:.0%}), audio "
-                  f"{audio_cost:.0f} µs ({audio_cost / total:.0%}), spectrogram {spec_cost:.0f} µs "
-                  f"({spec_cost / total:.0%})")  # fmt: skip
+            print(
+                f"where a step's {total:.0f} µs go per env ({env_name}, {case}): task, other sensors and TorchRL "
+                f"{per_step['without audio']:.0f} µs ({per_step['without audio'] / total:.0%}), audio "
+                f"{audio_cost:.0f} µs ({audio_cost / total:.0%}), spectrogram {spec_cost:.0f} µs "
+                f"({spec_cost / total:.0%})"
+            )
 
 
 if __name__ == "__main__":

@@ -31,7 +31,10 @@ def classifiers(root: Path) -> tuple[Path, Path]:
     from ksaven.modules.resnet import resnet18
 
     paths = []
-    for kind, outputs, stem, output in (("audio_classifier", 21, "small", "softmax"), ("vision_classifier", 45, "image", "sigmoid")):
+    for kind, outputs, stem, output in (
+        ("audio_classifier", 21, "small", "softmax"),
+        ("vision_classifier", 45, "image", "sigmoid"),
+    ):
         torch.manual_seed(0)
         net = resnet18(3, outputs, width=4, stem=stem)
         config = {"in_channels": 3, "num_outputs": outputs, "width": 4, "stem": stem, "output": output}
@@ -48,10 +51,26 @@ class Cases:
         self.rows: list[tuple[str, bool, str]] = []
 
     def base(self, out: Path, *extra: str) -> list[str]:
-        return ["train", "stage1", f"out_dir={out}", f"audio_checkpoint={self.audio}", "variant=savi", "num_houses=6",
-                "num_envs=2", "max_steps=10", "model.d_model=16", "model.heads=2", "model.location_width=4",
-                f"ppo.frames_per_batch={FRAMES}", f"ppo.total_frames={FRAMES * UPDATES}", "ppo.eval_every=0",
-                "ppo.checkpoint_every=3", "ppo.logger=csv", *extra, "--quiet"]  # fmt: skip
+        return [
+            "train",
+            "stage1",
+            f"out_dir={out}",
+            f"audio_checkpoint={self.audio}",
+            "variant=savi",
+            "num_houses=6",
+            "num_envs=2",
+            "max_steps=10",
+            "model.d_model=16",
+            "model.heads=2",
+            "model.location_width=4",
+            f"ppo.frames_per_batch={FRAMES}",
+            f"ppo.total_frames={FRAMES * UPDATES}",
+            "ppo.eval_every=0",
+            "ppo.checkpoint_every=3",
+            "ppo.logger=csv",
+            *extra,
+            "--quiet",
+        ]
 
     def ksaven(self, *args: str, wait: bool = True):
         command = [sys.executable, "-m", "ksaven.cli", *args]
@@ -92,7 +111,9 @@ def same_weights(a: dict, b: dict) -> bool:
 def run_cases(c: Cases) -> None:
     ref = c.root / "reference"
     result = c.ksaven(*c.base(ref))
-    c.record("an uninterrupted run (the reference)", result.returncode == 0, result.stderr + f"\nexit {result.returncode}")
+    c.record(
+        "an uninterrupted run (the reference)", result.returncode == 0, result.stderr + f"\nexit {result.returncode}"
+    )
     if result.returncode != 0:
         raise SystemExit(f"the reference run failed:\n{result.stderr[-3000:]}")
     reference = weights(ref), logs(ref)
@@ -112,8 +133,11 @@ def run_cases(c: Cases) -> None:
         again = "--resume" if (run / "last.pt").exists() else "--overwrite"
         resumed = c.ksaven(*c.base(run, again))
         same = resumed.returncode == 0 and same_weights(weights(run), reference[0]) and logs(run) == reference[1]
-        c.record(f"kill -9 after update {stop_after}, then {again}: weights and logs equal the reference's", same,
-                 resumed.stderr + ("\nbitwise equal, no duplicate rows" if same else f"\nexit {resumed.returncode}"))  # fmt: skip
+        c.record(
+            f"kill -9 after update {stop_after}, then {again}: weights and logs equal the reference's",
+            same,
+            resumed.stderr + ("\nbitwise equal, no duplicate rows" if same else f"\nexit {resumed.returncode}"),
+        )
 
     # a kill during a checkpoint's write leaves a partial temporary; last.pt is whole and the next save removes it
     run = c.root / "killed0"
@@ -122,19 +146,36 @@ def run_cases(c: Cases) -> None:
     old = time.time() - 7200
     os.utime(partial, (old, old))
     resumed = c.ksaven(*c.base(run, f"ppo.total_frames={FRAMES * (UPDATES + 3)}", "--resume"))
-    c.record("a partial temporary from a kill during a save", resumed.returncode == 0 and not partial.exists(),
-             resumed.stderr + "\nignored, then removed by the next save")  # fmt: skip
+    c.record(
+        "a partial temporary from a kill during a save",
+        resumed.returncode == 0 and not partial.exists(),
+        resumed.stderr + "\nignored, then removed by the next save",
+    )
 
-    c.refused("training into a folder that holds a run, without --resume", c.ksaven(*c.base(ref)),
-              "already holds a run", "--resume", "--overwrite", untouched=hashes)  # fmt: skip
+    c.refused(
+        "training into a folder that holds a run, without --resume",
+        c.ksaven(*c.base(ref)),
+        "already holds a run",
+        "--resume",
+        "--overwrite",
+        untouched=hashes,
+    )
     typo = c.root / "typo"
     result = c.ksaven(*c.base(typo, "--resume"))
     c.refused("--resume where there is no last.pt", result, "nothing to resume")
     c.record("  ... and no folder is created for it", not typo.exists(), "")
-    c.refused("--resume with another ppo.lr", c.ksaven(*c.base(ref, "ppo.lr=0.01", "--resume")),
-              "ppo.lr=0.0005 (now 0.01)", untouched=hashes)  # fmt: skip
-    c.refused("--resume with another model.d_model", c.ksaven(*c.base(ref, "model.d_model=32", "--resume")),
-              "model.d_model=16 (now 32)", untouched=hashes)  # fmt: skip
+    c.refused(
+        "--resume with another ppo.lr",
+        c.ksaven(*c.base(ref, "ppo.lr=0.01", "--resume")),
+        "ppo.lr=0.0005 (now 0.01)",
+        untouched=hashes,
+    )
+    c.refused(
+        "--resume with another model.d_model",
+        c.ksaven(*c.base(ref, "model.d_model=32", "--resume")),
+        "model.d_model=16 (now 32)",
+        untouched=hashes,
+    )
 
     damaged = c.root / "damaged"
     damaged.mkdir()
@@ -142,24 +183,39 @@ def run_cases(c: Cases) -> None:
     start = len(raw) // 2
     raw[start : start + 4096] = bytes(b ^ 0xFF for b in raw[start : start + 4096])
     (damaged / "last.pt").write_bytes(bytes(raw))
-    c.refused("4 KB of flipped bytes in last.pt, then --resume", c.ksaven(*c.base(damaged, "--resume")), "last.pt",
-              untouched={damaged / "last.pt": digest(damaged / "last.pt")})  # fmt: skip
+    c.refused(
+        "4 KB of flipped bytes in last.pt, then --resume",
+        c.ksaven(*c.base(damaged, "--resume")),
+        "last.pt",
+        untouched={damaged / "last.pt": digest(damaged / "last.pt")},
+    )
     (damaged / "last.pt").write_bytes(bytes(raw[:5000]))
     c.refused("a truncated last.pt, then --resume", c.ksaven(*c.base(damaged, "--resume")), "not a readable checkpoint")
 
-    for override, needle in (("ppo.checkpoint_every=0", "must be at least 1"), ("ppo.minibatches=0", "must be at least 1"),
-                             ("ppo.frames_per_batch=0", "must be at least 1"), ("num_envs=0", "must be at least 1"),
-                             ("ppo.total_frames=-5", "must be at least 1"), ("ppo.lr=-0.001", "must be >= 0"),
-                             ("world_seed=-1", "must be >= 0")):  # fmt: skip
+    for override, needle in (
+        ("ppo.checkpoint_every=0", "must be at least 1"),
+        ("ppo.minibatches=0", "must be at least 1"),
+        ("ppo.frames_per_batch=0", "must be at least 1"),
+        ("num_envs=0", "must be at least 1"),
+        ("ppo.total_frames=-5", "must be at least 1"),
+        ("ppo.lr=-0.001", "must be >= 0"),
+        ("world_seed=-1", "must be >= 0"),
+    ):
         c.refused(f"bad value {override}", c.ksaven(*c.base(c.root / "bad", override)), override.split("=")[0], needle)
-    for name, text, needle in (("a YAML list", "- 1\n- 2\n", "holds a list"), ("a YAML syntax error", "ppo: {lr: [\n", "not valid YAML")):
+    for name, text, needle in (
+        ("a YAML list", "- 1\n- 2\n", "holds a list"),
+        ("a YAML syntax error", "ppo: {lr: [\n", "not valid YAML"),
+    ):
         path = c.root / f"{name.replace(' ', '_')}.yaml"
         path.write_text(text)
         c.refused(f"--config with {name}", c.ksaven(*c.base(c.root / "bad", "--config", str(path))), needle)
     (c.root / "a_file").write_text("")
     c.refused("out_dir under a file", c.ksaven(*c.base(c.root / "a_file" / "run")), "cannot be written")
-    c.refused("swapped audio and vision checkpoints",
-              c.ksaven(*c.base(c.root / "bad", f"audio_checkpoint={c.vision}")), "swapped")  # fmt: skip
+    c.refused(
+        "swapped audio and vision checkpoints",
+        c.ksaven(*c.base(c.root / "bad", f"audio_checkpoint={c.vision}")),
+        "swapped",
+    )
 
     run = c.root / "terminated"
     process = c.ksaven(*c.base(run), wait=False)
@@ -168,8 +224,11 @@ def run_cases(c: Cases) -> None:
         time.sleep(0.05)
     process.send_signal(signal.SIGTERM)
     _, err = process.communicate()
-    c.record("SIGTERM: a checkpoint, then exit 130 with the command that resumes",
-             process.returncode == 130 and "--resume" in err and (run / "last.pt").exists(), err or "")  # fmt: skip
+    c.record(
+        "SIGTERM: a checkpoint, then exit 130 with the command that resumes",
+        process.returncode == 130 and "--resume" in err and (run / "last.pt").exists(),
+        err or "",
+    )
     result = c.ksaven(*c.base(run, "--overwrite"))
     c.record("--overwrite replaces a run", result.returncode == 0, result.stderr + f"\nexit {result.returncode}")
 
@@ -221,7 +280,7 @@ def main() -> None:
     start = time.time()
     run_cases(cases)
     passed = sum(ok for _, ok, _ in cases.rows)
-    print(f"\n| case | outcome |\n|---|---|")
+    print("\n| case | outcome |\n|---|---|")
     for name, ok, detail in cases.rows:
         print(f"| {name} | {'handled' if ok else '**not handled**'}: {detail.replace('|', '/')} |")
     print(f"\n{passed} of {len(cases.rows)} cases handled ({time.time() - start:.0f} s)")

@@ -57,7 +57,9 @@ class Listener(TensorDictModuleBase):
         t = td.get(keys.POSE)[..., 3].reshape(-1).numpy().astype(np.int64)
         wander = torch.from_numpy(counter_uniform(self.seed, episode, t) < self.noise)
         pick = torch.from_numpy((counter_uniform(self.seed + 1, episode, t) * 3).astype(np.int64).clip(max=2))
-        heard = torch.where(ild > self.threshold, TURN_LEFT, torch.where(ild < -self.threshold, TURN_RIGHT, MOVE_FORWARD))
+        heard = torch.where(
+            ild > self.threshold, TURN_LEFT, torch.where(ild < -self.threshold, TURN_RIGHT, MOVE_FORWARD)
+        )
         action = torch.where(wander | td.get(keys.SILENT).reshape(-1), MOVE_FORWARD + pick, heard)
         action = torch.where(td.get(keys.AT_VIEWPOINT).reshape(-1).bool(), STOP, action)
         return td.set(keys.ACTION, action.reshape(td.get(keys.EPISODE_ID).shape[:-1]))
@@ -76,18 +78,24 @@ def main() -> None:
     world = World(seed=args.world_seed, num_houses=args.houses)
     world.build(progress=False)
     episodes = load_or_build_episode_set(world, args.split, num_episodes=args.episodes)
-    print(f"{args.split}, {len(episodes.episodes)} episodes, {args.houses} houses of world seed {args.world_seed}; "
-          f"both agents Stop automatically on a viewpoint")  # fmt: skip
+    print(
+        f"{args.split}, {len(episodes.episodes)} episodes, {args.houses} houses of world seed {args.world_seed}; "
+        f"both agents Stop automatically on a viewpoint"
+    )
     results = {}
     for name, agent in (("random walk", RandomWalkAgent(seed=0)), ("listener", Listener(args.threshold, args.noise))):
         start = time.perf_counter()
         results[name] = evaluate(agent, episodes, world=world, num_envs=args.envs, progress=False)
         s = summarize(results[name], intervals=True)
-        print(f"  {name:12s} SR {s['SR']:5.1f} [{s['SR low']:.1f}, {s['SR high']:.1f}]  SPL {s['SPL']:4.1f}  "
-              f"DTG {s['DTG']:5.2f} m  ({time.perf_counter() - start:.0f} s)")  # fmt: skip
+        print(
+            f"  {name:12s} SR {s['SR']:5.1f} [{s['SR low']:.1f}, {s['SR high']:.1f}]  SPL {s['SPL']:4.1f}  "
+            f"DTG {s['DTG']:5.2f} m  ({time.perf_counter() - start:.0f} s)"
+        )
     d = compare(results["listener"], results["random walk"], names=("listener", "random walk"))
-    print(f"  listener - random walk, paired: SR {d['SR']:+.1f} [{d['SR low']:+.1f}, {d['SR high']:+.1f}] points, "
-          f"DTG {d['DTG']:+.2f} [{d['DTG low']:+.2f}, {d['DTG high']:+.2f}] m")  # fmt: skip
+    print(
+        f"  listener - random walk, paired: SR {d['SR']:+.1f} [{d['SR low']:+.1f}, {d['SR high']:+.1f}] points, "
+        f"DTG {d['DTG']:+.2f} [{d['DTG low']:+.2f}, {d['DTG high']:+.2f}] m"
+    )
 
 
 if __name__ == "__main__":

@@ -28,7 +28,9 @@ def main() -> None:
         for n in args.houses:
             built = build_graph(counts_from_houses(houses[:n]))
             precision, recall = edge_precision_recall(built.graph, paper)
-            print(f"{share:>20.2f}{n:>8}{built.graph.num_edges:>7}{precision:>11.3f}{recall:>8.3f}{built.object_threshold:>7.3f}")
+            print(
+                f"{share:>20.2f}{n:>8}{built.graph.num_edges:>7}{precision:>11.3f}{recall:>8.3f}{built.object_threshold:>7.3f}"
+            )
 
 
 if __name__ == "__main__":

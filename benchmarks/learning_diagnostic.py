@@ -87,8 +87,15 @@ def run(arm: str, args, world: World, directory: Path) -> list[tuple[int, float]
     imitation = args.trainer == "imitation"
 
     def make_env():
-        env = make_agent_env(16, audio_checkpoint=args.audio_checkpoint, vision_checkpoint=vision, world=world,
-                             seed=0, max_steps=500, oracle=imitation)  # fmt: skip
+        env = make_agent_env(
+            16,
+            audio_checkpoint=args.audio_checkpoint,
+            vision_checkpoint=vision,
+            world=world,
+            seed=0,
+            max_steps=500,
+            oracle=imitation,
+        )
         if arm == "privileged":
             env.append_transform(WriteGoalIntoSpectrogram())
         return env
@@ -99,8 +106,9 @@ def run(arm: str, args, world: World, directory: Path) -> list[tuple[int, float]
         summary = train_imitation(net, make_env, config, directory / arm, resume=True, progress=True)
     else:
         # the small config's PPO, from the paper's starts (no curriculum): the arms differ only in what they hear
-        config = PPOConfig(total_frames=args.frames, frames_per_batch=1600, eval_every=0, checkpoint_every=1000,
-                           **SMALL_PPO)  # fmt: skip
+        config = PPOConfig(
+            total_frames=args.frames, frames_per_batch=1600, eval_every=0, checkpoint_every=1000, **SMALL_PPO
+        )
         summary = train_ppo(net, make_env, config, directory / arm, resume=True, progress=True)
     if "interrupted" in summary:
         raise SystemExit(f"{arm}: interrupted; run the same command again to continue")
@@ -133,8 +141,10 @@ def main() -> None:
     frames = sorted(set().union(*curves.values()))
     block = 1 if args.trainer == "imitation" else 8
     what = "stage 0, one row a round" if block == 1 else "stage 1; means over blocks of 8 updates"
-    print(f"\nsuccess of the training episodes that ended in each update ({args.variant}, {args.num_houses} houses, "
-          f"16 envs, {torch.get_num_threads()} threads; {what})")  # fmt: skip
+    print(
+        f"\nsuccess of the training episodes that ended in each update ({args.variant}, {args.num_houses} houses, "
+        f"16 envs, {torch.get_num_threads()} threads; {what})"
+    )
     print("frames   " + "  ".join(f"{arm:>10}" for arm in args.arms))
     for i in range(0, len(frames), block):
         block_frames = frames[i : i + block]

@@ -97,8 +97,10 @@ def main() -> None:
     for name in ("train", "val", "test"):
         x, y = load_set(world, audio_dir / "data" / name)
         data[name] = ((x - norm.mean.float()) / norm.std.float(), y)
-    print(f"{len(data['train'][0])} training spectrograms, {len(data['val'][0])} val (seen houses), "
-          f"{len(data['test'][0])} test (unseen houses)")  # fmt: skip
+    print(
+        f"{len(data['train'][0])} training spectrograms, {len(data['val'][0])} val (seen houses), "
+        f"{len(data['test'][0])} test (unseen houses)"
+    )
     print("| target | best epoch | val R² | val cos | val within 45° | test R² | test cos | test within 45° |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for target in TARGETS:

@@ -34,8 +34,10 @@ def main() -> None:
             scene.render_all()
         total = time.perf_counter() - start
         views = 4 * house.nav.num_nodes
-        print(f"{name:>6} house ({house.nav.num_nodes} nodes, {len(house.objects)} objects): scene {built:.2f} s, "
-              f"{views} views in {total:.1f} s -> {views / (total - built):,.0f} views/s")  # fmt: skip
+        print(
+            f"{name:>6} house ({house.nav.num_nodes} nodes, {len(house.objects)} objects): scene {built:.2f} s, "
+            f"{views} views in {total:.1f} s -> {views / (total - built):,.0f} views/s"
+        )
     with tempfile.TemporaryDirectory() as root:
         cache = ViewCache(root)
         small = World(num_houses=6)

@@ -48,8 +48,13 @@ def checkpoints(root: Path) -> tuple[Path, Path]:
     out = []
     for kind, n, stem, width in (("audio_classifier", 21, "image", 32), ("vision_classifier", 45, "image", 16)):
         net = resnet18(3, n, width=width, stem=stem)
-        cfg = {"in_channels": 3, "num_outputs": n, "width": width, "stem": stem,
-               "output": "softmax" if n == 21 else "sigmoid"}  # fmt: skip
+        cfg = {
+            "in_channels": 3,
+            "num_outputs": n,
+            "width": width,
+            "stem": stem,
+            "output": "softmax" if n == 21 else "sigmoid",
+        }
         if n == 21:  # the input statistics recipes/pretrain_audio.py stores
             cfg.update(mean=[8.87, 8.87, 0.001], std=[5.03, 5.03, 0.043])
         out.append(save_checkpoint(root / f"{kind}.pt", {"model": net.state_dict(), "model_config": cfg}, kind))
@@ -61,12 +66,18 @@ def model_only(variant: str, d_model: int, n: int, memory: int) -> float:
     a PPO minibatch), with a scene memory of ``memory`` entries when ``memory`` > 1."""
     net = build_network(variant, d_model=d_model, heads=4)
     x = dict(
-        rgb=torch.randint(0, 256, (n, 3, 64, 64), dtype=torch.uint8), depth=torch.rand(n, 1, 64, 64),
-        spectrogram=torch.randn(n, 3, 65, 26), silent=torch.zeros(n, 1, dtype=torch.bool), pose=torch.randn(n, 4),
-        audio_belief=torch.softmax(torch.randn(n, 21), -1), prev_action=torch.randint(0, 4, (n,)),
-        prev_location=torch.randn(n, 2), prev_pose=torch.randn(n, 4), is_init=torch.zeros(n, 1, dtype=torch.bool),
+        rgb=torch.randint(0, 256, (n, 3, 64, 64), dtype=torch.uint8),
+        depth=torch.rand(n, 1, 64, 64),
+        spectrogram=torch.randn(n, 3, 65, 26),
+        silent=torch.zeros(n, 1, dtype=torch.bool),
+        pose=torch.randn(n, 4),
+        audio_belief=torch.softmax(torch.randn(n, 21), -1),
+        prev_action=torch.randint(0, 4, (n,)),
+        prev_location=torch.randn(n, 2),
+        prev_pose=torch.randn(n, 4),
+        is_init=torch.zeros(n, 1, dtype=torch.bool),
         vision_scores=torch.rand(n, 45) if net.spec.gen_v else None,
-    )  # fmt: skip
+    )
     if memory > 1:
         x["memory"] = torch.randn(n, memory, net.spec.entry_dim).half()
         x["memory_mask"] = torch.ones(n, memory, dtype=torch.bool)
@@ -99,8 +110,9 @@ def collected_batch(make_env, net, memory_size: int, frames: int):
     from torchrl.collectors import Collector
 
     modules = make_actor_critic(net, memory_size)
-    collector = Collector(make_env(), modules.policy, frames_per_batch=frames, total_frames=frames,
-                          auto_register_policy_transforms=False)  # fmt: skip
+    collector = Collector(
+        make_env(), modules.policy, frames_per_batch=frames, total_frames=frames, auto_register_policy_transforms=False
+    )
     batch = next(iter(collector))
     collector.shutdown()
     return batch, modules.policy
@@ -129,22 +141,35 @@ def run(args, variant: str, stage: int, audio, vision, world, root: Path) -> dic
     if stage == 2:
         freeze_for_stage2(net)
     spec = variant_spec(variant)
-    make_env = functools.partial(make_agent_env, args.envs // args.workers, audio_checkpoint=audio,
-                                 vision_checkpoint=vision if spec.gen_v else None, world=world,
-                                 memory=(memory, entry) if stage == 2 else None,
-                                 gen_v=frozen_copy(net.entry.gen_v) if stage == 2 else None)  # fmt: skip
+    make_env = functools.partial(
+        make_agent_env,
+        args.envs // args.workers,
+        audio_checkpoint=audio,
+        vision_checkpoint=vision if spec.gen_v else None,
+        world=world,
+        memory=(memory, entry) if stage == 2 else None,
+        gen_v=frozen_copy(net.entry.gen_v) if stage == 2 else None,
+    )
     base = functools.partial(SemanticAudioVisualNavEnv, args.envs, world=world, sensors=default_sensors())
     steps = max(20, args.frames // args.envs // 2)
     if args.workers == 1:
         env_only, with_transforms = env_rate(base, steps), env_rate(make_env, steps)
-    config = PPOConfig(total_frames=args.frames * args.updates, frames_per_batch=args.frames, epochs=args.epochs,
-                       minibatches=args.minibatches, eval_every=0, logger="",
-                       collector_workers=args.workers)  # fmt: skip
-    summary = train_ppo(net, make_env, config, root / f"{variant}-{stage}", progress=False, memory_size=memory,
-                        stage=stage)  # fmt: skip
+    config = PPOConfig(
+        total_frames=args.frames * args.updates,
+        frames_per_batch=args.frames,
+        epochs=args.epochs,
+        minibatches=args.minibatches,
+        eval_every=0,
+        logger="",
+        collector_workers=args.workers,
+    )
+    summary = train_ppo(
+        net, make_env, config, root / f"{variant}-{stage}", progress=False, memory_size=memory, stage=stage
+    )
     per_frame = {k: summary[f"time/{k}_s"] / args.frames for k in ("collect", "gae", "update")}
-    batch, policy = collected_batch(make_env, build_network(variant, d_model=args.d_model, heads=4), memory,
-                                    args.frames // args.workers)  # fmt: skip
+    batch, policy = collected_batch(
+        make_env, build_network(variant, d_model=args.d_model, heads=4), memory, args.frames // args.workers
+    )
     if args.workers == 1:
         policy_s = policy_seconds_per_frame(batch, policy)
         transforms_s = max(1 / with_transforms - 1 / env_only, 0.0)  # both with random actions
@@ -153,12 +178,16 @@ def run(args, variant: str, stage: int, audio, vision, world, root: Path) -> dic
     else:  # the workers' env, transforms and policy run in parallel: only the wall time of collection is known
         split = {f"collection ({args.workers} workers)": per_frame["collect"]}
     return {
-        "variant": variant, "stage": stage, "memory": memory, "pipeline": summary["time/frames_per_s"],
+        "variant": variant,
+        "stage": stage,
+        "memory": memory,
+        "pipeline": summary["time/frames_per_s"],
         "model": model_only(variant, args.d_model, args.frames // args.minibatches, memory),
-        "split": {**split, "GAE": per_frame["gae"], "update": per_frame["update"]}, "collect_s": per_frame["collect"],
+        "split": {**split, "GAE": per_frame["gae"], "update": per_frame["update"]},
+        "collect_s": per_frame["collect"],
         "bytes": stored_bytes(batch) / batch.numel(),
         "collected_bytes": batch.bytes() / batch.numel(),
-    }  # fmt: skip
+    }
 
 
 def main() -> None:
@@ -177,9 +206,11 @@ def main() -> None:
     args = parser.parse_args()
     tune_allocator()
     torch.manual_seed(0)
-    print(f"{args.envs} envs, {args.frames} frames an update, {args.epochs} epochs x {args.minibatches} minibatches, "
-          f"d_model {args.d_model}, stage-2 memory {args.memory}, {torch.get_num_threads()} threads, "
-          f"{args.workers} collector worker(s)")  # fmt: skip
+    print(
+        f"{args.envs} envs, {args.frames} frames an update, {args.epochs} epochs x {args.minibatches} minibatches, "
+        f"d_model {args.d_model}, stage-2 memory {args.memory}, {torch.get_num_threads()} threads, "
+        f"{args.workers} collector worker(s)"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         audio, vision = checkpoints(Path(tmp))
         world = World(num_houses=args.houses)
@@ -193,14 +224,20 @@ def main() -> None:
                 total = sum(r["split"].values())
                 split = ", ".join(f"{k} {100 * v / total:.0f}%" for k, v in r["split"].items())
                 print(f"{variant}, stage {stage} (memory {r['memory']}):")
-                print(f"  pipeline {r['pipeline']:.0f} frames/s; model only (forward + backward) {r['model']:.0f} "
-                      f"frames/s; ratio {100 * r['pipeline'] / r['model']:.0f}% (target >= {target}%)")  # fmt: skip
+                print(
+                    f"  pipeline {r['pipeline']:.0f} frames/s; model only (forward + backward) {r['model']:.0f} "
+                    f"frames/s; ratio {100 * r['pipeline'] / r['model']:.0f}% (target >= {target}%)"
+                )
                 collection = 1 / r["collect_s"]
-                print(f"  collection alone {collection:.0f} frames/s: with an update that cost nothing the ratio would "
-                      f"be {100 * collection / r['model']:.0f}%")  # fmt: skip
+                print(
+                    f"  collection alone {collection:.0f} frames/s: with an update that cost nothing the ratio would "
+                    f"be {100 * collection / r['model']:.0f}%"
+                )
                 print(f"  where the time goes: {split}")
-                print(f"  stored per collected frame: {r['bytes'] / 1024:.0f} KB (target < 100 KB in stage 2); "
-                      f"the collector's batch before GAE: {r['collected_bytes'] / 1024:.0f} KB")  # fmt: skip
+                print(
+                    f"  stored per collected frame: {r['bytes'] / 1024:.0f} KB (target < 100 KB in stage 2); "
+                    f"the collector's batch before GAE: {r['collected_bytes'] / 1024:.0f} KB"
+                )
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ def main() -> None:
         houses = world.build(progress=False)
         for house in houses:  # the derived data episode sampling needs: grid, geodesics, viewpoints
             house.goal_objects()
-            house.nav.geodesic
+            _ = house.nav.geodesic  # a lazy property: computed here
         t_houses = time.perf_counter() - start
         nodes = np.array([h.nav.num_nodes for h in houses])
         print(f"houses: {len(houses)} ({nodes.min()}-{nodes.max()} nodes, mean {nodes.mean():.0f}) in {t_houses:.1f} s")

@@ -20,8 +20,14 @@ DEFAULT = "evaluate"  # ksaven/configs/evaluate.yaml
 
 
 def main(argv=None) -> int:
-    return recipe_main(EvaluateConfig, run_evaluate, description=__doc__.splitlines()[0], default_config=DEFAULT,
-                       argv=argv, show=print_evaluation)
+    return recipe_main(
+        EvaluateConfig,
+        run_evaluate,
+        description=__doc__.splitlines()[0],
+        default_config=DEFAULT,
+        argv=argv,
+        show=print_evaluation,
+    )
 
 
 if __name__ == "__main__":

@@ -24,8 +24,14 @@ DEFAULT = "experiments"  # ksaven/configs/experiments.yaml
 
 
 def main(argv=None) -> int:
-    return recipe_main(ExperimentsConfig, run_experiments, description=__doc__.splitlines()[0],
-                       default_config=DEFAULT, argv=argv, show=print_tables)  # fmt: skip
+    return recipe_main(
+        ExperimentsConfig,
+        run_experiments,
+        description=__doc__.splitlines()[0],
+        default_config=DEFAULT,
+        argv=argv,
+        show=print_tables,
+    )
 
 
 if __name__ == "__main__":

@@ -18,8 +18,9 @@ DEFAULT = "pretrain_audio"  # ksaven/configs/pretrain_audio.yaml
 
 
 def main(argv=None) -> int:
-    return recipe_main(AudioPretrainConfig, run_pretraining, description=__doc__.splitlines()[0], default_config=DEFAULT,
-                       argv=argv)
+    return recipe_main(
+        AudioPretrainConfig, run_pretraining, description=__doc__.splitlines()[0], default_config=DEFAULT, argv=argv
+    )
 
 
 if __name__ == "__main__":

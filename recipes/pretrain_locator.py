@@ -17,8 +17,9 @@ DEFAULT = "pretrain_locator"  # ksaven/configs/pretrain_locator.yaml
 
 
 def main(argv=None) -> int:
-    return recipe_main(LocatorPretrainConfig, run_pretraining, description=__doc__.splitlines()[0],
-                       default_config=DEFAULT, argv=argv)  # fmt: skip
+    return recipe_main(
+        LocatorPretrainConfig, run_pretraining, description=__doc__.splitlines()[0], default_config=DEFAULT, argv=argv
+    )
 
 
 if __name__ == "__main__":

@@ -19,8 +19,9 @@ DEFAULT = "pretrain_vision"  # ksaven/configs/pretrain_vision.yaml
 
 
 def main(argv=None) -> int:
-    return recipe_main(VisionPretrainConfig, run_pretraining, description=__doc__.splitlines()[0], default_config=DEFAULT,
-                       argv=argv)
+    return recipe_main(
+        VisionPretrainConfig, run_pretraining, description=__doc__.splitlines()[0], default_config=DEFAULT, argv=argv
+    )
 
 
 if __name__ == "__main__":

@@ -18,8 +18,14 @@ DEFAULT = "stage0"  # ksaven/configs/stage0.yaml
 
 
 def main(argv=None) -> int:
-    return recipe_main(Stage0Config, run_stage0, description=__doc__.splitlines()[0], default_config=DEFAULT,
-                       argv=argv, show=print_summary)
+    return recipe_main(
+        Stage0Config,
+        run_stage0,
+        description=__doc__.splitlines()[0],
+        default_config=DEFAULT,
+        argv=argv,
+        show=print_summary,
+    )
 
 
 if __name__ == "__main__":

@@ -19,8 +19,14 @@ DEFAULT = "stage1"  # ksaven/configs/stage1.yaml
 
 
 def main(argv=None) -> int:
-    return recipe_main(Stage1Config, run_stage1, description=__doc__.splitlines()[0], default_config=DEFAULT,
-                       argv=argv, show=print_summary)
+    return recipe_main(
+        Stage1Config,
+        run_stage1,
+        description=__doc__.splitlines()[0],
+        default_config=DEFAULT,
+        argv=argv,
+        show=print_summary,
+    )
 
 
 if __name__ == "__main__":

@@ -19,8 +19,14 @@ DEFAULT = "stage2"  # ksaven/configs/stage2.yaml
 
 
 def main(argv=None) -> int:
-    return recipe_main(Stage2Config, run_stage2, description=__doc__.splitlines()[0], default_config=DEFAULT,
-                       argv=argv, show=print_summary)
+    return recipe_main(
+        Stage2Config,
+        run_stage2,
+        description=__doc__.splitlines()[0],
+        default_config=DEFAULT,
+        argv=argv,
+        show=print_summary,
+    )
 
 
 if __name__ == "__main__":

@@ -48,7 +48,6 @@ def test_episodes(small_world):
     return {s: build_episode_set(small_world, s, num_episodes=40) for s in ontology.TEST_SPLITS}
 
 
-
 @pytest.fixture(scope="session")
 def fake_checkpoints(tmp_path_factory):
     """(audio, vision) classifier checkpoints of tiny untrained ResNets, in the recipes' format."""
@@ -59,11 +58,16 @@ def fake_checkpoints(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("fake-classifiers")
     paths = []
-    for kind, outputs, stem, output in (("audio_classifier", 21, "small", "softmax"), ("vision_classifier", 45, "image", "sigmoid")):
+    for kind, outputs, stem, output in (
+        ("audio_classifier", 21, "small", "softmax"),
+        ("vision_classifier", 45, "image", "sigmoid"),
+    ):
         torch.manual_seed(0)
         net = resnet18(3, outputs, width=4, stem=stem)
         config = {"in_channels": 3, "num_outputs": outputs, "width": 4, "stem": stem, "output": output}
         if kind == "audio_classifier":  # the input statistics pretrain/audio.py stores, roughly as it finds them
             config.update(mean=[8.9, 8.9, 0.001], std=[5.0, 5.0, 0.04])
-        paths.append(save_checkpoint(root / f"{kind}.pt", {"model": net.state_dict(), "model_config": config}, kind=kind))
+        paths.append(
+            save_checkpoint(root / f"{kind}.pt", {"model": net.state_dict(), "model_config": config}, kind=kind)
+        )
     return tuple(paths)

@@ -27,7 +27,9 @@ def test_houses_episodes_and_evaluate(run, tmp_path):
     assert code == 0 and "10 houses" in out
     code, out, _ = run("episodes", "build", *cache, "--num-episodes", "12")
     assert code == 0 and out.count("12 episodes") == 5
-    code, out, _ = run("evaluate", *cache, "--num-episodes", "12", "--agent", "oracle", "--split", "UH/US", "--out", "res")
+    code, out, _ = run(
+        "evaluate", *cache, "--num-episodes", "12", "--agent", "oracle", "--split", "UH/US", "--out", "res"
+    )
     assert code == 0
     assert "| oracle | 100.0 | 100.0 | 100.0 | 0.00 |" in out
     assert (tmp_path / "res" / "oracle" / "uh_us.jsonl").read_text().count("\n") == 12
@@ -59,8 +61,10 @@ def test_kg_commands(run, tmp_path):
     assert code == 0 and (tmp_path / "kg" / "kg_paper.jsonl").read_text().count("\n") == 346  # 344 + 2 UsedFor
     code, out, _ = run("kg", "plot", "--out", "plots")
     assert code == 0 and sorted(p.name for p in (tmp_path / "plots").glob("*.png")) == [
-        "kg_adjacency_isomap.png", "kg_embeddings_isomap.png", "kg_graph.png"
-    ]  # fmt: skip
+        "kg_adjacency_isomap.png",
+        "kg_embeddings_isomap.png",
+        "kg_graph.png",
+    ]
     code, _, err = run("kg", "build", *cache, "--houses", "kitchen")
     assert code == 2 and "unknown house split 'kitchen'" in err
     code, _, err = run("kg", "build", "--csv", str(tmp_path / "none.csv"))
@@ -90,7 +94,12 @@ def test_train_stage2_names_a_missing_stage1_checkpoint(run, tmp_path):
 
 @pytest.mark.parametrize(
     "command, where",
-    [(("train", "stage1"), ""), (("train", "stage0"), ""), (("pretrain", "audio"), "  "), (("pretrain", "vision"), "  ")],
+    [
+        (("train", "stage1"), ""),
+        (("train", "stage0"), ""),
+        (("pretrain", "audio"), "  "),
+        (("pretrain", "vision"), "  "),
+    ],
 )
 def test_the_world_is_spelled_the_same_on_every_recipe(run, command, where):
     import yaml

@@ -25,9 +25,16 @@ from ksaven.train.stage0 import Stage0Config
 from ksaven.train.stage1 import Stage1Config
 from ksaven.train.stage2 import Stage2Config
 
-SCHEMAS = {"pretrain_audio": AudioPretrainConfig, "pretrain_vision": VisionPretrainConfig,
-           "pretrain_locator": LocatorPretrainConfig, "stage0": Stage0Config,
-           "stage1": Stage1Config, "stage2": Stage2Config, "evaluate": EvaluateConfig, "experiments": ExperimentsConfig}  # fmt: skip
+SCHEMAS = {
+    "pretrain_audio": AudioPretrainConfig,
+    "pretrain_vision": VisionPretrainConfig,
+    "pretrain_locator": LocatorPretrainConfig,
+    "stage0": Stage0Config,
+    "stage1": Stage1Config,
+    "stage2": Stage2Config,
+    "evaluate": EvaluateConfig,
+    "experiments": ExperimentsConfig,
+}
 
 
 def _recipe(stem: str) -> str:
@@ -55,8 +62,11 @@ def test_names_resolve_to_the_shipped_files_and_paths_still_work(tmp_path):
     assert resolve_config("stage1", "stage1") == shipped_configs()["stage1"]
     assert resolve_config(str(paper)) == paper and resolve_config(None) is None
     assert resolve_config("mine.yaml") == Path("mine.yaml") and resolve_config("runs/a") == Path("runs/a")  # paths
-    with pytest.raises(ValueError, match=r"unknown config 'papr' for stage1; the shipped ones are stage1, paper; or "
-                                         r"give the path of a YAML file"):  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"unknown config 'papr' for stage1; the shipped ones are stage1, paper; or "
+        r"give the path of a YAML file",
+    ):
         resolve_config("papr", "stage1")
     with pytest.raises(ValueError, match="unknown config 'full' for stage1"):  # pretrain_audio's, not stage 1's
         load_config(Stage1Config, "full", recipe="stage1")
@@ -70,12 +80,19 @@ def test_the_cli_and_a_recipe_take_a_name_and_print_yaml_that_reads_back(tmp_pat
     (tmp_path / "printed.yaml").write_text(capsys.readouterr().out)
     printed = load_config(Stage1Config, "printed.yaml")
     assert printed == load_config(Stage1Config, "stage1_paper", ["num_envs=3"]) and printed.model.d_model == 256
-    assert recipe_main(Stage2Config, None, description="", default_config="stage2", argv=["--config", "paper",
-                                                                                          "--print-config"]) == 0  # fmt: skip
+    assert (
+        recipe_main(
+            Stage2Config, None, description="", default_config="stage2", argv=["--config", "paper", "--print-config"]
+        )
+        == 0
+    )
     (tmp_path / "stage2.yaml").write_text(capsys.readouterr().out)
     assert load_config(Stage2Config, "stage2.yaml") == load_config(Stage2Config, "stage2_paper")
     assert cli.main(["pretrain", "audio", "--config", "stage1"]) == 2
-    assert "unknown config 'stage1' for pretrain_audio; the shipped ones are pretrain_audio, full" in capsys.readouterr().err
+    assert (
+        "unknown config 'stage1' for pretrain_audio; the shipped ones are pretrain_audio, full"
+        in capsys.readouterr().err
+    )
 
 
 def test_ksaven_version(capsys):
@@ -110,11 +127,21 @@ def test_print_config_writes_nothing(tmp_path, capsys):
     assert capsys.readouterr().out == config_yaml(resolved) and not (tmp_path / "run").exists()
 
 
-@pytest.mark.parametrize("schema, field", [(Stage1Config, "ppo.logger"), (Stage2Config, "imitation.logger"),
-                                           (Stage0Config, "imitation.logger"), (AudioPretrainConfig, "train.logger")])
+@pytest.mark.parametrize(
+    "schema, field",
+    [
+        (Stage1Config, "ppo.logger"),
+        (Stage2Config, "imitation.logger"),
+        (Stage0Config, "imitation.logger"),
+        (AudioPretrainConfig, "train.logger"),
+    ],
+)
 def test_an_unknown_logger_fails_when_the_config_loads(schema, field, tmp_path):
-    with pytest.raises(ValueError, match=rf"{field}='tensorbord' is not a logger; choose one of 'csv', 'tensorboard', "
-                                         r"'wandb', 'mlflow'"):  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=rf"{field}='tensorbord' is not a logger; choose one of 'csv', 'tensorboard', "
+        r"'wandb', 'mlflow'",
+    ):
         load_config(schema, overrides=[f"{field}=tensorbord"])
     (tmp_path / "c.yaml").write_text(f"{field.split('.')[0]}:\n  logger: comet\n")
     with pytest.raises(ValueError, match=f"bad config for {schema.__name__}: {field}='comet'"):

@@ -10,6 +10,8 @@ import pytest
 @pytest.mark.slow
 def test_every_fault_case_is_handled(tmp_path):
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "fault_injection.py"
-    run = subprocess.run([sys.executable, str(script), "--out", str(tmp_path / "faults")], capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, str(script), "--out", str(tmp_path / "faults")], capture_output=True, text=True
+    )
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert "cases handled" in run.stdout

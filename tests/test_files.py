@@ -73,8 +73,9 @@ def test_corrupt_view_labels_are_named(tmp_path):
     from ksaven.sensors.vision import HouseViews
 
     (tmp_path / "labels.npz").write_bytes(b"PK\x03\x04 not really a zip")
-    views = HouseViews(rgb=np.zeros((1, 4, 3, 2, 2), np.uint8), depth=np.zeros((1, 4, 1, 2, 2), np.float16),
-                       directory=tmp_path)  # fmt: skip
+    views = HouseViews(
+        rgb=np.zeros((1, 4, 3, 2, 2), np.uint8), depth=np.zeros((1, 4, 1, 2, 2), np.float16), directory=tmp_path
+    )
     with pytest.raises(FileFormatError, match="labels.npz are corrupt.*rendered again"):
         views.labels()
 
@@ -105,7 +106,9 @@ def test_a_damaged_audio_shard_is_named_and_made_again(tmp_path):
     with (shard / "spectrograms.npy").open("r+b") as f:
         f.seek(-100, 2)
         f.write(bytes(100))
-    with pytest.raises(FileFormatError, match="shard_00001/spectrograms.npy does not match.*makes the damaged shard anew"):
+    with pytest.raises(
+        FileFormatError, match="shard_00001/spectrograms.npy does not match.*makes the damaged shard anew"
+    ):
         SpectrogramSet(root, "train")
     with pytest.warns(UserWarning, match="making .*shard_00001 again"):
         generate_audio_data(data, root, progress=False)

@@ -7,8 +7,20 @@ import pytest
 from ksaven import cli
 from ksaven.quickstart import QuickstartConfig, run_quickstart, step_configs
 
-TINY = dict(num_houses=6, num_episodes=3, sh_hs_episodes=4, audio_spectrograms=48, audio_epochs=1, vision_epochs=1,
-            stage0_frames=96, stage1_frames=48, stage2_frames=24, num_envs=4, frames_per_batch=24, eval_envs=3)  # fmt: skip
+TINY = dict(
+    num_houses=6,
+    num_episodes=3,
+    sh_hs_episodes=4,
+    audio_spectrograms=48,
+    audio_epochs=1,
+    vision_epochs=1,
+    stage0_frames=96,
+    stage1_frames=48,
+    stage2_frames=24,
+    num_envs=4,
+    frames_per_batch=24,
+    eval_envs=3,
+)
 
 
 def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, capsys):
@@ -22,9 +34,16 @@ def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, ca
     assert all(len(out["table"][r]) == 4 for r in rows)  # the four test splits
     assert out["table"]["oracle"]["SH/HS"]["SR"] == 100.0
     root = tmp_path / "qs"
-    for path in ("evaluation/table.md", "evaluation/table.csv", "evaluation/table.tex", "learning_curves.png",
-                 "evaluation/success_by_distance.png", "kg/kg_paper.csv", "pretrain_audio/best.pt",
-                 "pretrain_vision/best.pt"):  # fmt: skip
+    for path in (
+        "evaluation/table.md",
+        "evaluation/table.csv",
+        "evaluation/table.tex",
+        "learning_curves.png",
+        "evaluation/success_by_distance.png",
+        "kg/kg_paper.csv",
+        "pretrain_audio/best.pt",
+        "pretrain_vision/best.pt",
+    ):
         assert (root / path).exists(), path
     for variant in ("savi", "ksaven"):
         for stage, frames in ((0, 96), (1, 48), (2, 24)):
@@ -64,7 +83,9 @@ def test_step_configs_carry_the_scale_into_each_recipe(tmp_path):
     assert no_stage1["savi", 2].stage1_checkpoint == str(tmp_path / "savi" / "stage0" / "last.pt")
     with pytest.raises(ValueError, match="stage 2 starts from a stage 0 or a stage 1"):
         run_quickstart(QuickstartConfig(out_dir=str(tmp_path), stage0_frames=0, stage1_frames=0), progress=False)
-    assert stage2.audio_checkpoint == configs["ksaven", 1].audio_checkpoint == str(tmp_path / "pretrain_audio" / "best.pt")
+    assert (
+        stage2.audio_checkpoint == configs["ksaven", 1].audio_checkpoint == str(tmp_path / "pretrain_audio" / "best.pt")
+    )
 
 
 def test_an_unknown_variant_is_named(tmp_path):
@@ -75,8 +96,21 @@ def test_an_unknown_variant_is_named(tmp_path):
 def test_no_train_evaluates_the_reference_agents_only(tmp_path, capsys):
     from ksaven.evaluate.figures import read_evaluation
 
-    code = cli.main(["quickstart", "--no-train", "--num-houses", "6", "--num-episodes", "4", "--sh-hs-episodes", "5",
-                     "--quiet", "--out", str(tmp_path / "qs")])  # fmt: skip
+    code = cli.main(
+        [
+            "quickstart",
+            "--no-train",
+            "--num-houses",
+            "6",
+            "--num-episodes",
+            "4",
+            "--sh-hs-episodes",
+            "5",
+            "--quiet",
+            "--out",
+            str(tmp_path / "qs"),
+        ]
+    )
     assert code == 0
     results = read_evaluation(tmp_path / "qs" / "evaluation")
     assert {s: len(results["random"][s]) for s in results["random"]} == {"SH/HS": 5, "SH/US": 4, "UH/HS": 4, "UH/US": 4}

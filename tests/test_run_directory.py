@@ -70,7 +70,9 @@ def recipe_run(tmp_path, monkeypatch, capsys, fake_checkpoints):
     audio, vision = fake_checkpoints
 
     def _run(*argv):
-        code = cli.main(["train", "stage1", f"audio_checkpoint={audio}", f"vision_checkpoint={vision}", *argv, "--quiet"])
+        code = cli.main(
+            ["train", "stage1", f"audio_checkpoint={audio}", f"vision_checkpoint={vision}", *argv, "--quiet"]
+        )
         return code, capsys.readouterr().err
 
     return _run
@@ -105,9 +107,19 @@ def test_a_resume_under_other_settings_names_them(tmp_path):
 
     def run(epochs, lr, **kwargs):
         config = TrainConfig(lr=lr, batch_size=16, epochs=epochs, logger="")
-        return fit(model(), torch.nn.functional.cross_entropy, train, val, config=config, directory=tmp_path,
-                   kind="toy", model_config={"hidden": 16}, run_config={"train": {"lr": lr, "epochs": epochs}},
-                   progress=False, **kwargs)  # fmt: skip
+        return fit(
+            model(),
+            torch.nn.functional.cross_entropy,
+            train,
+            val,
+            config=config,
+            directory=tmp_path,
+            kind="toy",
+            model_config={"hidden": 16},
+            run_config={"train": {"lr": lr, "epochs": epochs}},
+            progress=False,
+            **kwargs,
+        )
 
     run(1, 1e-2)
     before = (tmp_path / "last.pt").read_bytes()

@@ -38,13 +38,18 @@ def _check_integrity(path: Path) -> None:
         with zipfile.ZipFile(path) as archive:
             bad = archive.testzip()
     except (zipfile.BadZipFile, OSError, EOFError) as exc:
-        raise CheckpointError(f"{path} is not a readable checkpoint ({type(exc).__name__}: {exc}); it is truncated "
-                              f"or not a ksaven checkpoint") from exc  # fmt: skip
+        raise CheckpointError(
+            f"{path} is not a readable checkpoint ({type(exc).__name__}: {exc}); it is truncated "
+            f"or not a ksaven checkpoint"
+        ) from exc
     except Exception as exc:  # zlib errors and the like, from a damaged member
-        raise CheckpointError(f"{path} is corrupt ({type(exc).__name__}: {exc}); delete it, or restore it from a copy") from exc
+        raise CheckpointError(
+            f"{path} is corrupt ({type(exc).__name__}: {exc}); delete it, or restore it from a copy"
+        ) from exc
     if bad is not None:
-        raise CheckpointError(f"{path} is corrupt: its member {bad} fails its CRC check; delete it, or restore it "
-                              f"from a copy")  # fmt: skip
+        raise CheckpointError(
+            f"{path} is corrupt: its member {bad} fails its CRC check; delete it, or restore it from a copy"
+        )
 
 
 def load_checkpoint(path: str | os.PathLike, kind: str | None = None) -> dict:
@@ -60,7 +65,9 @@ def load_checkpoint(path: str | os.PathLike, kind: str | None = None) -> dict:
     if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{path} is not a ksaven checkpoint")
     if data.get("version") != CHECKPOINT_VERSION:
-        raise CheckpointError(f"{path} is checkpoint version {data.get('version')}; this ksaven reads {CHECKPOINT_VERSION}")
+        raise CheckpointError(
+            f"{path} is checkpoint version {data.get('version')}; this ksaven reads {CHECKPOINT_VERSION}"
+        )
     if kind is not None and data.get("kind") != kind:
         raise CheckpointError(f"{path} holds a {data.get('kind')!r} checkpoint, expected {kind!r}")
     return data

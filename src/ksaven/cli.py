@@ -94,12 +94,21 @@ def cmd_evaluate(args) -> int:
     from ksaven.evaluate.recipe import evaluate_agents, print_evaluation
 
     evaluation = evaluate_agents(
-        args.agent or ["random", "oracle"], world=_world(args), out=args.out, splits=_splits(args),
-        num_episodes=args.num_episodes, object_split=args.object_split, episode_seed=args.episode_seed,
-        num_envs=args.num_envs, agent_seeds=args.agent_seed or [0], greedy=args.greedy,
-        audio_checkpoint=args.audio_checkpoint, vision_checkpoint=args.vision_checkpoint, compare=args.compare or (),
+        args.agent or ["random", "oracle"],
+        world=_world(args),
+        out=args.out,
+        splits=_splits(args),
+        num_episodes=args.num_episodes,
+        object_split=args.object_split,
+        episode_seed=args.episode_seed,
+        num_envs=args.num_envs,
+        agent_seeds=args.agent_seed or [0],
+        greedy=args.greedy,
+        audio_checkpoint=args.audio_checkpoint,
+        vision_checkpoint=args.vision_checkpoint,
+        compare=args.compare or (),
         progress=not args.quiet,
-    )  # fmt: skip
+    )
     print_evaluation(evaluation)
     return 0
 
@@ -108,11 +117,19 @@ def cmd_quickstart(args) -> int:
     from ksaven.quickstart import VARIANTS, QuickstartConfig, run_quickstart
 
     config = QuickstartConfig(
-        out_dir=args.out, world_seed=args.world_seed, num_houses=args.num_houses, num_episodes=args.num_episodes,
-        sh_hs_episodes=args.sh_hs_episodes, variants=tuple(args.variant or VARIANTS), stage0_frames=args.stage0_frames,
+        out_dir=args.out,
+        world_seed=args.world_seed,
+        num_houses=args.num_houses,
+        num_episodes=args.num_episodes,
+        sh_hs_episodes=args.sh_hs_episodes,
+        variants=tuple(args.variant or VARIANTS),
+        stage0_frames=args.stage0_frames,
         stage1_frames=args.stage1_frames,
-        stage2_frames=args.stage2_frames, eval_envs=args.num_envs, agent_seed=args.agent_seed, train=not args.no_train,
-    )  # fmt: skip
+        stage2_frames=args.stage2_frames,
+        eval_envs=args.num_envs,
+        agent_seed=args.agent_seed,
+        train=not args.no_train,
+    )
     run_quickstart(config, progress=not args.quiet)  # --cache is set for all commands in main()
     return 0
 
@@ -180,7 +197,9 @@ def cmd_render_sound_map(args) -> int:
     else:
         matches = [i for i, o in enumerate(house.objects) if o.category == ontology.check_object(args.object)]
         if not matches:
-            raise ValueError(f"{house.house_id} has no {args.object}; it has {sorted({o.category for o in house.objects})}")
+            raise ValueError(
+                f"{house.house_id} has no {args.object}; it has {sorted({o.category for o in house.objects})}"
+            )
         obj = matches[0]
     print(plot_sound_maps(house, obj, args.out, heading=args.heading))
     return 0
@@ -208,8 +227,14 @@ def cmd_render_trajectories(args) -> int:
     table = read_evaluation(args.results)
     split = choose_split(table, args.split)
     world = _world(args)
-    episodes = load_or_build_episode_set(world, split, num_episodes=args.num_episodes, object_split=args.object_split,
-                                         seed=args.episode_seed, progress=not args.quiet)  # fmt: skip
+    episodes = load_or_build_episode_set(
+        world,
+        split,
+        num_episodes=args.num_episodes,
+        object_split=args.object_split,
+        seed=args.episode_seed,
+        progress=not args.quiet,
+    )
     out = args.out or os.path.join(args.results, f"trajectories_{ontology.split_file_name(split)}.png")
     print(trajectories(table, world, episodes, out, split=split, episode_ids=args.episode, agents=args.agent))
     return 0
@@ -237,8 +262,10 @@ def cmd_views_build(args) -> int:
     for index in tqdm(indices, desc="views", unit="house", disable=args.quiet):
         views += 4 * cache.views(world.house(index)).num_nodes
     size = sum(f.stat().st_size for f in cache.root.rglob("*") if f.is_file())
-    print(f"{views} views of {len(indices)} houses in {cache.root} ({size / 2**30:.2f} GiB) "
-          f"[{time.perf_counter() - start:.0f} s]")  # fmt: skip
+    print(
+        f"{views} views of {len(indices)} houses in {cache.root} ({size / 2**30:.2f} GiB) "
+        f"[{time.perf_counter() - start:.0f} s]"
+    )
     return 0
 
 
@@ -269,8 +296,11 @@ def _recipe(args):
     from ksaven.train.stage1 import Stage1Config, run_stage1
     from ksaven.train.stage2 import Stage2Config, run_stage2
 
-    stages = {"stage0": (Stage0Config, run_stage0), "stage1": (Stage1Config, run_stage1),
-              "stage2": (Stage2Config, run_stage2)}  # fmt: skip
+    stages = {
+        "stage0": (Stage0Config, run_stage0),
+        "stage1": (Stage1Config, run_stage1),
+        "stage2": (Stage2Config, run_stage2),
+    }
     return (*stages[args.what], print_summary)
 
 
@@ -316,9 +346,14 @@ def _episode_options(parser: argparse.ArgumentParser, num_episodes: int = 1000) 
 
 def _eval_options(parser: argparse.ArgumentParser, out: str) -> None:
     parser.add_argument("--num-envs", type=int, default=32, help="episodes run at once (32)")
-    parser.add_argument("--agent-seed", type=int, action="append", help="seed of the random walk and of trained "
-                        "agents' sampled actions (0); repeatable: every seed runs every episode, into "
-                        "<agent>/seed<k>/, and the table's rows aggregate over seeds")  # fmt: skip
+    parser.add_argument(
+        "--agent-seed",
+        type=int,
+        action="append",
+        help="seed of the random walk and of trained "
+        "agents' sampled actions (0); repeatable: every seed runs every episode, into "
+        "<agent>/seed<k>/, and the table's rows aggregate over seeds",
+    )
     parser.add_argument("--out", default=out, help=f"where results and tables go ({out})")
 
 
@@ -340,21 +375,49 @@ def build_parser() -> argparse.ArgumentParser:
     from ksaven.quickstart import QuickstartConfig
 
     q = QuickstartConfig()
-    p = sub.add_parser("quickstart", help="the whole pipeline at a small scale: world, classifiers, savi and ksaven "
-                                          "trained in two stages, evaluation on the four splits "
-                                          "(about 20 min on 2 cores)")  # fmt: skip
+    p = sub.add_parser(
+        "quickstart",
+        help="the whole pipeline at a small scale: world, classifiers, savi and ksaven "
+        "trained in two stages, evaluation on the four splits "
+        "(about 20 min on 2 cores)",
+    )
     p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
-    p.add_argument("--world-seed", "--seed", dest="world_seed", type=int, default=q.world_seed, help=f"the world's seed ({q.world_seed})")
+    p.add_argument(
+        "--world-seed",
+        "--seed",
+        dest="world_seed",
+        type=int,
+        default=q.world_seed,
+        help=f"the world's seed ({q.world_seed})",
+    )
     p.add_argument("--num-houses", type=int, default=q.num_houses, help=f"houses in the world ({q.num_houses})")
-    p.add_argument("--num-episodes", type=int, default=q.num_episodes,
-                   help=f"episodes of each test split but SH/HS ({q.num_episodes})")
-    p.add_argument("--sh-hs-episodes", type=int, default=q.sh_hs_episodes,
-                   help=f"episodes of SH/HS, the split of the README's check ({q.sh_hs_episodes})")
-    p.add_argument("--stage0-frames", type=int, default=q.stage0_frames,
-                   help=f"stage-0 frames per agent, the oracle imitated ({q.stage0_frames}; 0: no stage 0)")
-    p.add_argument("--stage1-frames", type=int, default=q.stage1_frames, help=f"stage-1 frames per agent ({q.stage1_frames})")
-    p.add_argument("--stage2-frames", type=int, default=q.stage2_frames, help=f"stage-2 frames per agent ({q.stage2_frames})")
-    p.add_argument("--variant", action="append", help=f"an agent to train (repeatable; default {' and '.join(q.variants)})")
+    p.add_argument(
+        "--num-episodes",
+        type=int,
+        default=q.num_episodes,
+        help=f"episodes of each test split but SH/HS ({q.num_episodes})",
+    )
+    p.add_argument(
+        "--sh-hs-episodes",
+        type=int,
+        default=q.sh_hs_episodes,
+        help=f"episodes of SH/HS, the split of the README's check ({q.sh_hs_episodes})",
+    )
+    p.add_argument(
+        "--stage0-frames",
+        type=int,
+        default=q.stage0_frames,
+        help=f"stage-0 frames per agent, the oracle imitated ({q.stage0_frames}; 0: no stage 0)",
+    )
+    p.add_argument(
+        "--stage1-frames", type=int, default=q.stage1_frames, help=f"stage-1 frames per agent ({q.stage1_frames})"
+    )
+    p.add_argument(
+        "--stage2-frames", type=int, default=q.stage2_frames, help=f"stage-2 frames per agent ({q.stage2_frames})"
+    )
+    p.add_argument(
+        "--variant", action="append", help=f"an agent to train (repeatable; default {' and '.join(q.variants)})"
+    )
     p.add_argument("--no-train", action="store_true", help="only the world and the random and oracle agents (seconds)")
     p.add_argument("--num-envs", type=int, default=q.eval_envs, help=f"evaluation episodes run at once ({q.eval_envs})")
     p.add_argument("--agent-seed", type=int, default=q.agent_seed, help="seed of the agents' sampled actions (0)")
@@ -380,21 +443,35 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     _episode_options(p)
     _eval_options(p, out=os.path.join("ksaven_runs", "evaluate"))
-    p.add_argument("--agent", action="append",
-                   help="random, oracle, or a training checkpoint (last.pt of recipes/stage1.py or stage2.py), as "
-                        "LABEL=PATH to name its row (e.g. 'ksaven shuffled=runs/b/last.pt'), LABEL=PATH1,PATH2,... for "
-                        "one row over several training seeds' checkpoints (mean and two-level interval over them), "
-                        "or mute:PATH for that agent with its audio zeroed (the control: what does it get from its "
-                        "ears?); repeatable; default random and oracle")  # fmt: skip
-    p.add_argument("--greedy", action="store_true", help="trained agents take their most probable action "
-                   "(default: sampled, as the reference evaluation)")  # fmt: skip
-    p.add_argument("--audio-checkpoint", default=None, help="the audio classifier of trained agents (default: the "
-                   "one their training config names)")  # fmt: skip
+    p.add_argument(
+        "--agent",
+        action="append",
+        help="random, oracle, or a training checkpoint (last.pt of recipes/stage1.py or stage2.py), as "
+        "LABEL=PATH to name its row (e.g. 'ksaven shuffled=runs/b/last.pt'), LABEL=PATH1,PATH2,... for "
+        "one row over several training seeds' checkpoints (mean and two-level interval over them), "
+        "or mute:PATH for that agent with its audio zeroed (the control: what does it get from its "
+        "ears?); repeatable; default random and oracle",
+    )
+    p.add_argument(
+        "--greedy",
+        action="store_true",
+        help="trained agents take their most probable action (default: sampled, as the reference evaluation)",
+    )
+    p.add_argument(
+        "--audio-checkpoint",
+        default=None,
+        help="the audio classifier of trained agents (default: the one their training config names)",
+    )
     p.add_argument("--vision-checkpoint", default=None, help="the vision classifier of trained agents (likewise)")
     p.add_argument("--split", action="append", help="SH/HS, SH/US, UH/HS or UH/US (repeatable; default all four)")
-    p.add_argument("--compare", nargs=2, action="append", metavar=("A", "B"),
-                   help="two of the agents: their paired difference A - B on the same episodes, per split, with its "
-                        "95%% interval, into comparison.md (repeatable)")  # fmt: skip
+    p.add_argument(
+        "--compare",
+        nargs=2,
+        action="append",
+        metavar=("A", "B"),
+        help="two of the agents: their paired difference A - B on the same episodes, per split, with its "
+        "95%% interval, into comparison.md (repeatable)",
+    )
     p.set_defaults(func=cmd_evaluate)
 
     kg = sub.add_parser("kg", help="the knowledge graph").add_subparsers(dest="what", required=True)
@@ -414,28 +491,42 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=os.path.join("ksaven_runs", "kg"), help="where the PNGs go (ksaven_runs/kg)")
     p.set_defaults(func=cmd_kg_plot)
 
-    render = sub.add_parser("render", help="figures of a house or of training runs").add_subparsers(dest="what",
-                                                                                                   required=True)  # fmt: skip
+    render = sub.add_parser("render", help="figures of a house or of training runs").add_subparsers(
+        dest="what", required=True
+    )
     p = render.add_parser("curves", help="learning curves of training runs (their out_dir), as one PNG")
     p.add_argument("runs", nargs="+", help="out_dir of recipes/stage1.py or stage2.py runs")
     p.add_argument("--smooth", type=int, default=5, help="updates the training curves are averaged over (5)")
     p.add_argument("--out", default=os.path.join("ksaven_runs", "curves.png"), help="the PNG (ksaven_runs/curves.png)")
     p.set_defaults(func=cmd_render_curves)
-    p = render.add_parser("difficulty", help="success by geodesic distance, per split and agent, from `ksaven evaluate`'s output")
+    p = render.add_parser(
+        "difficulty", help="success by geodesic distance, per split and agent, from `ksaven evaluate`'s output"
+    )
     p.add_argument("results", help="the --out folder of a `ksaven evaluate` run")
     p.add_argument("--out", default=None, help="the PNG (default: <results>/success_by_distance.png)")
     p.set_defaults(func=cmd_render_difficulty)
-    p = render.add_parser("trajectories", help="agents' and the oracle's paths on the top-down map for chosen "
-                          "episodes, from `ksaven evaluate`'s output")  # fmt: skip
+    p = render.add_parser(
+        "trajectories",
+        help="agents' and the oracle's paths on the top-down map for chosen episodes, from `ksaven evaluate`'s output",
+    )
     _common(p)
     _episode_options(p)
-    p.add_argument("results", help="the --out folder of a `ksaven evaluate` run (give it the same world and "
-                   "episode options)")  # fmt: skip
+    p.add_argument(
+        "results", help="the --out folder of a `ksaven evaluate` run (give it the same world and episode options)"
+    )
     p.add_argument("--split", default=None, help="SH/HS, SH/US, UH/HS or UH/US (default: the results' only split)")
-    p.add_argument("--episode", type=int, action="append", help="an episode id to draw (repeatable; default the "
-                   "first 4 of the results)")  # fmt: skip
-    p.add_argument("--agent", action="append", help="an agent folder of the results to draw (repeatable; default "
-                   "all but the oracle, whose path is drawn dashed)")  # fmt: skip
+    p.add_argument(
+        "--episode",
+        type=int,
+        action="append",
+        help="an episode id to draw (repeatable; default the first 4 of the results)",
+    )
+    p.add_argument(
+        "--agent",
+        action="append",
+        help="an agent folder of the results to draw (repeatable; default "
+        "all but the oracle, whose path is drawn dashed)",
+    )
     p.add_argument("--out", default=None, help="the PNG (default: <results>/trajectories_<split>.png)")
     p.set_defaults(func=cmd_render_trajectories)
     p = render.add_parser("map", help="a top-down map of a house: regions, walls, doors, objects")

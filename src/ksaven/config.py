@@ -48,15 +48,23 @@ T = TypeVar("T")
 
 
 #: The ``logger:`` values, each TorchRL's ``get_logger`` type, with the package it needs ("" and "none": no logger).
-LOGGERS: dict[str, str | None] = {"csv": None, "tensorboard": "tensorboard", "wandb": "wandb", "mlflow": "mlflow",
-                                  "": None, "none": None}  # fmt: skip
+LOGGERS: dict[str, str | None] = {
+    "csv": None,
+    "tensorboard": "tensorboard",
+    "wandb": "wandb",
+    "mlflow": "mlflow",
+    "": None,
+    "none": None,
+}
 
 
 def check_logger(kind: str, field: str = "logger") -> None:
     """Refuse a logger name TorchRL's ``get_logger`` does not know, or one whose package is not installed."""
     if kind not in LOGGERS:
-        raise ValueError(f"{field}={kind!r} is not a logger; choose one of {', '.join(map(repr, LOGGERS))} "
-                         f"('' and 'none': no logger)")  # fmt: skip
+        raise ValueError(
+            f"{field}={kind!r} is not a logger; choose one of {', '.join(map(repr, LOGGERS))} "
+            f"('' and 'none': no logger)"
+        )
     package = LOGGERS[kind]
     if package is not None and importlib.util.find_spec(package) is None:
         raise ValueError(f"{field}={kind!r} needs the {package} package: pip install {package} (or {field}=csv)")
@@ -74,17 +82,59 @@ def _check_loggers(config, prefix: str = "") -> None:
 
 #: The domain of every numeric setting the configs have, by field name (wherever it is nested).
 _POSITIVE_COUNTS = {
-    "audio_epochs", "audio_spectrograms", "audio_width", "batch_size", "channels", "checkpoint_every", "d_model",
-    "decoder_layers", "encoder_layers", "epochs", "eval_envs", "frames_per_batch", "heads", "hidden",
-    "location_width", "max_steps", "minibatches", "num_envs", "num_episodes", "num_houses", "shard_size",
-    "total_frames", "vision_epochs", "vision_width", "width", "collector_workers", "patience",
-    "classifier_patience", "memory_size",
-}  # fmt: skip
+    "audio_epochs",
+    "audio_spectrograms",
+    "audio_width",
+    "batch_size",
+    "channels",
+    "checkpoint_every",
+    "d_model",
+    "decoder_layers",
+    "encoder_layers",
+    "epochs",
+    "eval_envs",
+    "frames_per_batch",
+    "heads",
+    "hidden",
+    "location_width",
+    "max_steps",
+    "minibatches",
+    "num_envs",
+    "num_episodes",
+    "num_houses",
+    "shard_size",
+    "total_frames",
+    "vision_epochs",
+    "vision_width",
+    "width",
+    "collector_workers",
+    "patience",
+    "classifier_patience",
+    "memory_size",
+}
 _NON_NEGATIVE = {
-    "eval_every", "eval_episodes", "num_workers", "workers", "audio_workers", "shift", "train", "val", "test",
-    "unheard", "stage0_frames", "stage1_frames", "stage2_frames", "weight_decay", "entropy_coef", "value_coef",
-    "location_coef", "drr_coef", "jitter", "lr", "location_lr",  # a learning rate of 0 freezes, for checks
-}  # fmt: skip
+    "eval_every",
+    "eval_episodes",
+    "num_workers",
+    "workers",
+    "audio_workers",
+    "shift",
+    "train",
+    "val",
+    "test",
+    "unheard",
+    "stage0_frames",
+    "stage1_frames",
+    "stage2_frames",
+    "weight_decay",
+    "entropy_coef",
+    "value_coef",
+    "location_coef",
+    "drr_coef",
+    "jitter",
+    "lr",
+    "location_lr",  # a learning rate of 0 freezes, for checks
+}
 _POSITIVE_REALS = {"eps", "max_grad_norm", "location_max_grad_norm", "clip_epsilon"}
 _FRACTIONS = {"gamma", "lmbda", "val_share", "threshold"}
 
@@ -154,12 +204,16 @@ def resolve_config(config: str | os.PathLike | None, recipe: str | None = None) 
     names = shipped_configs(recipe)
     if config not in names:
         owner = f" for {recipe}" if recipe else ""
-        raise ValueError(f"unknown config {config!r}{owner}; the shipped ones are {', '.join(config_names(recipe))}; "
-                         f"or give the path of a YAML file (with a / or ending in .yaml)")  # fmt: skip
+        raise ValueError(
+            f"unknown config {config!r}{owner}; the shipped ones are {', '.join(config_names(recipe))}; "
+            f"or give the path of a YAML file (with a / or ending in .yaml)"
+        )
     return names[config]
 
 
-def load_config(schema: type[T], path: str | os.PathLike | None = None, overrides=(), *, recipe: str | None = None) -> T:
+def load_config(
+    schema: type[T], path: str | os.PathLike | None = None, overrides=(), *, recipe: str | None = None
+) -> T:
     """``schema`` (a dataclass) filled from its defaults, then ``path`` (a YAML file, or a shipped config's name:
     see :func:`resolve_config`, which ``recipe`` is passed to), then ``overrides``."""
     path = resolve_config(path, recipe)
@@ -194,13 +248,17 @@ def _read_yaml(path: Path):
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{path}:{mark.line + 1}" if mark is not None else str(path)
-        raise ValueError(f"config file {where} is not valid YAML ({getattr(exc, 'problem', None) or exc}); fix it "
-                         f"or pass another --config") from None  # fmt: skip
+        raise ValueError(
+            f"config file {where} is not valid YAML ({getattr(exc, 'problem', None) or exc}); fix it "
+            f"or pass another --config"
+        ) from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise ValueError(f"config file {path} holds a {type(data).__name__}; a config is a mapping of keys to values "
-                         f"(key: value lines), as --print-config writes")  # fmt: skip
+        raise ValueError(
+            f"config file {path} holds a {type(data).__name__}; a config is a mapping of keys to values "
+            f"(key: value lines), as --print-config writes"
+        )
     return OmegaConf.create(data)
 
 
@@ -244,17 +302,31 @@ def add_recipe_arguments(parser, default_config: str | os.PathLike | None = None
     recipe = None if default_config is None or _is_path(default_config) else str(default_config)
     names = ", ".join(config_names(recipe)) if recipe else "see ksaven/configs"
     parser.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. train.epochs=2")
-    parser.add_argument("--config", default=None if default_config is None else str(default_config),
-                        metavar="NAME|FILE", help=f"a shipped config by name ({names}) or a "
-                        f"YAML file (default: {default_config or 'the dataclass defaults, the small config'})")  # fmt: skip
+    parser.add_argument(
+        "--config",
+        default=None if default_config is None else str(default_config),
+        metavar="NAME|FILE",
+        help=f"a shipped config by name ({names}) or a "
+        f"YAML file (default: {default_config or 'the dataclass defaults, the small config'})",
+    )
     parser.add_argument("--resume", action="store_true", help="continue the run in out_dir from its last.pt")
-    parser.add_argument("--overwrite", action="store_true", help="replace the run out_dir holds (without it, a "
-                        "folder that holds a run is refused)")  # fmt: skip
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run out_dir holds (without it, a folder that holds a run is refused)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
-    parser.add_argument("--print-config", action="store_true",
-                        help="print the resolved config as YAML (which --config reads back) and exit")  # fmt: skip
-    parser.add_argument("--num-houses", type=int, default=None, help="houses in the world (sets the config's "
-                        "num_houses wherever it is, e.g. data.num_houses)")  # fmt: skip
+    parser.add_argument(
+        "--print-config",
+        action="store_true",
+        help="print the resolved config as YAML (which --config reads back) and exit",
+    )
+    parser.add_argument(
+        "--num-houses",
+        type=int,
+        default=None,
+        help="houses in the world (sets the config's num_houses wherever it is, e.g. data.num_houses)",
+    )
     parser.add_argument("--world-seed", type=int, default=None, help="the world's seed (sets world_seed likewise)")
     parser.set_defaults(recipe=recipe)
 
@@ -343,16 +415,20 @@ def run_recipe(run, config, args, show=None) -> int:
     except KeyboardInterrupt:
         from ksaven.run_directory import rerun_command
 
-        print(f"interrupted; `{rerun_command('--resume', drop=('--overwrite',))}` continues from the last checkpoint",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"interrupted; `{rerun_command('--resume', drop=('--overwrite',))}` continues from the last checkpoint",
+            file=sys.stderr,
+        )
         return 130
     if show is not None:
         show(result)
     if isinstance(result, dict) and result.get("interrupted"):
         from ksaven.run_directory import rerun_command
 
-        print(f"stopped by {result['interrupted']}; `{rerun_command('--resume', drop=('--overwrite',))}` continues it",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"stopped by {result['interrupted']}; `{rerun_command('--resume', drop=('--overwrite',))}` continues it",
+            file=sys.stderr,
+        )
         return 130  # so `stage1 && stage2` does not go on with a partial stage 1
     return 0
 

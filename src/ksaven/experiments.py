@@ -174,16 +174,34 @@ def check_config(config: ExperimentsConfig) -> None:
     _distinct("splits", config.splits)
     unseen = ontology.house_split("unseen", config.num_houses) if config.num_houses >= 1 else ()
     if not unseen:
-        raise ValueError(f"num_houses={config.num_houses}: the test splits need unseen houses (every fifth house "
-                         "of a world other than the paper's 85): at least 5")  # fmt: skip
-    minimum = {"audio_spectrograms": 1, "audio_epochs": 1, "audio_width": 1, "audio_workers": 0, "vision_epochs": 1,
-               "vision_width": 1, "classifier_patience": 1, "stage1_frames": 1, "stage2_frames": 1,
-               "frames_per_batch": 1, "num_envs": 1, "memory_size": 2, "max_steps": 1, "checkpoint_every": 1,
-               "num_episodes": 1, "eval_envs": 1}  # fmt: skip
+        raise ValueError(
+            f"num_houses={config.num_houses}: the test splits need unseen houses (every fifth house "
+            "of a world other than the paper's 85): at least 5"
+        )
+    minimum = {
+        "audio_spectrograms": 1,
+        "audio_epochs": 1,
+        "audio_width": 1,
+        "audio_workers": 0,
+        "vision_epochs": 1,
+        "vision_width": 1,
+        "classifier_patience": 1,
+        "stage1_frames": 1,
+        "stage2_frames": 1,
+        "frames_per_batch": 1,
+        "num_envs": 1,
+        "memory_size": 2,
+        "max_steps": 1,
+        "checkpoint_every": 1,
+        "num_episodes": 1,
+        "eval_envs": 1,
+    }
     for name, low in minimum.items():
         if getattr(config, name) < low:
-            raise ValueError(f"{name}={getattr(config, name)} must be at least {low}"
-                             + (" (stage 2's memory; the paper: 150)" if name == "memory_size" else ""))  # fmt: skip
+            raise ValueError(
+                f"{name}={getattr(config, name)} must be at least {low}"
+                + (" (stage 2's memory; the paper: 150)" if name == "memory_size" else "")
+            )
     try:
         training_device(config.device)
     except ValueError as exc:  # named by the grid's key
@@ -237,53 +255,100 @@ def grid_configs(config: ExperimentsConfig) -> dict:
     n, quarter = config.audio_spectrograms, max(1, config.audio_spectrograms // 4)
     out: dict = {}
     for protocol, families in settings(config):
-        data = AudioDataConfig(protocol=protocol, families=families, train=n, val=quarter, test=quarter,
-                               unheard=quarter, shard_size=min(2000, n), workers=config.audio_workers,
-                               **world)  # fmt: skip
+        data = AudioDataConfig(
+            protocol=protocol,
+            families=families,
+            train=n,
+            val=quarter,
+            test=quarter,
+            unheard=quarter,
+            shard_size=min(2000, n),
+            workers=config.audio_workers,
+            **world,
+        )
         out["pretrain_audio", protocol, families] = AudioPretrainConfig(
-            out_dir=str(classifiers / f"audio-{protocol}-{families}"), data=data,
+            out_dir=str(classifiers / f"audio-{protocol}-{families}"),
+            data=data,
             model=AudioModelConfig(width=config.audio_width),
             train=TrainConfig(epochs=config.audio_epochs, patience=config.classifier_patience),
-        )  # fmt: skip
+        )
         if _needs_vision(config) and ("pretrain_vision", protocol) not in out:
             out["pretrain_vision", protocol] = VisionPretrainConfig(
-                out_dir=str(classifiers / f"vision-{protocol}"), data_dir=str(classifiers / "vision_data"),
-                data=VisionDataConfig(protocol=protocol, **world), model=VisionModelConfig(width=config.vision_width),
+                out_dir=str(classifiers / f"vision-{protocol}"),
+                data_dir=str(classifiers / "vision_data"),
+                data=VisionDataConfig(protocol=protocol, **world),
+                model=VisionModelConfig(width=config.vision_width),
                 train=TrainConfig(epochs=config.vision_epochs, patience=config.classifier_patience, batch_size=64),
-            )  # fmt: skip
+            )
     for cell in cells(config):
         directory = cell.directory(root)
         spec = VARIANTS[cell.variant]
         checkpoints = dict(
             audio_checkpoint=str(Path(out["pretrain_audio", cell.protocol, cell.families].out_dir) / "best.pt"),
-            vision_checkpoint=str(Path(out["pretrain_vision", cell.protocol].out_dir) / "best.pt") if spec.gen_v else "",
-        )  # fmt: skip
-        common = dict(variant=cell.variant, num_envs=config.num_envs, max_steps=config.max_steps,
-                      families=cell.families, **checkpoints, **world)  # fmt: skip
+            vision_checkpoint=str(Path(out["pretrain_vision", cell.protocol].out_dir) / "best.pt")
+            if spec.gen_v
+            else "",
+        )
+        common = dict(
+            variant=cell.variant,
+            num_envs=config.num_envs,
+            max_steps=config.max_steps,
+            families=cell.families,
+            **checkpoints,
+            **world,
+        )
 
-        def ppo(frames: int, **stage1) -> PPOConfig:
-            return PPOConfig(total_frames=frames, frames_per_batch=config.frames_per_batch, eval_every=0,
-                             checkpoint_every=config.checkpoint_every, seed=cell.seed, device=config.device,
-                             **stage1)  # fmt: skip
+        def ppo(frames: int, seed: int = cell.seed, **stage1) -> PPOConfig:
+            return PPOConfig(
+                total_frames=frames,
+                frames_per_batch=config.frames_per_batch,
+                eval_every=0,
+                checkpoint_every=config.checkpoint_every,
+                seed=seed,
+                device=config.device,
+                **stage1,
+            )
 
         frames1 = config.stage1_frames + (0 if spec.policy == "smt" else config.stage2_frames)
-        out[cell, 1] = Stage1Config(out_dir=str(directory / "stage1"), model=dataclasses.replace(config.model),
-                                    ppo=ppo(frames1, epochs=config.epochs, minibatches=config.minibatches, lr=config.lr,
-                                            curriculum=[list(stage) for stage in config.curriculum]),
-                                    **common)  # fmt: skip
+        out[cell, 1] = Stage1Config(
+            out_dir=str(directory / "stage1"),
+            model=dataclasses.replace(config.model),
+            ppo=ppo(
+                frames1,
+                epochs=config.epochs,
+                minibatches=config.minibatches,
+                lr=config.lr,
+                curriculum=[list(stage) for stage in config.curriculum],
+            ),
+            **common,
+        )
         if spec.policy == "smt":
-            out[cell, 2] = Stage2Config(out_dir=str(directory / "stage2"), memory_size=config.memory_size,
-                                        stage1_checkpoint=str(directory / "stage1" / "last.pt"),
-                                        model=dataclasses.replace(config.model), ppo=ppo(config.stage2_frames),
-                                        **common)  # fmt: skip
+            out[cell, 2] = Stage2Config(
+                out_dir=str(directory / "stage2"),
+                memory_size=config.memory_size,
+                stage1_checkpoint=str(directory / "stage1" / "last.pt"),
+                model=dataclasses.replace(config.model),
+                ppo=ppo(config.stage2_frames),
+                **common,
+            )
     return out
 
 
 # ------------------------------------------------------------------------------------------------ checks
 #: Config keys a stage's checkpoint may differ in from the grid's run: its paths (the grid may be moved)
 #: and what only changes how long or how it is logged.
-_FREE = {"out_dir", "audio_checkpoint", "vision_checkpoint", "stage1_checkpoint", "ppo.total_frames",
-         "ppo.checkpoint_every", "ppo.eval_every", "ppo.eval_episodes", "ppo.logger", "ppo.device"}  # fmt: skip
+_FREE = {
+    "out_dir",
+    "audio_checkpoint",
+    "vision_checkpoint",
+    "stage1_checkpoint",
+    "ppo.total_frames",
+    "ppo.checkpoint_every",
+    "ppo.eval_every",
+    "ppo.eval_episodes",
+    "ppo.logger",
+    "ppo.device",
+}
 
 
 def _flat(data: dict, prefix: str = "") -> dict:
@@ -303,8 +368,10 @@ def _check_same_run(step, path: Path, state: dict) -> None:
     have, want = _flat(state.get("config") or {}), _flat(config_dict(step))
     differ = {k: (have[k], v) for k, v in want.items() if k not in _FREE and k in have and have[k] != v}
     if differ:
-        raise ValueError(f"{path} was trained with another config than this grid's (differs in {differ}, as "
-                         "(there, asked)); choose another out_dir, or delete that run to train it again")  # fmt: skip
+        raise ValueError(
+            f"{path} was trained with another config than this grid's (differs in {differ}, as "
+            "(there, asked)); choose another out_dir, or delete that run to train it again"
+        )
 
 
 def _plan(config: ExperimentsConfig, configs: dict) -> dict:
@@ -321,15 +388,19 @@ def _plan(config: ExperimentsConfig, configs: dict) -> dict:
                 continue
             state = load_checkpoint(path, "ppo")
             if (state.get("variant"), int(state.get("stage", 1))) != (cell.variant, stage):
-                raise ValueError(f"{path} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run, not stage "
-                                 f"{stage} of {cell.variant!r}; choose another out_dir")  # fmt: skip
+                raise ValueError(
+                    f"{path} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run, not stage "
+                    f"{stage} of {cell.variant!r}; choose another out_dir"
+                )
             _check_same_run(step, path, state)
             have[cell, stage] = int(state["frames"])
         if 2 in cell.stages and have[cell, 2] and have[cell, 1] < configs[cell, 1].ppo.total_frames:
-            raise ValueError(f"{cell}: stage 1 has {have[cell, 1]:,} frames and is asked for "
-                             f"{configs[cell, 1].ppo.total_frames:,}, but its stage 2 ({configs[cell, 2].out_dir}) "
-                             "was already trained from it; keep stage1_frames, or delete that stage 2 to train it "
-                             "again")  # fmt: skip
+            raise ValueError(
+                f"{cell}: stage 1 has {have[cell, 1]:,} frames and is asked for "
+                f"{configs[cell, 1].ppo.total_frames:,}, but its stage 2 ({configs[cell, 2].out_dir}) "
+                "was already trained from it; keep stage1_frames, or delete that stage 2 to train it "
+                "again"
+            )
     return have
 
 
@@ -388,26 +459,37 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
     steps = StepTimer()
     main = settings(config)[0]
     classifiers = [k for k in configs if k[0] in ("pretrain_audio", "pretrain_vision")]
-    print(f"ksaven experiments: {len(grid)} cells ({len(set(c.variant for c in grid))} variants x "
-          f"{len(config.seeds)} seed{'s' * (len(config.seeds) > 1)} x {len(settings(config))} setting"
-          f"{'s' * (len(settings(config)) > 1)}: {', '.join(f'{p}/{f}' for p, f in settings(config))}), "
-          f"{config.stage1_frames:,} + {config.stage2_frames:,} frames each (stage 1 + stage 2), "
-          f"{len(classifiers)} classifier{'s' * (len(classifiers) != 1)}, {config.num_episodes} episodes on each of "
-          f"{len(config.splits)} split{'s' * (len(config.splits) > 1)}, {config.num_houses} houses; "
-          f"everything goes to {root.resolve()}", flush=True)  # fmt: skip
+    print(
+        f"ksaven experiments: {len(grid)} cells ({len(set(c.variant for c in grid))} variants x "
+        f"{len(config.seeds)} seed{'s' * (len(config.seeds) > 1)} x {len(settings(config))} setting"
+        f"{'s' * (len(settings(config)) > 1)}: {', '.join(f'{p}/{f}' for p, f in settings(config))}), "
+        f"{config.stage1_frames:,} + {config.stage2_frames:,} frames each (stage 1 + stage 2), "
+        f"{len(classifiers)} classifier{'s' * (len(classifiers) != 1)}, {config.num_episodes} episodes on each of "
+        f"{len(config.splits)} split{'s' * (len(config.splits) > 1)}, {config.num_houses} houses; "
+        f"everything goes to {root.resolve()}",
+        flush=True,
+    )
     dump_config(config, root / "config.yaml")
     world = World(seed=config.world_seed, num_houses=config.num_houses)
     world.build(progress=progress)
 
     for i, key in enumerate(classifiers, 1):
         step = configs[key]
-        what = f"audio classifier ({key[1]} protocol, {key[2]} sounds)" if key[0] == "pretrain_audio" else \
-            f"vision classifier ({key[1]} protocol)"  # fmt: skip
+        what = (
+            f"audio classifier ({key[1]} protocol, {key[2]} sounds)"
+            if key[0] == "pretrain_audio"
+            else f"vision classifier ({key[1]} protocol)"
+        )
         steps.start(f"[classifier {i}/{len(classifiers)}] {what} -> {step.out_dir}")
         steps.done("trained" if pretrain_unless_done(step, progress=progress) else "already trained")
 
-    evaluation = dict(world=world, splits=config.splits, num_episodes=config.num_episodes, num_envs=config.eval_envs,
-                      progress=progress)  # fmt: skip
+    evaluation = dict(
+        world=world,
+        splits=config.splits,
+        num_episodes=config.num_episodes,
+        num_envs=config.eval_envs,
+        progress=progress,
+    )
     steps.start(f"[references] random and oracle on {', '.join(config.splits)} -> {root / 'references'}")
     references = evaluate_agents(["random", "oracle"], out=root / "references", agent_seeds=[0], **evaluation).table
     steps.done("evaluated")
@@ -425,10 +507,16 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
                 continue
             summary = (run_stage1 if stage == 1 else run_stage2)(step, resume="auto", progress=progress)
             if summary.get("interrupted"):
-                steps.done(f"stage {stage} stopped at {summary['frames']:,} frames ({summary['interrupted']}); "
-                           "rerun the same command to continue")  # fmt: skip
-                return {"interrupted": summary["interrupted"], "out_dir": str(root), "cells": len(grid),
-                        "seconds": time.perf_counter() - steps.started}  # fmt: skip
+                steps.done(
+                    f"stage {stage} stopped at {summary['frames']:,} frames ({summary['interrupted']}); "
+                    "rerun the same command to continue"
+                )
+                return {
+                    "interrupted": summary["interrupted"],
+                    "out_dir": str(root),
+                    "cells": len(grid),
+                    "seconds": time.perf_counter() - steps.started,
+                }
             have[cell, stage] = int(summary["frames"])
             did.append(f"stage {stage} trained to {have[cell, stage]:,} frames")
         evaluated = cell.stages if (cell.protocol, cell.families) == main else cell.stages[-1:]
@@ -438,8 +526,9 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
             if _drop_stale_evaluation(directory / "evaluation" / f"stage{stage}", checkpoint, have[cell, stage]):
                 did.append(f"stage {stage}'s results of an earlier checkpoint dropped")
             agents[stage] = f"stage{stage}={checkpoint}"
-        done = evaluate_agents(list(agents.values()), out=directory / "evaluation", agent_seeds=[cell.seed],
-                               **evaluation)  # fmt: skip
+        done = evaluate_agents(
+            list(agents.values()), out=directory / "evaluation", agent_seeds=[cell.seed], **evaluation
+        )
         for stage, name in agents.items():
             results[cell, stage] = {split: done.results[name, split][0] for split in config.splits}
         did.append(f"evaluated stage{'s 1 and 2' if len(agents) > 1 else ' ' + str(evaluated[-1])}")
@@ -448,8 +537,11 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
     tables = experiment_tables(config, results, references)
     write_tables(config, tables, root / "tables")
     seconds = time.perf_counter() - steps.started
-    print(f"\nksaven experiments finished in {seconds / 60:.1f} min; tables (markdown, CSV, LaTeX) under "
-          f"{(root / 'tables').resolve()}", flush=True)  # fmt: skip
+    print(
+        f"\nksaven experiments finished in {seconds / 60:.1f} min; tables (markdown, CSV, LaTeX) under "
+        f"{(root / 'tables').resolve()}",
+        flush=True,
+    )
     return {"tables": tables, "out_dir": str(root), "seconds": seconds, "cells": len(grid)}
 
 
@@ -468,8 +560,10 @@ def experiment_tables(config: ExperimentsConfig, results: dict, references: dict
 
     def row(variant: str, stage: int | None = None, protocol: str = protocol, families: str = families) -> dict:
         stage = stage or max(Cell(variant, 0, protocol, families).stages)
-        return {split: _row([results[Cell(variant, s, protocol, families), stage][split] for s in seeds])
-                for split in config.splits}  # fmt: skip
+        return {
+            split: _row([results[Cell(variant, s, protocol, families), stage][split] for s in seeds])
+            for split in config.splits
+        }
 
     tables: dict[str, dict] = {}
     table1 = {VARIANTS["random"].row: references["random"]}
@@ -482,11 +576,13 @@ def experiment_tables(config: ExperimentsConfig, results: dict, references: dict
     if smt:
         tables["stages"] = {f"{VARIANTS[v].row} stage {s}": row(v, s) for v in smt for s in (1, 2)}
     if len(config.protocols) > 1:
-        tables["protocols"] = {f"{VARIANTS[v].row} ({p})": row(v, protocol=p) for v in variants
-                               for p in config.protocols}  # fmt: skip
+        tables["protocols"] = {
+            f"{VARIANTS[v].row} ({p})": row(v, protocol=p) for v in variants for p in config.protocols
+        }
     if len(config.families) > 1:
-        tables["families"] = {f"{VARIANTS[v].row} ({f} sounds)": row(v, families=f) for v in variants
-                              for f in config.families}  # fmt: skip
+        tables["families"] = {
+            f"{VARIANTS[v].row} ({f} sounds)": row(v, families=f) for v in variants for f in config.families
+        }
     return tables
 
 
@@ -502,15 +598,21 @@ _TITLES = {
 def _note(config: ExperimentsConfig, name: str) -> str:
     protocol, families = settings(config)[0]
     seeds = config.seeds
-    interval = (f"the mean over training seeds {', '.join(map(str, seeds))} of each seed's mean; the 95% interval "
-                "resamples seeds and episodes (a two-level bootstrap)" if len(seeds) > 1 else
-                f"the mean over episodes (training seed {seeds[0]}) with its 95% bootstrap interval")  # fmt: skip
+    interval = (
+        f"the mean over training seeds {', '.join(map(str, seeds))} of each seed's mean; the 95% interval "
+        "resamples seeds and episodes (a two-level bootstrap)"
+        if len(seeds) > 1
+        else f"the mean over episodes (training seed {seeds[0]}) with its 95% bootstrap interval"
+    )
     setting = {"protocols": f"{families} sounds", "families": f"{protocol} protocol"}.get(
-        name, f"{protocol} protocol, {families} sounds")
-    return (f"{config.num_episodes} episodes per split; each cell is {interval}; {setting}; SR, SPL, SNA, SWS in "
-            "percent, DTG in metres. Random and the oracle are evaluated once (they neither listen nor look); "
-            "the GRU baselines are their stage-1 run, the SMT agents their stage 2 unless a row says "
-            "otherwise.")  # fmt: skip
+        name, f"{protocol} protocol, {families} sounds"
+    )
+    return (
+        f"{config.num_episodes} episodes per split; each cell is {interval}; {setting}; SR, SPL, SNA, SWS in "
+        "percent, DTG in metres. Random and the oracle are evaluated once (they neither listen nor look); "
+        "the GRU baselines are their stage-1 run, the SMT agents their stage 2 unless a row says "
+        "otherwise."
+    )
 
 
 def write_tables(config: ExperimentsConfig, tables: dict[str, dict], directory: str | Path) -> Path:
@@ -526,8 +628,9 @@ def write_tables(config: ExperimentsConfig, tables: dict[str, dict], directory: 
             (directory / f"{name}.{suffix}").write_text(format_table(table, fmt) + "\n")
         sections.append(f"## {_TITLES[name]}\n\n{_note(config, name)}\n\n{format_table(table, 'markdown')}")
     (directory / "tables.md").write_text("# ksaven experiments\n\n" + "\n\n".join(sections) + "\n")
-    (directory / "tables.json").write_text(json.dumps({"seeds": config.seeds, "settings": settings(config),
-                                                       "tables": tables}, indent=1) + "\n")  # fmt: skip
+    (directory / "tables.json").write_text(
+        json.dumps({"seeds": config.seeds, "settings": settings(config), "tables": tables}, indent=1) + "\n"
+    )
     return directory
 
 

@@ -30,17 +30,55 @@ from importlib import resources
 import numpy as np
 
 OBJECTS: tuple[str, ...] = (
-    "chair", "table", "picture", "cabinet", "cushion", "sofa", "bed", "chest_of_drawers", "plant", "sink",
-    "toilet", "stool", "towel", "tv_monitor", "shower", "bathtub", "counter", "fireplace", "gym_equipment",
-    "seating", "clothes",
-)  # fmt: skip
+    "chair",
+    "table",
+    "picture",
+    "cabinet",
+    "cushion",
+    "sofa",
+    "bed",
+    "chest_of_drawers",
+    "plant",
+    "sink",
+    "toilet",
+    "stool",
+    "towel",
+    "tv_monitor",
+    "shower",
+    "bathtub",
+    "counter",
+    "fireplace",
+    "gym_equipment",
+    "seating",
+    "clothes",
+)
 
 REGIONS: tuple[str, ...] = (
-    "balcony", "bathroom", "bedroom", "closet", "dining room", "entryway/foyer/lobby", "familyroom/lounge",
-    "hallway", "junk", "kitchen", "laundryroom/mudroom", "living room", "lounge", "meetingroom/conferenceroom",
-    "office", "other room", "outdoor", "porch/terrace/deck", "rec/game", "spa/sauna", "stairs", "toilet",
-    "utilityroom/toolroom", "workout/gym/exercise",
-)  # fmt: skip
+    "balcony",
+    "bathroom",
+    "bedroom",
+    "closet",
+    "dining room",
+    "entryway/foyer/lobby",
+    "familyroom/lounge",
+    "hallway",
+    "junk",
+    "kitchen",
+    "laundryroom/mudroom",
+    "living room",
+    "lounge",
+    "meetingroom/conferenceroom",
+    "office",
+    "other room",
+    "outdoor",
+    "porch/terrace/deck",
+    "rec/game",
+    "spa/sauna",
+    "stairs",
+    "toilet",
+    "utilityroom/toolroom",
+    "workout/gym/exercise",
+)
 
 NUM_OBJECTS = len(OBJECTS)
 NUM_REGIONS = len(REGIONS)
@@ -156,6 +194,7 @@ def house_split(name: str, num_houses: int = NUM_HOUSES) -> tuple[int, ...]:
     if name == "seen":
         return tuple(i for i in range(num_houses) if i not in unseen)
     return tuple(range(num_houses))
+
 
 NUM_UNHEARD = 5
 #: The default unheard objects: one broad object (cushion is in 13 regions of the tables) and four narrow ones

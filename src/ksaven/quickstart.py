@@ -81,37 +81,59 @@ def step_configs(config: QuickstartConfig) -> dict:
     n = config.audio_spectrograms
     audio = AudioPretrainConfig(
         out_dir=str(root / "pretrain_audio"),
-        data=AudioDataConfig(train=n, val=max(1, n // 4), test=max(1, n // 4), unheard=max(1, n // 4),
-                             shard_size=min(2000, n), **world),  # fmt: skip
+        data=AudioDataConfig(
+            train=n, val=max(1, n // 4), test=max(1, n // 4), unheard=max(1, n // 4), shard_size=min(2000, n), **world
+        ),
         train=TrainConfig(epochs=config.audio_epochs, patience=2),
     )
     vision = VisionPretrainConfig(
-        out_dir=str(root / "pretrain_vision"), data_dir=str(root / "data"), data=VisionDataConfig(**world),
+        out_dir=str(root / "pretrain_vision"),
+        data_dir=str(root / "data"),
+        data=VisionDataConfig(**world),
         train=TrainConfig(epochs=config.vision_epochs, patience=3, batch_size=64),
-    )  # fmt: skip
-    checkpoints = dict(audio_checkpoint=str(root / "pretrain_audio" / "best.pt"),
-                       vision_checkpoint=str(root / "pretrain_vision" / "best.pt"))  # fmt: skip
+    )
+    checkpoints = dict(
+        audio_checkpoint=str(root / "pretrain_audio" / "best.pt"),
+        vision_checkpoint=str(root / "pretrain_vision" / "best.pt"),
+    )
     out = {"pretrain_audio": audio, "pretrain_vision": vision}
     for variant in config.variants:
-        ppo = dict(eval_every=0, checkpoint_every=5, frames_per_batch=config.frames_per_batch)  # the quickstart evaluates at the end, on the test splits
+        ppo = dict(
+            eval_every=0, checkpoint_every=5, frames_per_batch=config.frames_per_batch
+        )  # the quickstart evaluates at the end, on the test splits
         stage0 = root / variant / "stage0" / "last.pt"
         if config.stage0_frames:
-            out[variant, 0] = Stage0Config(out_dir=str(stage0.parent), variant=variant, num_envs=config.num_envs,
-                                           imitation=ImitationConfig(total_frames=config.stage0_frames,
-                                                                     frames_per_batch=config.frames_per_batch),
-                                           **checkpoints, **world)  # fmt: skip
+            out[variant, 0] = Stage0Config(
+                out_dir=str(stage0.parent),
+                variant=variant,
+                num_envs=config.num_envs,
+                imitation=ImitationConfig(total_frames=config.stage0_frames, frames_per_batch=config.frames_per_batch),
+                **checkpoints,
+                **world,
+            )
         if config.stage1_frames:
-            out[variant, 1] = Stage1Config(out_dir=str(root / variant / "stage1"), variant=variant, num_envs=config.num_envs,
-                                           ppo=small_ppo(config.stage1_frames, SMALL_CURRICULUM, **ppo), **checkpoints,
-                                           init_checkpoint=str(stage0) if config.stage0_frames else "", **world)  # fmt: skip
+            out[variant, 1] = Stage1Config(
+                out_dir=str(root / variant / "stage1"),
+                variant=variant,
+                num_envs=config.num_envs,
+                ppo=small_ppo(config.stage1_frames, SMALL_CURRICULUM, **ppo),
+                **checkpoints,
+                init_checkpoint=str(stage0) if config.stage0_frames else "",
+                **world,
+            )
         start = root / variant / "stage1" / "last.pt" if (variant, 1) in out else stage0  # stage 2 from stage 0
         if not config.stage2_frames:
             continue
-        out[variant, 2] = Stage2Config(out_dir=str(root / variant / "stage2"), variant=variant, num_envs=config.num_envs,
-                                       memory_size=config.memory_size,
-                                       stage1_checkpoint=str(start),
-                                       ppo=PPOConfig(total_frames=config.stage2_frames, **ppo), **checkpoints,
-                                       **world)  # fmt: skip
+        out[variant, 2] = Stage2Config(
+            out_dir=str(root / variant / "stage2"),
+            variant=variant,
+            num_envs=config.num_envs,
+            memory_size=config.memory_size,
+            stage1_checkpoint=str(start),
+            ppo=PPOConfig(total_frames=config.stage2_frames, **ppo),
+            **checkpoints,
+            **world,
+        )
     return out
 
 
@@ -142,13 +164,18 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     steps = StepTimer(3 + (4 + len(stages) * len(config.variants) if config.train else 0))
     world = World(seed=config.world_seed, num_houses=config.num_houses)
     seen, unseen = world.house_indices("seen"), world.house_indices("unseen")
-    print(f"ksaven quickstart: {config.num_houses} houses of world seed {config.world_seed} ({len(seen)} seen, "
-          f"{len(unseen)} unseen), {config.sh_hs_episodes} episodes of SH/HS and {config.num_episodes} of each other "
-          "test split"
-          + (f", {' and '.join(config.variants)} trained for {' + '.join(f'{frames[s]:,}' for s in stages)} frames "
-             f"({' + '.join(STAGE_NAMES[s] for s in stages)}); the paper trains for 300 M of PPO" if config.train
-             else ", random and oracle agents")
-          + f"; everything goes to {root.resolve()}")  # fmt: skip
+    print(
+        f"ksaven quickstart: {config.num_houses} houses of world seed {config.world_seed} ({len(seen)} seen, "
+        f"{len(unseen)} unseen), {config.sh_hs_episodes} episodes of SH/HS and {config.num_episodes} of each other "
+        "test split"
+        + (
+            f", {' and '.join(config.variants)} trained for {' + '.join(f'{frames[s]:,}' for s in stages)} frames "
+            f"({' + '.join(STAGE_NAMES[s] for s in stages)}); the paper trains for 300 M of PPO"
+            if config.train
+            else ", random and oracle agents"
+        )
+        + f"; everything goes to {root.resolve()}"
+    )
 
     steps.start("houses and episode sets")
     world.build(progress=progress)
@@ -198,8 +225,15 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     steps.start("evaluation on the four test splits")
     from ksaven.evaluate.recipe import evaluate_agents, print_evaluation
 
-    evaluation = evaluate_agents(agents, world=world, out=root / "evaluation", num_episodes=counts,
-                                 num_envs=config.eval_envs, agent_seeds=[config.agent_seed], progress=progress)  # fmt: skip
+    evaluation = evaluate_agents(
+        agents,
+        world=world,
+        out=root / "evaluation",
+        num_episodes=counts,
+        num_envs=config.eval_envs,
+        agent_seeds=[config.agent_seed],
+        progress=progress,
+    )
     print_evaluation(evaluation)
     table = evaluation.table
     steps.done()
@@ -209,17 +243,32 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
 
     results = read_evaluation(root / "evaluation")
     figures = [success_by_distance(results, root / "evaluation" / "success_by_distance.png")]
-    shown = [a for a in results if a not in ("random", "oracle")] if config.train else None  # the trained agents beside the oracle
-    figures.append(trajectories(results, world, load_or_build_episode_set(world, "SH/HS", num_episodes=counts["SH/HS"]),
-                                root / "evaluation" / "trajectories_sh_hs.png", split="SH/HS", agents=shown))  # fmt: skip
+    shown = (
+        [a for a in results if a not in ("random", "oracle")] if config.train else None
+    )  # the trained agents beside the oracle
+    figures.append(
+        trajectories(
+            results,
+            world,
+            load_or_build_episode_set(world, "SH/HS", num_episodes=counts["SH/HS"]),
+            root / "evaluation" / "trajectories_sh_hs.png",
+            split="SH/HS",
+            agents=shown,
+        )
+    )
     if config.train:
         runs = [root / v / f"stage{s}" for v in config.variants for s in stages]
-        figures.append(learning_curves(runs, root / "learning_curves.png",
-                                       labels=[f"{v} stage {s}" for v in config.variants for s in stages]))  # fmt: skip
+        figures.append(
+            learning_curves(
+                runs, root / "learning_curves.png", labels=[f"{v} stage {s}" for v in config.variants for s in stages]
+            )
+        )
     for path in figures:
         print(f"    {path}")
     steps.done()
     seconds = time.perf_counter() - steps.started
-    print(f"\nksaven quickstart finished in {seconds / 60:.1f} min; results, tables (markdown, CSV, LaTeX), "
-          f"figures and checkpoints are under {root.resolve()}")  # fmt: skip
+    print(
+        f"\nksaven quickstart finished in {seconds / 60:.1f} min; results, tables (markdown, CSV, LaTeX), "
+        f"figures and checkpoints are under {root.resolve()}"
+    )
     return {"table": table, "out_dir": str(root), "seconds": seconds}

@@ -39,7 +39,9 @@ def rerun_command(*add: str, drop: tuple[str, ...] = ()) -> str:
     messages that tell a user what to type)."""
     argv = [a for a in sys.argv if a not in drop]
     program = Path(argv[0])
-    argv[0] = "ksaven" if program.name == "ksaven" or program.parts[-2:] == ("ksaven", "cli.py") else f"python {argv[0]}"
+    argv[0] = (
+        "ksaven" if program.name == "ksaven" or program.parts[-2:] == ("ksaven", "cli.py") else f"python {argv[0]}"
+    )
     return " ".join([argv[0], *map(shlex.quote, argv[1:]), *[a for a in add if a not in argv]])
 
 
@@ -70,11 +72,15 @@ def claim_run_directory(directory: str | os.PathLike, resume: bool | str = False
         return False
     if resume is True:
         if not checkpoint.exists() and holds_run(directory):
-            raise RunDirectoryError(f"--resume: {directory} has logs but no last.pt (the run stopped before its first "
-                                    f"checkpoint); start it again with `{rerun_command('--overwrite', drop=('--resume',))}`")  # fmt: skip
+            raise RunDirectoryError(
+                f"--resume: {directory} has logs but no last.pt (the run stopped before its first "
+                f"checkpoint); start it again with `{rerun_command('--overwrite', drop=('--resume',))}`"
+            )
         if not checkpoint.exists():
-            raise RunDirectoryError(f"--resume: {checkpoint} does not exist, so there is nothing to resume; check "
-                                    f"out_dir, or start a new run there without --resume: {rerun_command(drop=('--resume',))}")  # fmt: skip
+            raise RunDirectoryError(
+                f"--resume: {checkpoint} does not exist, so there is nothing to resume; check "
+                f"out_dir, or start a new run there without --resume: {rerun_command(drop=('--resume',))}"
+            )
         check_writable(directory)
         return True
     if resume == "auto":
@@ -82,9 +88,11 @@ def claim_run_directory(directory: str | os.PathLike, resume: bool | str = False
         check_writable(directory)
         return resuming
     if holds_run(directory):
-        raise RunDirectoryError(f"out_dir={directory} already holds a run ({'last.pt' if checkpoint.exists() else 'logs'}); "
-                                f"continue it with `{rerun_command('--resume')}`, give another out_dir=... for a new "
-                                f"run, or pass --overwrite to replace it")  # fmt: skip
+        raise RunDirectoryError(
+            f"out_dir={directory} already holds a run ({'last.pt' if checkpoint.exists() else 'logs'}); "
+            f"continue it with `{rerun_command('--resume')}`, give another out_dir=... for a new "
+            f"run, or pass --overwrite to replace it"
+        )
     check_writable(directory)
     return False
 
@@ -108,12 +116,15 @@ def check_writable(directory: Path) -> None:
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:
-        raise RunDirectoryError(f"out_dir={directory} cannot be written ({exc.strerror or exc}); choose another "
-                                f"out_dir=") from exc  # fmt: skip
+        raise RunDirectoryError(
+            f"out_dir={directory} cannot be written ({exc.strerror or exc}); choose another out_dir="
+        ) from exc
     free = shutil.disk_usage(directory).free
     if free < MIN_FREE_BYTES:
-        raise RunDirectoryError(f"out_dir={directory} has {free / 2**20:.0f} MiB free; a run needs at least "
-                                f"{MIN_FREE_BYTES // 2**20} MiB for its checkpoints: free space or choose another out_dir=")  # fmt: skip
+        raise RunDirectoryError(
+            f"out_dir={directory} has {free / 2**20:.0f} MiB free; a run needs at least "
+            f"{MIN_FREE_BYTES // 2**20} MiB for its checkpoints: free space or choose another out_dir="
+        )
 
 
 def trim_logs(directory: str | os.PathLike, last_step: float) -> int:
@@ -151,8 +162,20 @@ def start_run(config, resume: bool | str = False, overwrite: bool = False) -> bo
 
 #: Settings a resumed run may change: how long it runs, how often it checkpoints, evaluates and logs, where its
 #: processes run; anything else would make the checkpoint's config a false record of what trained it.
-RESUMABLE_CHANGES = ("out_dir", "total_frames", "epochs", "patience", "checkpoint_every", "eval_every", "eval_episodes",
-                     "logger", "device", "collector_workers", "num_workers", "threads")  # fmt: skip
+RESUMABLE_CHANGES = (
+    "out_dir",
+    "total_frames",
+    "epochs",
+    "patience",
+    "checkpoint_every",
+    "eval_every",
+    "eval_episodes",
+    "logger",
+    "device",
+    "collector_workers",
+    "num_workers",
+    "threads",
+)
 
 
 def _flatten(config, prefix: str = "") -> dict:
@@ -179,9 +202,14 @@ def check_resumed_config(saved: dict, current: dict, checkpoint: str | os.PathLi
     if not saved or not current:
         return
     old, new = _flatten(saved), _flatten(current)
-    differing = [key for key in sorted(set(old) | set(new))
-                 if old.get(key) != new.get(key) and key.rsplit(".", 1)[-1] not in RESUMABLE_CHANGES]  # fmt: skip
+    differing = [
+        key
+        for key in sorted(set(old) | set(new))
+        if old.get(key) != new.get(key) and key.rsplit(".", 1)[-1] not in RESUMABLE_CHANGES
+    ]
     if differing:
         changes = ", ".join(f"{key}={old.get(key)!r} (now {new.get(key)!r})".replace("'", "") for key in differing)
-        raise RunDirectoryError(f"{checkpoint} was trained with other settings: {changes}; resume with the run's "
-                                f"config (its config.yaml), or start a new run in another out_dir")  # fmt: skip
+        raise RunDirectoryError(
+            f"{checkpoint} was trained with other settings: {changes}; resume with the run's "
+            f"config (its config.yaml), or start a new run in another out_dir"
+        )

@@ -78,8 +78,11 @@ def test_default_observation_holds_no_ground_truth_and_info_does(env_kwargs):
             break
     assert terminated and reward > 9
     assert {k: info[k] for k in ("success", "spl", "sna", "distance_to_goal")} == {
-        "success": 1.0, "spl": 1.0, "sna": 1.0, "distance_to_goal": 0.0
-    }  # fmt: skip
+        "success": 1.0,
+        "spl": 1.0,
+        "sna": 1.0,
+        "distance_to_goal": 0.0,
+    }
     assert {"sws", keys.GOAL_REL, keys.SOUND_ON, keys.DRR, keys.AT_VIEWPOINT, keys.EPISODE_ID} <= set(info)
     assert info[keys.AT_VIEWPOINT].tolist() == [True] and info[keys.GOAL_REL].shape == (2,)
     obs, _ = env.reset()
@@ -89,10 +92,18 @@ def test_default_observation_holds_no_ground_truth_and_info_does(env_kwargs):
 
 def test_privileged_opt_in_puts_ground_truth_back(env_kwargs):
     plain = gymnasium.make(GYM_ID, sensors=default_sensors() + [OracleSensor()], **env_kwargs)
-    oracle = gymnasium.make(GYM_ID, sensors=default_sensors() + [OracleSensor()], privileged=True, category=True,
-                            **env_kwargs)  # fmt: skip
-    expected = AGENT_KEYS | {keys.GOAL_REL, keys.SOUND_ON, keys.DRR, keys.AT_VIEWPOINT, keys.ORACLE_ACTION,
-                             keys.EPISODE_ID, keys.CATEGORY}  # fmt: skip
+    oracle = gymnasium.make(
+        GYM_ID, sensors=default_sensors() + [OracleSensor()], privileged=True, category=True, **env_kwargs
+    )
+    expected = AGENT_KEYS | {
+        keys.GOAL_REL,
+        keys.SOUND_ON,
+        keys.DRR,
+        keys.AT_VIEWPOINT,
+        keys.ORACLE_ACTION,
+        keys.EPISODE_ID,
+        keys.CATEGORY,
+    }
     assert set(oracle.observation_space) == expected
     assert oracle.observation_space[keys.SOUND_ON] == gymnasium.spaces.MultiBinary(1)
     (obs, _), (plain_obs, info) = oracle.reset(seed=5), plain.reset(seed=5)
@@ -183,8 +194,16 @@ def test_stable_baselines3_ppo_runs_on_what_an_agent_may_read(env_kwargs, one_to
 
     env = gymnasium.make(GYM_ID, **env_kwargs)
     policy_kwargs = {"net_arch": [8], "features_extractor_kwargs": {"cnn_output_dim": 8}}
-    model = PPO("MultiInputPolicy", env, n_steps=96, batch_size=48, n_epochs=1, policy_kwargs=policy_kwargs,
-                device="cpu", seed=0)  # fmt: skip
+    model = PPO(
+        "MultiInputPolicy",
+        env,
+        n_steps=96,
+        batch_size=48,
+        n_epochs=1,
+        policy_kwargs=policy_kwargs,
+        device="cpu",
+        seed=0,
+    )
     model.learn(total_timesteps=192)
     assert model.num_timesteps == 192
     assert set(model.policy.features_extractor.extractors) == AGENT_KEYS

@@ -165,7 +165,9 @@ def test_an_episode_gives_the_same_result_in_any_batch_slot(test_episodes):
     sensors = [PoseSensor(), EpisodeIdSensor(), AudioSensor(), GoalSensor(), OracleSensor()]  # no need to see
     one = _play(SemanticAudioVisualNavEnv(1, world=world, episodes=FixedEpisodes(episodes), sensors=sensors), agent, 12)
     sensors = [PoseSensor(), EpisodeIdSensor(), AudioSensor(), GoalSensor(), OracleSensor()]
-    five = _play(SemanticAudioVisualNavEnv(5, world=world, episodes=FixedEpisodes(episodes), sensors=sensors), agent, 12)
+    five = _play(
+        SemanticAudioVisualNavEnv(5, world=world, episodes=FixedEpisodes(episodes), sensors=sensors), agent, 12
+    )
     assert len(one) == 12 and one == five
 
 

@@ -106,14 +106,32 @@ def test_tables_in_the_papers_layout():
 
 def test_resuming_into_results_of_another_evaluation_is_refused(tmp_path, small_world, test_episodes):
     path = tmp_path / "r.jsonl"
-    evaluate(make_agent("oracle"), test_episodes["SH/HS"], world=small_world, jsonl=path, progress=False,
-             tag={"agent": "oracle"})  # fmt: skip
+    evaluate(
+        make_agent("oracle"),
+        test_episodes["SH/HS"],
+        world=small_world,
+        jsonl=path,
+        progress=False,
+        tag={"agent": "oracle"},
+    )
     with pytest.raises(ValueError, match="holds results of another evaluation"):
-        evaluate(make_agent("random"), test_episodes["SH/HS"], world=small_world, jsonl=path, progress=False,
-                 tag={"agent": "random"})  # fmt: skip
+        evaluate(
+            make_agent("random"),
+            test_episodes["SH/HS"],
+            world=small_world,
+            jsonl=path,
+            progress=False,
+            tag={"agent": "random"},
+        )
     with pytest.raises(ValueError, match="holds results of another evaluation"):
-        evaluate(make_agent("oracle"), test_episodes["UH/US"], world=small_world, jsonl=path, progress=False,
-                 tag={"agent": "oracle"})  # fmt: skip
+        evaluate(
+            make_agent("oracle"),
+            test_episodes["UH/US"],
+            world=small_world,
+            jsonl=path,
+            progress=False,
+            tag={"agent": "oracle"},
+        )
 
 
 def test_tables_show_bootstrap_intervals(small_world, test_episodes):
@@ -132,8 +150,14 @@ def test_episode_counts_per_split_must_name_every_split_and_be_positive(tmp_path
     from ksaven.evaluate.recipe import evaluate_agents
 
     def run(num_episodes):
-        evaluate_agents(["random"], world=small_world, out=tmp_path, splits=["SH/HS", "UH/US"],
-                        num_episodes=num_episodes, progress=False)  # fmt: skip
+        evaluate_agents(
+            ["random"],
+            world=small_world,
+            out=tmp_path,
+            splits=["SH/HS", "UH/US"],
+            num_episodes=num_episodes,
+            progress=False,
+        )
 
     with pytest.raises(ValueError, match="no count for UH/US"):
         run({"SH/HS": 2})

@@ -8,18 +8,40 @@ import torch
 
 from ksaven import keys
 from ksaven.evaluate import EpisodeResult, evaluate, make_agent, read_results
-from ksaven.evaluate.failures import (CATEGORIES, NEAR, UNKNOWN, classify_failure, format_failures,
-                                      summarize_failures)  # fmt: skip
+from ksaven.evaluate.failures import (
+    CATEGORIES,
+    NEAR,
+    UNKNOWN,
+    classify_failure,
+    format_failures,
+    summarize_failures,
+)
 from ksaven.sensors import EpisodeIdSensor, OracleSensor, PoseSensor
 from ksaven.world.navigation import STOP, TURN_LEFT
 
 
 def _result(success=0.0, closest=None, reached=None, stopped=None, num_actions=10, duration=20, **kwargs):
-    return EpisodeResult(episode_id=kwargs.pop("episode_id", 0), split="SH/HS", scene_id="house_000",
-                         object_category="chair", success=success, spl=success, sna=success, distance_to_goal=5.0,
-                         sws=0.0, num_actions=num_actions, path_length=3.0, geodesic_distance=6.0,
-                         num_action_optimal=8, sound_duration=duration, path=[0], min_distance_to_goal=closest,
-                         reached_goal=reached, stopped=stopped, **kwargs)  # fmt: skip
+    return EpisodeResult(
+        episode_id=kwargs.pop("episode_id", 0),
+        split="SH/HS",
+        scene_id="house_000",
+        object_category="chair",
+        success=success,
+        spl=success,
+        sna=success,
+        distance_to_goal=5.0,
+        sws=0.0,
+        num_actions=num_actions,
+        path_length=3.0,
+        geodesic_distance=6.0,
+        num_action_optimal=8,
+        sound_duration=duration,
+        path=[0],
+        min_distance_to_goal=closest,
+        reached_goal=reached,
+        stopped=stopped,
+        **kwargs,
+    )
 
 
 def test_each_category_and_the_precedence():
@@ -49,12 +71,16 @@ def test_each_category_and_the_precedence():
 
 def test_shares_per_group_sum_to_a_hundred_and_split_by_sound_at_the_end():
     # sound ended when num_actions - 1 >= duration (as SWS counts): 20 actions with duration 19 ended, 19 did not
-    on = [_result(closest=9.0, reached=False, stopped=True, num_actions=19, duration=19),
-          _result(closest=1.0, reached=False, stopped=True, num_actions=19, duration=19)]  # fmt: skip
-    ended = [_result(success=1.0, closest=0.0, reached=True, stopped=True, num_actions=20, duration=19),
-             _result(closest=1.0, reached=False, stopped=False, num_actions=20, duration=19),
-             _result(closest=0.0, reached=True, stopped=False, num_actions=20, duration=19),
-             _result(closest=1.0, reached=None, stopped=None, num_actions=20, duration=19)]  # fmt: skip
+    on = [
+        _result(closest=9.0, reached=False, stopped=True, num_actions=19, duration=19),
+        _result(closest=1.0, reached=False, stopped=True, num_actions=19, duration=19),
+    ]
+    ended = [
+        _result(success=1.0, closest=0.0, reached=True, stopped=True, num_actions=20, duration=19),
+        _result(closest=1.0, reached=False, stopped=False, num_actions=20, duration=19),
+        _result(closest=0.0, reached=True, stopped=False, num_actions=20, duration=19),
+        _result(closest=1.0, reached=None, stopped=None, num_actions=20, duration=19),
+    ]
     s = summarize_failures(on + ended)
     assert s["all"]["n"] == 6 and s["sound on"]["n"] == 2 and s["sound ended"]["n"] == 4 and s["runs"] == 1
     assert s["sound on"]["never_near"] == 50.0 and s["sound on"]["stopped_elsewhere"] == 50.0
@@ -66,8 +92,10 @@ def test_shares_per_group_sum_to_a_hundred_and_split_by_sound_at_the_end():
     assert only_ended["runs"] == 2 and only_ended["all"]["n"] == 8 and only_ended["sound on"]["n"] == 0
     assert only_ended["sound on"]["success"] is None  # no episode: no share
     text = format_failures({"agent": {"SH/HS": s}})
-    assert text.splitlines()[0] == ("| Method | Split | Episodes | n | success | never_near | reached_no_stop | "
-                                    "stopped_elsewhere | out_of_steps | unknown |")  # fmt: skip
+    assert text.splitlines()[0] == (
+        "| Method | Split | Episodes | n | success | never_near | reached_no_stop | "
+        "stopped_elsewhere | out_of_steps | unknown |"
+    )
     assert "| agent | SH/HS | sound ended | 4 | 25.0 | 0.0 | 25.0 | 0.0 | 25.0 | 25.0 |" in text
     compact = format_failures({"agent": {"SH/HS": only_ended}}, compact=True)
     assert "| agent | SH/HS | 25.0 (-/25.0) |" in compact
@@ -156,16 +184,24 @@ def test_the_evaluator_tells_every_kind_of_failure_apart(small_world, test_episo
         distance = _goal_distance(small_world, episode)
         cut[episode.episode_id] = next(t for t, node in enumerate(r.path) if distance[node] <= NEAR)
     limit = max(r.num_actions for r in oracle) + 5
-    stop_near = evaluate(_OracleUntil(cut, STOP), episodes, world=small_world, num_envs=8, max_steps=limit,
-                         progress=False)  # fmt: skip
+    stop_near = evaluate(
+        _OracleUntil(cut, STOP), episodes, world=small_world, num_envs=8, max_steps=limit, progress=False
+    )
     assert {r.failure for r in stop_near} == {"stopped_elsewhere"}
     assert all(0.0 < r.min_distance_to_goal <= NEAR and r.stopped for r in stop_near)
-    turn_near = evaluate(_OracleUntil(cut, TURN_LEFT), episodes, world=small_world, num_envs=8, max_steps=limit,
-                         progress=False)  # fmt: skip
+    turn_near = evaluate(
+        _OracleUntil(cut, TURN_LEFT), episodes, world=small_world, num_envs=8, max_steps=limit, progress=False
+    )
     assert {r.failure for r in turn_near} == {"out_of_steps"}
     assert all(r.num_actions == limit and not r.stopped for r in turn_near)
-    no_stop = evaluate(_OracleUntil(dict.fromkeys(cut), TURN_LEFT), episodes, world=small_world, num_envs=8,
-                       max_steps=limit, progress=False)  # fmt: skip
+    no_stop = evaluate(
+        _OracleUntil(dict.fromkeys(cut), TURN_LEFT),
+        episodes,
+        world=small_world,
+        num_envs=8,
+        max_steps=limit,
+        progress=False,
+    )
     assert {r.failure for r in no_stop} == {"reached_no_stop"}
     assert all(r.reached_goal and r.distance_to_goal == 0.0 and r.success == 0.0 for r in no_stop)
 
@@ -177,8 +213,9 @@ def test_old_result_lines_load_and_are_filled_in_on_resume(tmp_path, small_world
     episodes = test_episodes["UH/US"]
     path = tmp_path / "old.jsonl"
     # a short step limit, so that some episodes end at it: from an old line, Stop on the last step or not is unknown
-    fresh = evaluate(make_agent("random", seed=1), episodes, world=small_world, num_envs=8, jsonl=path, max_steps=40,
-                     progress=False)  # fmt: skip
+    fresh = evaluate(
+        make_agent("random", seed=1), episodes, world=small_world, num_envs=8, jsonl=path, max_steps=40, progress=False
+    )
     old = []
     for line in path.read_text().splitlines():
         record = json.loads(line)
@@ -192,8 +229,9 @@ def test_old_result_lines_load_and_are_filled_in_on_resume(tmp_path, small_world
         assert (r.min_distance_to_goal, r.reached_goal, r.stopped) == (None, None, None)
         assert r.failure == ("success" if f.success else UNKNOWN)
 
-    resumed = evaluate(make_agent("random", seed=1), episodes, world=small_world, num_envs=8, jsonl=path,
-                       max_steps=40, progress=False)  # fmt: skip
+    resumed = evaluate(
+        make_agent("random", seed=1), episodes, world=small_world, num_envs=8, jsonl=path, max_steps=40, progress=False
+    )
     assert path.read_text().splitlines() == old  # nothing ran again
     assert any(f.num_actions == 40 and not f.success for f in fresh) and any(f.num_actions < 40 for f in fresh)
     for r, f in zip(resumed, fresh):
@@ -209,8 +247,16 @@ def test_evaluate_agents_writes_and_prints_the_failures(tmp_path, small_world, c
     from ksaven.evaluate.recipe import evaluate_agents, print_evaluation
     from ksaven.evaluate.tables import format_table
 
-    evaluation = evaluate_agents(["random", "oracle"], world=small_world, out=tmp_path, splits=["SH/HS", "UH/US"],
-                                 num_episodes=6, num_envs=6, agent_seeds=[0, 1], progress=False)  # fmt: skip
+    evaluation = evaluate_agents(
+        ["random", "oracle"],
+        world=small_world,
+        out=tmp_path,
+        splits=["SH/HS", "UH/US"],
+        num_episodes=6,
+        num_envs=6,
+        agent_seeds=[0, 1],
+        progress=False,
+    )
     assert (tmp_path / "table.md").read_text() == format_table(evaluation.table, "markdown") + "\n"  # unchanged
     for agent in ("random", "oracle"):
         for split in ("SH/HS", "UH/US"):

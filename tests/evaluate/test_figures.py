@@ -43,20 +43,24 @@ def test_the_phases_of_a_curriculum_are_read_from_its_logged_cap(tmp_path):
     assert learning_curves([tmp_path], tmp_path / "curves.png").exists()
 
 
-
 def test_a_stage2_run_is_drawn_from_where_its_stage1_checkpoint_ended(tmp_path, monkeypatch):
     import matplotlib.axes
 
     stage1, stage2 = tmp_path / "stage1", tmp_path / "stage2"
     save_checkpoint(stage1 / "last.pt", {"frames": 3200, "config": {}}, "ppo")
-    save_checkpoint(stage2 / "last.pt", {"frames": 800, "config": {"stage1_checkpoint": str(stage1 / "last.pt")}}, "ppo")
+    save_checkpoint(
+        stage2 / "last.pt", {"frames": 800, "config": {"stage1_checkpoint": str(stage1 / "last.pt")}}, "ppo"
+    )
     for run in (stage1, stage2):
         _log(run, "train/reward", [(i * 400, 0.1 * i) for i in range(1, 3)])
     assert (start_frames(stage1), start_frames(stage2), start_frames(tmp_path / "no_run")) == (0, 3200, 0)
     drawn = {}
     plot = matplotlib.axes.Axes.plot
-    monkeypatch.setattr(matplotlib.axes.Axes, "plot",
-                        lambda self, x, *a, label=None, **k: drawn.setdefault(label, list(x)) and plot(self, x, *a, label=label, **k))  # fmt: skip
+    monkeypatch.setattr(
+        matplotlib.axes.Axes,
+        "plot",
+        lambda self, x, *a, label=None, **k: drawn.setdefault(label, list(x)) and plot(self, x, *a, label=label, **k),
+    )
     learning_curves([stage1, stage2], tmp_path / "curves.png", labels=["one", "two"])
     assert drawn["one"] == [400, 800] and drawn["two"] == [3600, 4000]
     drawn.clear()
@@ -65,13 +69,21 @@ def test_a_stage2_run_is_drawn_from_where_its_stage1_checkpoint_ended(tmp_path, 
     (stage1 / "last.pt").unlink()  # the stage-1 checkpoint is gone: drawn from 0
     assert start_frames(stage2) == 0
 
+
 def test_success_by_distance_from_an_evaluation_folder(tmp_path, small_world, test_episodes):
     from ksaven.evaluate import evaluate, make_agent
     from ksaven.evaluate.figures import read_evaluation, success_by_distance
 
     for name in ("random", "oracle"):
-        evaluate(make_agent(name), test_episodes["SH/HS"], world=small_world, num_envs=8, progress=False,
-                 jsonl=tmp_path / "res" / name / "sh_hs.jsonl", tag={"agent": name})  # fmt: skip
+        evaluate(
+            make_agent(name),
+            test_episodes["SH/HS"],
+            world=small_world,
+            num_envs=8,
+            progress=False,
+            jsonl=tmp_path / "res" / name / "sh_hs.jsonl",
+            tag={"agent": name},
+        )
     table = read_evaluation(tmp_path / "res")
     assert sorted(table) == ["oracle", "random"] and len(table["oracle"]["SH/HS"]) == 40
     out = success_by_distance(table, tmp_path / "d.png")
@@ -89,8 +101,15 @@ def sh_hs_results(tmp_path_factory, small_world, test_episodes):
 
     res = tmp_path_factory.mktemp("trajectories") / "res"
     for name in ("random", "oracle"):
-        evaluate(make_agent(name), test_episodes["SH/HS"], world=small_world, num_envs=8, progress=False,
-                 jsonl=res / name / "sh_hs.jsonl", tag={"agent": name})  # fmt: skip
+        evaluate(
+            make_agent(name),
+            test_episodes["SH/HS"],
+            world=small_world,
+            num_envs=8,
+            progress=False,
+            jsonl=res / name / "sh_hs.jsonl",
+            tag={"agent": name},
+        )
     return res
 
 
@@ -103,11 +122,18 @@ def test_trajectories_draw_the_paths_of_the_results(sh_hs_results, small_world, 
     import matplotlib.pyplot as plt
 
     from ksaven.evaluate.evaluator import read_results
-    from ksaven.evaluate.figures import (draw_trajectory, oracle_path, read_evaluation, select_trajectories,
-                                         sound_stop_node)  # fmt: skip
+    from ksaven.evaluate.figures import (
+        draw_trajectory,
+        oracle_path,
+        read_evaluation,
+        select_trajectories,
+        sound_stop_node,
+    )
 
-    walked = {name: {r.episode_id: r for r in read_results(sh_hs_results / name / "sh_hs.jsonl")}
-              for name in ("random", "oracle")}  # fmt: skip
+    walked = {
+        name: {r.episode_id: r for r in read_results(sh_hs_results / name / "sh_hs.jsonl")}
+        for name in ("random", "oracle")
+    }
     table = read_evaluation(sh_hs_results)
     panels = select_trajectories(table, small_world, test_episodes, split="SH/HS", episode_ids=[3, 7, 12])
     assert [p.episode.episode_id for p in panels] == [3, 7, 12]
@@ -141,8 +167,15 @@ def test_trajectory_figure_from_the_function_and_the_command_line(sh_hs_results,
     from ksaven.evaluate.figures import read_evaluation, trajectories
 
     table = read_evaluation(sh_hs_results)
-    out = trajectories(table, small_world, test_episodes, sh_hs_results.parent / "t.png", split="SH/HS",
-                       episode_ids=[5], agents=["random", "oracle"])  # fmt: skip
+    out = trajectories(
+        table,
+        small_world,
+        test_episodes,
+        sh_hs_results.parent / "t.png",
+        split="SH/HS",
+        episode_ids=[5],
+        agents=["random", "oracle"],
+    )
     assert out.read_bytes()[:4] == b"\x89PNG"
     # the command line rebuilds the same world and episode set from the evaluation's options
     argv = ["render", "trajectories", str(sh_hs_results), "--num-houses", "10", "--num-episodes", "40", "--quiet"]

@@ -14,11 +14,26 @@ def _results(success, split="SH/HS", ids=None, dtg=None):
     """EpisodeResults with the given successes (SPL, SNA, SWS follow them) and distances to the goal."""
     ids = range(len(success)) if ids is None else ids
     dtg = [0.0 if s else 3.0 + i % 5 for i, s in enumerate(success)] if dtg is None else dtg
-    return [EpisodeResult(episode_id=int(i), split=split, scene_id=f"house_{i % 7:03d}", object_category="chair",
-                          success=float(s), spl=0.8 * s, sna=0.6 * s, distance_to_goal=float(d), sws=0.5 * s,
-                          num_actions=10, path_length=5.0, geodesic_distance=4.0, num_action_optimal=6,
-                          sound_duration=20, path=[0])
-            for i, s, d in zip(ids, success, dtg)]  # fmt: skip
+    return [
+        EpisodeResult(
+            episode_id=int(i),
+            split=split,
+            scene_id=f"house_{i % 7:03d}",
+            object_category="chair",
+            success=float(s),
+            spl=0.8 * s,
+            sna=0.6 * s,
+            distance_to_goal=float(d),
+            sws=0.5 * s,
+            num_actions=10,
+            path_length=5.0,
+            geodesic_distance=4.0,
+            num_action_optimal=6,
+            sound_duration=20,
+            path=[0],
+        )
+        for i, s, d in zip(ids, success, dtg)
+    ]
 
 
 def _random_results(p, n=200, seed=0, **kwargs):
@@ -99,8 +114,11 @@ def test_comparison_of_two_agents_pairs_their_episodes():
 
 def test_comparing_other_episodes_is_an_error_that_names_them():
     a = _results([1.0, 0.0, 1.0, 1.0])
-    with pytest.raises(ValueError, match=r"random and oracle ran different episodes: 1 only in random \(SH/HS 3\); "
-                                         r"1 only in oracle \(SH/HS 9\)"):  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"random and oracle ran different episodes: 1 only in random \(SH/HS 3\); "
+        r"1 only in oracle \(SH/HS 9\)",
+    ):
         compare(a, _results([1.0, 0.0, 1.0, 1.0], ids=[0, 1, 2, 9]), names=("random", "oracle"))
     with pytest.raises(ValueError, match=r"only in the second agent \(UH/US 0, UH/US 1"):
         compare(a, _results([1.0] * 4, split="UH/US"))

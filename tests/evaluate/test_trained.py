@@ -18,8 +18,13 @@ def _checkpoint(path, fake_checkpoints, variant="ksaven", stage=1, memory_size=1
     torch.manual_seed(weights_seed)
     net = build_network(variant, **model)
     torch.nn.init.normal_(net.actor.weight, std=0.1)  # as if trained: the initial head is near-uniform (gain 0.01)
-    config = {"variant": variant, "model": model, "audio_checkpoint": str(audio), "vision_checkpoint": str(vision),
-              "memory_size": memory_size}  # fmt: skip
+    config = {
+        "variant": variant,
+        "model": model,
+        "audio_checkpoint": str(audio),
+        "vision_checkpoint": str(vision),
+        "memory_size": memory_size,
+    }
     save_checkpoint(path, {"model": net.state_dict(), "variant": variant, "stage": stage, "config": config}, "ppo")
     return net
 
@@ -106,8 +111,24 @@ def test_ksaven_evaluate_takes_a_checkpoint(tmp_path, fake_checkpoints, monkeypa
 
     _checkpoint(tmp_path / "last.pt", fake_checkpoints, "savi", stage=2, memory_size=3)
     monkeypatch.chdir(tmp_path)
-    argv = ["evaluate", "--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet", "--num-episodes", "3",
-            "--split", "SH/HS", "--agent", "random", "--agent", str(tmp_path / "last.pt"), "--out", "res"]  # fmt: skip
+    argv = [
+        "evaluate",
+        "--cache",
+        str(tmp_path / "cache"),
+        "--num-houses",
+        "10",
+        "--quiet",
+        "--num-episodes",
+        "3",
+        "--split",
+        "SH/HS",
+        "--agent",
+        "random",
+        "--agent",
+        str(tmp_path / "last.pt"),
+        "--out",
+        "res",
+    ]
     assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "| savi (stage 2) |" in out and "| random |" in out
@@ -121,9 +142,24 @@ def test_labelled_checkpoints_of_one_variant_get_rows_of_their_own(tmp_path, fak
     _checkpoint(tmp_path / "a.pt", fake_checkpoints, "savi")
     _checkpoint(tmp_path / "b.pt", fake_checkpoints, "savi")
     monkeypatch.chdir(tmp_path)
-    argv = ["evaluate", "--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet", "--num-episodes", "2",
-            "--split", "SH/HS", "--agent", f"savi strict={tmp_path / 'a.pt'}", "--agent", f"savi paper={tmp_path / 'b.pt'}",
-            "--out", "res"]  # fmt: skip
+    argv = [
+        "evaluate",
+        "--cache",
+        str(tmp_path / "cache"),
+        "--num-houses",
+        "10",
+        "--quiet",
+        "--num-episodes",
+        "2",
+        "--split",
+        "SH/HS",
+        "--agent",
+        f"savi strict={tmp_path / 'a.pt'}",
+        "--agent",
+        f"savi paper={tmp_path / 'b.pt'}",
+        "--out",
+        "res",
+    ]
     assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "| savi strict |" in out and "| savi paper |" in out
@@ -143,9 +179,24 @@ def test_a_muted_checkpoint_is_a_row_of_its_own_that_hears_nothing(tmp_path, fak
     assert isinstance(agent.transform(2)[0], MuteAudio)
     assert not isinstance(load_agent(str(tmp_path / "last.pt"))[0].transform(2)[0], MuteAudio)
     monkeypatch.chdir(tmp_path)
-    argv = ["evaluate", "--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet", "--num-episodes", "2",
-            "--split", "SH/HS", "--agent", "last.pt", "--agent", "heard nothing=mute:last.pt",
-            "--out", "res"]  # fmt: skip
+    argv = [
+        "evaluate",
+        "--cache",
+        str(tmp_path / "cache"),
+        "--num-houses",
+        "10",
+        "--quiet",
+        "--num-episodes",
+        "2",
+        "--split",
+        "SH/HS",
+        "--agent",
+        "last.pt",
+        "--agent",
+        "heard nothing=mute:last.pt",
+        "--out",
+        "res",
+    ]
     assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "| savi (stage 1) |" in out and "| heard nothing |" in out
@@ -162,10 +213,34 @@ def test_checkpoints_of_several_training_seeds_make_one_row(tmp_path, fake_check
     for k in range(2):  # two "training seeds": other weights, the same variant
         _checkpoint(tmp_path / f"s{k}.pt", fake_checkpoints, "savi", weights_seed=10 + k)
     monkeypatch.chdir(tmp_path)
-    common = ["evaluate", "--cache", str(tmp_path / "cache"), "--num-houses", "10", "--quiet", "--num-episodes", "4",
-              "--split", "SH/HS", "--out", "res"]  # fmt: skip
-    argv = [*common, "--agent", "random", "--agent", "savi=s0.pt,s1.pt", "--agent", "one=s0.pt", "--agent", "two=s1.pt",
-            "--compare", "savi", "random"]  # fmt: skip
+    common = [
+        "evaluate",
+        "--cache",
+        str(tmp_path / "cache"),
+        "--num-houses",
+        "10",
+        "--quiet",
+        "--num-episodes",
+        "4",
+        "--split",
+        "SH/HS",
+        "--out",
+        "res",
+    ]
+    argv = [
+        *common,
+        "--agent",
+        "random",
+        "--agent",
+        "savi=s0.pt,s1.pt",
+        "--agent",
+        "one=s0.pt",
+        "--agent",
+        "two=s1.pt",
+        "--compare",
+        "savi",
+        "random",
+    ]
     assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "| savi |" in out and "mean over its 2 training runs (s0.pt, s1.pt)" in out
@@ -186,9 +261,11 @@ def test_checkpoints_of_several_training_seeds_make_one_row(tmp_path, fake_check
     assert cli.main(argv) == 0  # resumed: every run's results are read back
     capsys.readouterr()
 
-    for bad, message in (("s0.pt,s1.pt", "need a label naming their row: LABEL=PATH1,PATH2"),
-                         ("savi=s0.pt,,s1.pt", "an empty checkpoint between commas"),
-                         ("savi=s0.pt,s0.pt", "given more than once")):  # fmt: skip
+    for bad, message in (
+        ("s0.pt,s1.pt", "need a label naming their row: LABEL=PATH1,PATH2"),
+        ("savi=s0.pt,,s1.pt", "an empty checkpoint between commas"),
+        ("savi=s0.pt,s0.pt", "given more than once"),
+    ):
         assert cli.main([*common, "--agent", bad]) == 2
         assert message in capsys.readouterr().err
     _checkpoint(tmp_path / "k.pt", fake_checkpoints, "ksaven")

@@ -23,9 +23,10 @@ def test_relations_and_used_for():
     relations = {t.relation for t in triples}
     assert relations == {"LocatedNear", "AtLocation", "UsedFor"}
     assert Triple("object:bathtub", "AtLocation", "region:bathroom") in triples
-    assert Triple("object:bathtub", "LocatedNear", "object:towel") in triples or Triple(
-        "object:towel", "LocatedNear", "object:bathtub"
-    ) in triples
+    assert (
+        Triple("object:bathtub", "LocatedNear", "object:towel") in triples
+        or Triple("object:towel", "LocatedNear", "object:bathtub") in triples
+    )
     assert all(t.head.startswith("object:") for t in triples if t.relation == "AtLocation")
     used = {(t.head, t.tail) for t in triples if t.relation == "UsedFor"}
     assert used == {("object:gym_equipment", "activity:workout"), ("object:gym_equipment", "activity:exercise")}

@@ -47,7 +47,9 @@ def test_gradient_reaches_every_weight():
 def test_permuting_vertices_permutes_outputs():
     order = np.random.default_rng(1).permutation(45)
     gen, permuted = make("all", GRAPH, seed=3), make("all", GRAPH.permuted(order), seed=3)
-    permuted.load_state_dict({**gen.state_dict(), "adjacency": permuted.adjacency, "node_features": permuted.node_features})
+    permuted.load_state_dict(
+        {**gen.state_dict(), "adjacency": permuted.adjacency, "node_features": permuted.node_features}
+    )
     scores = torch.rand(4, 45)
     vertices, pooled = gen(scores)
     p_vertices, p_pooled = permuted(scores[:, order])

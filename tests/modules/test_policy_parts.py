@@ -170,7 +170,9 @@ def test_smt_ignores_masked_entries_and_survives_an_empty_memory():
     torch.testing.assert_close(smt(memory[:, perm], mask[:, perm], query), out, atol=1e-5, rtol=1e-5)
     empty = smt(memory, torch.zeros(3, 7, dtype=torch.bool), query)
     assert torch.isfinite(empty).all()
-    assert smt(memory[None].expand(2, -1, -1, -1), mask[None].expand(2, -1, -1), query[None].expand(2, -1, -1)).shape == (2, 3, 16)
+    assert smt(
+        memory[None].expand(2, -1, -1, -1), mask[None].expand(2, -1, -1), query[None].expand(2, -1, -1)
+    ).shape == (2, 3, 16)
     with pytest.raises(ValueError, match=r"memory \[..., S, 10\]"):
         smt(torch.randn(3, 7, 9), mask, query)
     with pytest.raises(ValueError, match="multiple of heads"):

@@ -6,7 +6,9 @@ import torch
 from ksaven.modules.resnet import fold_batch_norm, resnet18
 
 
-@pytest.mark.parametrize("stem, shape", [("small", (2, 3, 65, 26)), ("image", (2, 3, 128, 128)), ("image", (2, 4, 64, 64))])
+@pytest.mark.parametrize(
+    "stem, shape", [("small", (2, 3, 65, 26)), ("image", (2, 3, 128, 128)), ("image", (2, 4, 64, 64))]
+)
 def test_shapes(stem, shape):
     net = resnet18(shape[1], 21, width=16, stem=stem)
     assert net(torch.zeros(shape)).shape == (2, 21)

@@ -11,22 +11,36 @@ from ksaven.modules.variants import VARIANTS, variant
 @pytest.fixture(scope="module")
 def gens():
     graph, embeddings = KnowledgeGraph.from_tables(), load_node_embeddings()
-    return (GraphEncoderNetwork.from_graph(graph, embeddings, scored="all"),
-            GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects"))  # fmt: skip
+    return (
+        GraphEncoderNetwork.from_graph(graph, embeddings, scored="all"),
+        GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects"),
+    )
 
 
 def inputs(batch=(3,)):
     return dict(
-        rgb=torch.randint(0, 256, (*batch, 3, 128, 128), dtype=torch.uint8), depth=torch.rand(*batch, 1, 128, 128),
-        spectrogram=torch.randn(*batch, 3, 65, 26), pose=torch.randn(*batch, 4),
-        prev_action=torch.randint(0, 5, batch), vision_scores=torch.rand(*batch, 45),
+        rgb=torch.randint(0, 256, (*batch, 3, 128, 128), dtype=torch.uint8),
+        depth=torch.rand(*batch, 1, 128, 128),
+        spectrogram=torch.randn(*batch, 3, 65, 26),
+        pose=torch.randn(*batch, 4),
+        prev_action=torch.randint(0, 5, batch),
+        vision_scores=torch.rand(*batch, 45),
         category=torch.eye(21)[torch.randint(0, 21, batch)],
-    )  # fmt: skip
+    )
 
 
 def test_the_paper_rows_and_table_3_sizes():
-    assert set(VARIANTS) == {"random", "audiogoal", "audioobjectgoal", "savi", "ksaven-gen-b", "ksaven-gen-v",
-                             "ksaven-both-gens", "ksaven-both-gens-drr-delta", "ksaven"}  # fmt: skip
+    assert set(VARIANTS) == {
+        "random",
+        "audiogoal",
+        "audioobjectgoal",
+        "savi",
+        "ksaven-gen-b",
+        "ksaven-gen-v",
+        "ksaven-both-gens",
+        "ksaven-both-gens-drr-delta",
+        "ksaven",
+    }
     assert (variant("ksaven").entry_dim, variant("ksaven").query_dim) == (274, 87)
     assert (variant("savi").entry_dim, variant("savi").query_dim) == (210, 23)
     # the appendix: the "only GEN" and "both GENs" ablations train no DRR head

@@ -65,8 +65,9 @@ def test_generation_is_seeded_resumable_and_independent_of_workers(tiny_data, tm
     audio.generate_audio_data(TINY, again, progress=False)
     np.testing.assert_array_equal(read(tiny_data, "train")[0], read(again, "train")[0])
     other = audio.generate_audio_data(dataclasses.replace(TINY, seed=1, train=8), tmp_path / "c", progress=False)
-    assert not np.array_equal(read(other, "train")[1], read(tiny_data, "train")[1][:8]) or \
-        not np.array_equal(read(other, "train")[2], read(tiny_data, "train")[2][:8])  # fmt: skip
+    assert not np.array_equal(read(other, "train")[1], read(tiny_data, "train")[1][:8]) or not np.array_equal(
+        read(other, "train")[2], read(tiny_data, "train")[2][:8]
+    )
 
 
 def test_a_folder_of_another_config_is_refused(tiny_data):
@@ -117,9 +118,12 @@ def test_training_writes_a_checkpoint_the_transform_loads(tmp_path, tiny_data):
     from ksaven.transforms import ClassifierScores
 
     config = AudioPretrainConfig(
-        out_dir=str(tmp_path / "run"), data_dir=str(tiny_data), data=TINY,
-        model=AudioModelConfig(channels=2, width=4), train=TrainConfig(epochs=1, batch_size=8, logger=""),
-    )  # fmt: skip
+        out_dir=str(tmp_path / "run"),
+        data_dir=str(tiny_data),
+        data=TINY,
+        model=AudioModelConfig(channels=2, width=4),
+        train=TrainConfig(epochs=1, batch_size=8, logger=""),
+    )
     report = audio.train_audio_classifier(config, progress=False)
     assert {"test_accuracy", "unheard_family_mass", "confusion", "seconds"} <= set(report)
     for name in ("best.pt", "last.pt", "report.md", "report.json", "confusion.png"):

@@ -28,8 +28,12 @@ TINY = AudioDataConfig(train=24, val=8, test=8, unheard=0, shard_size=8, workers
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     root = tmp_path_factory.mktemp("locator")
-    config = LocatorPretrainConfig(out_dir=str(root / "run"), data=TINY, model=LocatorModelConfig(width=4),
-                                   train=TrainConfig(epochs=1, batch_size=8, logger=""))  # fmt: skip
+    config = LocatorPretrainConfig(
+        out_dir=str(root / "run"),
+        data=TINY,
+        model=LocatorModelConfig(width=4),
+        train=TrainConfig(epochs=1, batch_size=8, logger=""),
+    )
     return config, train_locator(config, progress=False)
 
 

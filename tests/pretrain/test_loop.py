@@ -25,14 +25,27 @@ def accuracy(outputs, targets):
 def run(directory, epochs, resume=False, net=None):
     train, val = problem()
     config = TrainConfig(lr=1e-2, batch_size=16, epochs=epochs, patience=10, logger="csv")
-    return fit(net or model(), torch.nn.functional.cross_entropy, train, val, config=config, directory=directory,
-               kind="toy", model_config={"hidden": 16}, run_config={"lr": 1e-2}, metrics_fn=accuracy,
-               resume=resume, progress=False)  # fmt: skip
+    return fit(
+        net or model(),
+        torch.nn.functional.cross_entropy,
+        train,
+        val,
+        config=config,
+        directory=directory,
+        kind="toy",
+        model_config={"hidden": 16},
+        run_config={"lr": 1e-2},
+        metrics_fn=accuracy,
+        resume=resume,
+        progress=False,
+    )
 
 
 def test_training_learns_and_writes_checkpoints_and_logs(tmp_path):
     result = run(tmp_path, epochs=6)
-    assert result.history[-1]["val/accuracy"] > 0.8 and result.history[-1]["train/loss"] < result.history[0]["train/loss"]
+    assert (
+        result.history[-1]["val/accuracy"] > 0.8 and result.history[-1]["train/loss"] < result.history[0]["train/loss"]
+    )
     best = load_checkpoint(tmp_path / "best.pt", "toy")
     assert best["config"] == {"lr": 1e-2} and best["model_config"] == {"hidden": 16}
     assert any(tmp_path.rglob("*.csv")) or any(tmp_path.rglob("val*"))
@@ -51,8 +64,17 @@ def test_a_resumed_run_reproduces_the_uninterrupted_runs_next_epoch(tmp_path):
 def test_early_stopping(tmp_path):
     train, val = problem()
     config = TrainConfig(lr=0.0, batch_size=16, epochs=20, patience=2, logger="")  # lr 0: never improves
-    result = fit(model(), torch.nn.functional.cross_entropy, train, val, config=config, directory=tmp_path,
-                 kind="toy", model_config={}, progress=False)  # fmt: skip
+    result = fit(
+        model(),
+        torch.nn.functional.cross_entropy,
+        train,
+        val,
+        config=config,
+        directory=tmp_path,
+        kind="toy",
+        model_config={},
+        progress=False,
+    )
     assert result.stopped_early and len(result.history) == 3
 
 
@@ -87,6 +109,15 @@ def test_a_resumed_run_logs_each_epoch_once(tmp_path):
 def test_fit_puts_back_the_callers_thread_count(tmp_path):
     before = torch.get_num_threads()
     train, val = problem()
-    fit(model(), torch.nn.functional.cross_entropy, train, val, directory=tmp_path, kind="toy", model_config={},
-        config=TrainConfig(epochs=1, batch_size=16, logger="", threads=before + 1), progress=False)  # fmt: skip
+    fit(
+        model(),
+        torch.nn.functional.cross_entropy,
+        train,
+        val,
+        directory=tmp_path,
+        kind="toy",
+        model_config={},
+        config=TrainConfig(epochs=1, batch_size=16, logger="", threads=before + 1),
+        progress=False,
+    )
     assert torch.get_num_threads() == before

@@ -26,5 +26,7 @@ def test_exact_match_hamming_and_most_frequent_set():
     targets = torch.tensor([[1, 0, 1], [1, 0, 1], [0, 1, 0], [0, 0, 0]])
     predicted = torch.tensor([[1, 0, 1], [1, 1, 1], [0, 1, 0], [1, 0, 0]])
     assert metrics.exact_match(predicted, targets) == 0.5
-    torch.testing.assert_close(metrics.hamming_loss(predicted, targets), torch.tensor([0.25, 0.25, 0.0], dtype=torch.float64))
+    torch.testing.assert_close(
+        metrics.hamming_loss(predicted, targets), torch.tensor([0.25, 0.25, 0.0], dtype=torch.float64)
+    )
     assert metrics.most_frequent_label_set(targets).tolist() == [1, 0, 1]

@@ -47,8 +47,9 @@ def test_report_compares_with_the_two_baselines():
     train_targets[:, 1] = 0  # most frequent training set: {object 0}, {region 3}
     probabilities = targets.float() * 0.9
     probabilities[3, K + 3] = 0.2  # one region missed
-    report = vision.vision_report(probabilities, targets, train_targets, train_houses=[7, 7, 8, 9],
-                                  test_houses=[1, 1, 1, 2])  # fmt: skip
+    report = vision.vision_report(
+        probabilities, targets, train_targets, train_houses=[7, 7, 8, 9], test_houses=[1, 1, 1, 2]
+    )
     assert report["emr_objects"] == 1.0 and report["emr_regions"] == 0.75
     assert report["baseline_emr_objects"] == 0.5 and report["baseline_emr_regions"] == 1.0
     assert report["baseline_label_sets"] == {"objects": [ontology.OBJECTS[0]], "regions": [ontology.REGIONS[3]]}
@@ -92,10 +93,12 @@ def test_training_on_a_learnable_set_beats_the_baselines_and_loads_as_a_transfor
     fake_set(world, world.house_indices("seen"), "seen").save(data_dir / "vision_strict.npz")
     fake_set(world, world.house_indices("unseen"), "unseen", seed=1).save(data_dir / "vision_unseen.npz")
     config = VisionPretrainConfig(
-        out_dir=str(tmp_path / "run"), data_dir=str(data_dir), data=VisionDataConfig(num_houses=10, val_share=0.25),
+        out_dir=str(tmp_path / "run"),
+        data_dir=str(data_dir),
+        data=VisionDataConfig(num_houses=10, val_share=0.25),
         model=VisionModelConfig(width=4),
         train=TrainConfig(epochs=4, batch_size=16, lr=3e-3, logger="", num_workers=2),  # 2 loading processes
-    )  # fmt: skip
+    )
     report = vision.train_vision_classifier(config, progress=False)
     assert report["train_images"] == 192 and report["val_images"] == 64 and report["test_images"] == 64
     assert report["emr_objects"] > report["baseline_emr_objects"]

@@ -17,8 +17,14 @@ TINY = ["num_houses=10", "num_episodes=4", "splits=[UH/US]", "num_envs=4"]
 
 
 def recipe(*args, cwd):
-    return subprocess.run([sys.executable, str(RECIPES / "evaluate.py"), *args], capture_output=True, text=True,
-                          cwd=cwd, env=os.environ.copy(), timeout=600)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, str(RECIPES / "evaluate.py"), *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=os.environ.copy(),
+        timeout=600,
+    )
 
 
 def test_the_default_yaml_is_the_dataclass_defaults():
@@ -49,8 +55,27 @@ def test_seeds_and_a_comparison_resume_and_match_the_command_line(tmp_path, monk
     from ksaven import cli
 
     monkeypatch.chdir(tmp_path)
-    argv = ["evaluate", "--num-houses", "10", "--num-episodes", "4", "--split", "UH/US", "--num-envs", "4", "--quiet",
-            "--agent-seed", "0", "--agent-seed", "1", "--compare", "random", "oracle", "--out", "cli"]  # fmt: skip
+    argv = [
+        "evaluate",
+        "--num-houses",
+        "10",
+        "--num-episodes",
+        "4",
+        "--split",
+        "UH/US",
+        "--num-envs",
+        "4",
+        "--quiet",
+        "--agent-seed",
+        "0",
+        "--agent-seed",
+        "1",
+        "--compare",
+        "random",
+        "oracle",
+        "--out",
+        "cli",
+    ]
     assert cli.main(argv) == 0
     capsys.readouterr()
     for name in ("table.md", "comparison.md"):

@@ -13,15 +13,36 @@ import pytest
 
 from ksaven.config import config_dict, load_config
 from ksaven.evaluate import EpisodeResult
-from ksaven.experiments import (Cell, ExperimentsConfig, cells, check_config, experiment_tables, grid_configs,
-                                run_experiments, settings)  # fmt: skip
+from ksaven.experiments import (
+    Cell,
+    ExperimentsConfig,
+    cells,
+    check_config,
+    experiment_tables,
+    grid_configs,
+    run_experiments,
+    settings,
+)
 from ksaven.train.stage1 import AgentModelConfig
 
 RECIPES = Path(__file__).resolve().parents[2] / "recipes"
-TINY = dict(variants=["savi", "audiogoal"], num_houses=6, audio_spectrograms=48, audio_epochs=1, audio_width=4,
-            audio_workers=0, stage1_frames=48, stage2_frames=24, num_envs=4, frames_per_batch=24, memory_size=4,
-            splits=["UH/US"], num_episodes=3, eval_envs=3,
-            model=AgentModelConfig(d_model=16, heads=2, location_width=4, hidden=16))  # fmt: skip
+TINY = dict(
+    variants=["savi", "audiogoal"],
+    num_houses=6,
+    audio_spectrograms=48,
+    audio_epochs=1,
+    audio_width=4,
+    audio_workers=0,
+    stage1_frames=48,
+    stage2_frames=24,
+    num_envs=4,
+    frames_per_batch=24,
+    memory_size=4,
+    splits=["UH/US"],
+    num_episodes=3,
+    eval_envs=3,
+    model=AgentModelConfig(d_model=16, heads=2, location_width=4, hidden=16),
+)
 
 
 def test_the_default_yaml_is_the_dataclass_defaults():
@@ -47,8 +68,10 @@ def test_a_tiny_grid_trains_evaluates_tabulates_and_a_second_run_retrains_nothin
         state = load_checkpoint(cell / variant / "seed0" / f"stage{stage}" / "last.pt", "ppo")
         assert (state["variant"], state["stage"], state["frames"]) == (variant, stage, frames)
     assert not (cell / "audiogoal" / "seed0" / "stage2").exists()
-    trained = {stage: load_checkpoint(cell / "savi" / "seed0" / f"stage{stage}" / "last.pt", "ppo")["config"]["ppo"]
-               for stage in (1, 2)}  # fmt: skip
+    trained = {
+        stage: load_checkpoint(cell / "savi" / "seed0" / f"stage{stage}" / "last.pt", "ppo")["config"]["ppo"]
+        for stage in (1, 2)
+    }
     assert trained[1]["curriculum"] == [[0.25, 6.0], [0.5, 10.0]] and trained[2]["curriculum"] == []
     assert (trained[1]["epochs"], trained[1]["minibatches"], trained[1]["lr"]) == (4, 4, 5e-4)  # the small PPO
     assert (trained[2]["epochs"], trained[2]["minibatches"], trained[2]["lr"]) == (2, 2, 2.5e-4)  # SAVi's
@@ -91,16 +114,23 @@ def test_a_tiny_grid_trains_evaluates_tabulates_and_a_second_run_retrains_nothin
 
     # a grid that does not fit what is there is refused before anything runs
     with pytest.raises(ValueError, match=r"trained with another config .*'model.d_model': \(16, 32\)"):
-        run_experiments(dataclasses.replace(config, model=AgentModelConfig(d_model=32, heads=2, location_width=4,
-                                                                           hidden=16)), progress=False)  # fmt: skip
+        run_experiments(
+            dataclasses.replace(config, model=AgentModelConfig(d_model=32, heads=2, location_width=4, hidden=16)),
+            progress=False,
+        )
     with pytest.raises(ValueError, match="stage 1 has 48 frames and is asked for 96, but its stage 2"):
         run_experiments(dataclasses.replace(config, stage1_frames=96), progress=False)
     assert {p: p.stat().st_mtime_ns for p in root.rglob("*.pt")} == stamps
 
 
 def test_settings_cells_and_step_configs_of_a_larger_grid(tmp_path):
-    config = ExperimentsConfig(out_dir=str(tmp_path), variants=["ksaven", "audiogoal"], seeds=[0, 1],
-                               protocols=["strict", "paper"], families=["default", "shuffled"])  # fmt: skip
+    config = ExperimentsConfig(
+        out_dir=str(tmp_path),
+        variants=["ksaven", "audiogoal"],
+        seeds=[0, 1],
+        protocols=["strict", "paper"],
+        families=["default", "shuffled"],
+    )
     assert settings(config) == [("strict", "default"), ("paper", "default"), ("strict", "shuffled")]
     grid = cells(config)
     assert len(grid) == 3 * 2 * 2 and grid[0] == Cell("audiogoal", 0, "strict", "default")  # the paper's order
@@ -115,19 +145,43 @@ def test_settings_cells_and_step_configs_of_a_larger_grid(tmp_path):
     assert paper.audio_checkpoint.endswith("audio-paper-default/best.pt") and paper.ppo.total_frames == 32_000 + 38_400
     assert (Cell("audiogoal", 0, "paper", "default"), 2) not in configs
     assert configs["pretrain_audio", "strict", "shuffled"].data.families == "shuffled"
-    assert configs["pretrain_vision", "paper"].data.protocol == "paper" and ("pretrain_audio", "paper", "shuffled") not in configs
+    assert (
+        configs["pretrain_vision", "paper"].data.protocol == "paper"
+        and ("pretrain_audio", "paper", "shuffled") not in configs
+    )
 
 
 def _results(success: float, n: int = 4) -> list:
-    return [EpisodeResult(episode_id=i, split="UH/US", scene_id="house_004", object_category="chair", success=success,
-                          spl=success, sna=success, distance_to_goal=1.0 - success, sws=success, num_actions=5,
-                          path_length=2.0, geodesic_distance=2.0, num_action_optimal=4, sound_duration=10, path=[0])
-            for i in range(n)]  # fmt: skip
+    return [
+        EpisodeResult(
+            episode_id=i,
+            split="UH/US",
+            scene_id="house_004",
+            object_category="chair",
+            success=success,
+            spl=success,
+            sna=success,
+            distance_to_goal=1.0 - success,
+            sws=success,
+            num_actions=5,
+            path_length=2.0,
+            geodesic_distance=2.0,
+            num_action_optimal=4,
+            sound_duration=10,
+            path=[0],
+        )
+        for i in range(n)
+    ]
 
 
 def test_the_tables_of_several_seeds_protocols_and_families():
-    config = ExperimentsConfig(variants=["ksaven", "ksaven-gen-b", "savi"], seeds=[0, 1], protocols=["strict", "paper"],
-                               families=["default", "shuffled"], splits=["UH/US"])  # fmt: skip
+    config = ExperimentsConfig(
+        variants=["ksaven", "ksaven-gen-b", "savi"],
+        seeds=[0, 1],
+        protocols=["strict", "paper"],
+        families=["default", "shuffled"],
+        splits=["UH/US"],
+    )
     results = {(cell, stage): {"UH/US": _results(float(cell.seed))} for cell in cells(config) for stage in cell.stages}
     reference = {"random": {"UH/US": {"SR": 1.0}}, "oracle": {"UH/US": {"SR": 100.0}}}
     tables = experiment_tables(config, results, reference)
@@ -141,22 +195,32 @@ def test_the_tables_of_several_seeds_protocols_and_families():
 
 
 def test_bad_values_are_refused_before_anything_runs(tmp_path):
-    for change, message in ((dict(variants=["k-saven"]), r"unknown variant 'k-saven'; choose from \('audiogoal'"),
-                            (dict(variants=["random"]), "random is not trained"),
-                            (dict(protocols=["loose"]), r"unknown protocol 'loose'; choose from \('strict', 'paper'\)"),
-                            (dict(families=["mixed"]), "unknown sound families 'mixed'; choose from"),
-                            (dict(seeds=[0, 0]), r"seeds: \[0\] given more than once"), (dict(seeds=[]), "seeds"),
-                            (dict(splits=["XX/YY"]), "XX/YY"), (dict(memory_size=1), "memory_size=1"),
-                            (dict(num_houses=3), "num_houses=3"), (dict(device="tpu"), "device='tpu'"),
-                            (dict(model=AgentModelConfig(d_model=10, heads=4)), "multiple of model.heads"),
-                            ):  # fmt: skip
+    for change, message in (
+        (dict(variants=["k-saven"]), r"unknown variant 'k-saven'; choose from \('audiogoal'"),
+        (dict(variants=["random"]), "random is not trained"),
+        (dict(protocols=["loose"]), r"unknown protocol 'loose'; choose from \('strict', 'paper'\)"),
+        (dict(families=["mixed"]), "unknown sound families 'mixed'; choose from"),
+        (dict(seeds=[0, 0]), r"seeds: \[0\] given more than once"),
+        (dict(seeds=[]), "seeds"),
+        (dict(splits=["XX/YY"]), "XX/YY"),
+        (dict(memory_size=1), "memory_size=1"),
+        (dict(num_houses=3), "num_houses=3"),
+        (dict(device="tpu"), "device='tpu'"),
+        (dict(model=AgentModelConfig(d_model=10, heads=4)), "multiple of model.heads"),
+    ):
         config = ExperimentsConfig(out_dir=str(tmp_path / "grid"), **{**TINY, **change})
         with pytest.raises(ValueError, match=message):
             check_config(config)
         with pytest.raises(ValueError, match=message):
             run_experiments(config, progress=False)
         assert not (tmp_path / "grid").exists()
-    run = subprocess.run([sys.executable, str(RECIPES / "experiments.py"), "variants=[savi,k-saven]", "out_dir=grid"],
-                         capture_output=True, text=True, cwd=tmp_path, env=os.environ.copy(), timeout=600)  # fmt: skip
+    run = subprocess.run(
+        [sys.executable, str(RECIPES / "experiments.py"), "variants=[savi,k-saven]", "out_dir=grid"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=os.environ.copy(),
+        timeout=600,
+    )
     assert run.returncode == 2 and "unknown variant 'k-saven'" in run.stderr and "Traceback" not in run.stderr
     assert not (tmp_path / "grid").exists()

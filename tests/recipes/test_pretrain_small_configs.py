@@ -22,7 +22,9 @@ def test_small_audio_config_hears_unseen_houses_and_places_unheard_sounds_in_the
 
 
 def test_small_vision_config_beats_the_baselines(tmp_path):
-    config = dataclasses.replace(VisionPretrainConfig(), out_dir=str(tmp_path / "vision"), data_dir=str(tmp_path / "data"))
+    config = dataclasses.replace(
+        VisionPretrainConfig(), out_dir=str(tmp_path / "vision"), data_dir=str(tmp_path / "data")
+    )
     report = train_vision_classifier(config, progress=False)
     assert report["emr_objects"] > report["baseline_emr_objects"]
     assert report["emr_regions"] > report["baseline_emr_regions"]

@@ -16,13 +16,27 @@ from ksaven.train.stage0 import Stage0Config
 from ksaven.train.stage1 import Stage1Config, run_stage1
 
 RECIPES = Path(__file__).resolve().parents[2] / "recipes"
-TINY = ["num_envs=2", "num_houses=6", "max_steps=12", "model.d_model=16", "model.location_width=4",
-        "imitation.frames_per_batch=24", "imitation.batch_size=16", "imitation.logger=''"]  # fmt: skip
+TINY = [
+    "num_envs=2",
+    "num_houses=6",
+    "max_steps=12",
+    "model.d_model=16",
+    "model.location_width=4",
+    "imitation.frames_per_batch=24",
+    "imitation.batch_size=16",
+    "imitation.logger=''",
+]
 
 
 def recipe(*args, cwd):
-    return subprocess.run([sys.executable, str(RECIPES / "stage0.py"), *args], capture_output=True, text=True, cwd=cwd,
-                          env=os.environ.copy(), timeout=600)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, str(RECIPES / "stage0.py"), *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=os.environ.copy(),
+        timeout=600,
+    )
 
 
 def test_the_yaml_is_the_dataclass_defaults_and_bad_settings_are_named(tmp_path):
@@ -46,8 +60,16 @@ def test_the_teacher_mix_takes_the_oracles_action_at_its_rate():
 def test_a_tiny_stage0_run_imitates_and_stage1_starts_from_it(tmp_path, fake_checkpoints):
     audio, vision = fake_checkpoints
     checkpoints = [f"audio_checkpoint={audio}", f"vision_checkpoint={vision}"]
-    run = recipe(f"out_dir={tmp_path}/s0", *checkpoints, *TINY, "imitation.total_frames=96", "imitation.teacher=[1.0,1.0]",
-                 "imitation.epochs=20", "--quiet", cwd=tmp_path)  # fmt: skip
+    run = recipe(
+        f"out_dir={tmp_path}/s0",
+        *checkpoints,
+        *TINY,
+        "imitation.total_frames=96",
+        "imitation.teacher=[1.0,1.0]",
+        "imitation.epochs=20",
+        "--quiet",
+        cwd=tmp_path,
+    )
     assert run.returncode == 0, run.stderr
     state = load_checkpoint(tmp_path / "s0" / "last.pt", "ppo")
     assert (state["stage"], state["frames"], state["rounds"]) == (0, 96, 2)
@@ -57,10 +79,26 @@ def test_a_tiny_stage0_run_imitates_and_stage1_starts_from_it(tmp_path, fake_che
     accuracy = float(run.stdout.split("'train/accuracy': ")[1].split(",")[0])
     assert accuracy > 0.6, run.stdout
     # stage 1 starts from its weights; a checkpoint of another stage or model is refused
-    config = load_config(Stage1Config, "stage1", [
-        f"out_dir={tmp_path}/s1", *checkpoints, "num_envs=2", "num_houses=6", "max_steps=12", "model.d_model=16",
-        "model.location_width=4", "ppo.total_frames=16", "ppo.frames_per_batch=16", "ppo.logger=''", "ppo.eval_every=0",
-        f"init_checkpoint={tmp_path}/s0/last.pt", "ppo.lr=0.0", "ppo.location_lr=0.0"])  # fmt: skip
+    config = load_config(
+        Stage1Config,
+        "stage1",
+        [
+            f"out_dir={tmp_path}/s1",
+            *checkpoints,
+            "num_envs=2",
+            "num_houses=6",
+            "max_steps=12",
+            "model.d_model=16",
+            "model.location_width=4",
+            "ppo.total_frames=16",
+            "ppo.frames_per_batch=16",
+            "ppo.logger=''",
+            "ppo.eval_every=0",
+            f"init_checkpoint={tmp_path}/s0/last.pt",
+            "ppo.lr=0.0",
+            "ppo.location_lr=0.0",
+        ],
+    )
     run_stage1(config, progress=False)
     after = load_checkpoint(tmp_path / "s1" / "last.pt", "ppo")["model"]
     for name in ("actor.weight", "entry.vision.net.cnn.0.weight", "locator.net.fc.weight"):
@@ -91,14 +129,28 @@ def test_the_value_loss_trains_the_critic_head_and_nothing_else(tmp_path, fake_c
     from ksaven.world import World
 
     audio, vision = fake_checkpoints
-    make_env = functools.partial(make_agent_env, 2, audio_checkpoint=audio, vision_checkpoint=vision,
-                                 world=World(num_houses=6), max_steps=12, oracle=True)  # fmt: skip
+    make_env = functools.partial(
+        make_agent_env,
+        2,
+        audio_checkpoint=audio,
+        vision_checkpoint=vision,
+        world=World(num_houses=6),
+        max_steps=12,
+        oracle=True,
+    )
     weights = {}
     for coef in (0.0, 0.5):
         torch.manual_seed(0)
         net = build_network("ksaven", d_model=16, heads=4, location_width=4)
-        config = ImitationConfig(total_frames=48, frames_per_batch=24, teacher=[1.0, 0.0], epochs=2, batch_size=16,
-                                 value_coef=coef, logger="")  # fmt: skip
+        config = ImitationConfig(
+            total_frames=48,
+            frames_per_batch=24,
+            teacher=[1.0, 0.0],
+            epochs=2,
+            batch_size=16,
+            value_coef=coef,
+            logger="",
+        )
         summary = train_imitation(net, make_env, config, tmp_path / str(coef), progress=False)
         weights[coef] = net.state_dict()
         assert summary["rounds"] == 2 and net.critic._forward_pre_hooks == {}  # the detaching hook is removed

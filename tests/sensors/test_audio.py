@@ -28,9 +28,15 @@ def test_the_sounds_are_learnable_across_houses_and_clips(world):
                 index = int(rng.choice(houses))
                 house = world.house(index)
                 heard, _ = sensor.render(
-                    index, house, int(rng.integers(len(house.objects))), int(rng.integers(house.nav.num_nodes)),
-                    int(rng.integers(4)), category, int(rng.choice(clips)), int(rng.integers(60)),
-                )  # fmt: skip
+                    index,
+                    house,
+                    int(rng.integers(len(house.objects))),
+                    int(rng.integers(house.nav.num_nodes)),
+                    int(rng.integers(4)),
+                    category,
+                    int(rng.choice(clips)),
+                    int(rng.integers(60)),
+                )
                 audio.append(heard)
                 labels.append(label)
         spectrogram, _ = binaural_spectrogram(torch.from_numpy(np.stack(audio)))
@@ -85,7 +91,9 @@ def test_audio_is_computed_afresh_not_replayed(world):
 
 def test_the_gcc_phat_peak_moves_to_the_other_side_after_a_half_turn(world):
     sensor = AudioSensor()
-    index, house = next((i, world.house(i)) for i in range(10) if any(r.region == "bedroom" for r in world.house(i).rooms))
+    index, house = next(
+        (i, world.house(i)) for i in range(10) if any(r.region == "bedroom" for r in world.house(i).rooms)
+    )
     # a receiver in a bedroom (damped: the direct sound stands out), the source a metre or two to its left
     rooms = house.room_of_node(np.arange(house.nav.num_nodes))
     found = None
@@ -139,9 +147,15 @@ def test_the_batched_sensor_hears_what_render_computes_row_by_row(world):
         for row in np.nonzero(task.sound_on(np.arange(4)))[0]:
             episode = task.episodes[row]
             expected, ratio = AudioSensor().render(  # a fresh sensor: its own caches, one row at a time
-                int(task.house_index[row]), task.house(row), episode.goal_object, int(task.node[row]),
-                int(task.heading[row]), episode.object_category, episode.clip, episode.offset + int(task.t[row]),
-            )  # fmt: skip
+                int(task.house_index[row]),
+                task.house(row),
+                episode.goal_object,
+                int(task.node[row]),
+                int(task.heading[row]),
+                episode.object_category,
+                episode.clip,
+                episode.offset + int(task.t[row]),
+            )
             torch.testing.assert_close(td[keys.AUDIO][row], torch.from_numpy(expected), rtol=1e-4, atol=1e-7)
             checked += 1
             assert td[keys.DRR][row, 0].item() == pytest.approx(ratio, rel=1e-6)

@@ -27,7 +27,9 @@ def test_views_are_rendered_once_then_memory_mapped(tmp_path, tiny):
     assert views.rgb.shape == (n, 4, 3, 128, 128) and views.depth.shape == (n, 4, 1, 128, 128)
     assert isinstance(views.rgb, np.memmap) and views.depth.dtype == np.float16
     labels = views.labels()
-    assert {k: v.shape for k, v in labels.items()} == dict.fromkeys(("objects", "regions", "instances"), (n, 4, 128, 128))
+    assert {k: v.shape for k, v in labels.items()} == dict.fromkeys(
+        ("objects", "regions", "instances"), (n, 4, 128, 128)
+    )
     again = ViewCache(tmp_path).views(tiny)  # a new cache reads the files, rendering nothing
     np.testing.assert_array_equal(again.rgb, views.rgb)
     assert len(list(tmp_path.rglob("meta.json"))) == 1

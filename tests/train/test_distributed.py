@@ -24,8 +24,10 @@ def _average_on_rank(rank, init_file, out):
         distributed.broadcast_parameters(net, ctx)  # ... until rank 0's are broadcast
         net(torch.full((4, 3), float(rank + 1))).sum().backward()  # different data on each rank
         distributed.average_gradients(net.parameters(), ctx)
-        torch.save({"weight": net.weight.detach(), "grad": net.weight.grad, "stop": distributed.any_rank(rank == 1, ctx)},
-                   f"{out}/{rank}.pt")  # fmt: skip
+        torch.save(
+            {"weight": net.weight.detach(), "grad": net.weight.grad, "stop": distributed.any_rank(rank == 1, ctx)},
+            f"{out}/{rank}.pt",
+        )
     finally:
         dist.destroy_process_group()
 
@@ -53,13 +55,34 @@ def test_torchrun_trains_stage1_on_two_cpu_processes(tmp_path, fake_checkpoints)
     audio, vision = fake_checkpoints
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     run = subprocess.run(
-        [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2",
-         str(RECIPES / "stage1.py"), f"out_dir={tmp_path}/run", f"audio_checkpoint={audio}",
-         f"vision_checkpoint={vision}", "num_envs=2", "num_houses=6", "max_steps=8", "model.d_model=16",
-         "model.location_width=4", "ppo.total_frames=64", "ppo.frames_per_batch=16", "ppo.eval_every=0",
-         "ppo.logger=''", "--quiet"],
-        capture_output=True, text=True, cwd=tmp_path, env=env, timeout=600,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--standalone",
+            "--nproc-per-node",
+            "2",
+            str(RECIPES / "stage1.py"),
+            f"out_dir={tmp_path}/run",
+            f"audio_checkpoint={audio}",
+            f"vision_checkpoint={vision}",
+            "num_envs=2",
+            "num_houses=6",
+            "max_steps=8",
+            "model.d_model=16",
+            "model.location_width=4",
+            "ppo.total_frames=64",
+            "ppo.frames_per_batch=16",
+            "ppo.eval_every=0",
+            "ppo.logger=''",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+        timeout=600,
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     state = load_checkpoint(tmp_path / "run" / "last.pt", "ppo")
     assert state["world_size"] == 2 and state["frames"] == 64 and state["updates"] == 2  # 2 x 16 frames an update

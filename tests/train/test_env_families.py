@@ -43,8 +43,11 @@ def test_a_shuffled_checkpoint_is_evaluated_with_the_sounds_it_trained_with(tmp_
         config = {"variant": "savi", "model": model, "audio_checkpoint": str(fake_checkpoints[0])}
         if families:
             config["families"] = families
-        path = save_checkpoint(tmp_path / f"{families}.pt", {"model": net.state_dict(), "variant": "savi", "stage": 1,
-                                                             "config": config}, "ppo")  # fmt: skip
+        path = save_checkpoint(
+            tmp_path / f"{families}.pt",
+            {"model": net.state_dict(), "variant": "savi", "stage": 1, "config": config},
+            "ppo",
+        )
         agent = load_trained_agent(path)
         (audio,) = [s for s in _agent_sensors(agent) if isinstance(s, AudioSensor)]
         assert agent.families == audio.sounds.families == (families or "default")

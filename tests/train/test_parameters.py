@@ -36,10 +36,13 @@ def _one_update(batch, location_scale, clip_apart=True):
     modules = make_actor_critic(net)
     loss = SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, entropy_coeff=0.05, critic_coeff=0.5)
     groups = parameter_groups(net)
-    optimizer = torch.optim.Adam([{"params": groups["policy"], "lr": 2.5e-4},
-                                  {"params": groups["locator"], "lr": 1e-3}], eps=1e-5)  # fmt: skip
+    optimizer = torch.optim.Adam(
+        [{"params": groups["policy"], "lr": 2.5e-4}, {"params": groups["locator"], "lr": 1e-3}], eps=1e-5
+    )
     losses = dict(loss(batch.clone()))
-    total = sum((location_scale if k == "loss_location" else 1.0) * v for k, v in losses.items() if k.startswith("loss_"))
+    total = sum(
+        (location_scale if k == "loss_location" else 1.0) * v for k, v in losses.items() if k.startswith("loss_")
+    )
     before = copy.deepcopy(net.state_dict())
     if clip_apart:
         norms = update_step(total, optimizer, groups, {"policy": 0.2, "locator": 1.0}, network_parts(net))

@@ -9,8 +9,8 @@ from ksaven import keys
 from ksaven.envs import SemanticAudioVisualNavEnv
 from ksaven.kg import KnowledgeGraph
 from ksaven.kg.embeddings import load_node_embeddings
-from ksaven.modules.encoders import area_resize
 from ksaven.modules.actor_critic import SMTActorCritic
+from ksaven.modules.encoders import area_resize
 from ksaven.modules.gen import GraphEncoderNetwork
 from ksaven.modules.variants import variant
 from ksaven.sensors import default_sensors
@@ -24,16 +24,22 @@ from ksaven.world import World
 def env(fake_checkpoints):
     audio, vision = fake_checkpoints
     base = SemanticAudioVisualNavEnv(3, world=World(num_houses=6), sensors=default_sensors(), max_steps=12)
-    return TransformedEnv(base, agent_transforms(3, audio_checkpoint=audio, vision_checkpoint=vision, recurrent_size=32))
+    return TransformedEnv(
+        base, agent_transforms(3, audio_checkpoint=audio, vision_checkpoint=vision, recurrent_size=32)
+    )
 
 
 def ksaven_net():
     graph, emb = KnowledgeGraph.from_tables(), load_node_embeddings()
     torch.manual_seed(0)
     return SMTActorCritic(
-        variant("ksaven"), GraphEncoderNetwork.from_graph(graph, emb, scored="all"),
-        GraphEncoderNetwork.from_graph(graph, emb, scored="objects"), d_model=32, heads=4, location_width=4,
-    )  # fmt: skip
+        variant("ksaven"),
+        GraphEncoderNetwork.from_graph(graph, emb, scored="all"),
+        GraphEncoderNetwork.from_graph(graph, emb, scored="objects"),
+        d_model=32,
+        heads=4,
+        location_width=4,
+    )
 
 
 def test_the_env_with_primers_passes_check_env_specs(env):
@@ -51,7 +57,9 @@ def test_collected_log_probs_are_recomputed_exactly_on_a_shuffled_minibatch(env,
     torch.manual_seed(0)
     net = ksaven_net() if name == "ksaven" else build_network(name, hidden=32)
     modules = make_actor_critic(net)
-    collector = Collector(env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False)
+    collector = Collector(
+        env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False
+    )
     batch = next(iter(collector)).reshape(-1)
     collector.shutdown()
     # the state carried into the next step: this step's action and pose, the belief the network computed
@@ -91,8 +99,19 @@ def test_ppo_loss_trains_the_shared_network(env):
     assert not any(k.endswith("adjacency") or k.endswith("node_features") for k in changed)
 
 
-@pytest.mark.parametrize("name", ["audiogoal", "audioobjectgoal", "savi", "ksaven-gen-b", "ksaven-gen-v",
-                                  "ksaven-both-gens", "ksaven-both-gens-drr-delta", "ksaven"])  # fmt: skip
+@pytest.mark.parametrize(
+    "name",
+    [
+        "audiogoal",
+        "audioobjectgoal",
+        "savi",
+        "ksaven-gen-b",
+        "ksaven-gen-v",
+        "ksaven-both-gens",
+        "ksaven-both-gens-drr-delta",
+        "ksaven",
+    ],
+)
 def test_no_policy_reads_a_privileged_key(name):
     from ksaven.train.policy import build_network, input_keys
 
@@ -119,10 +138,16 @@ def test_stage2_memory_log_probs_recompute_exactly(fake_checkpoints):
     net = ksaven_net()
     net.entry.requires_grad_(False)
     base = SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors(), max_steps=9)
-    env = TransformedEnv(base, agent_transforms(2, audio_checkpoint=audio, vision_checkpoint=vision,
-                                                memory=(5, net.spec.entry_dim), gen_v=net.entry.gen_v))  # fmt: skip
+    env = TransformedEnv(
+        base,
+        agent_transforms(
+            2, audio_checkpoint=audio, vision_checkpoint=vision, memory=(5, net.spec.entry_dim), gen_v=net.entry.gen_v
+        ),
+    )
     modules = make_actor_critic(net, memory_size=5)
-    collector = Collector(env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False)
+    collector = Collector(
+        env, modules.policy, frames_per_batch=24, total_frames=24, auto_register_policy_transforms=False
+    )
     batch = next(iter(collector))  # [2 envs, 12 steps]
     collector.shutdown()
     assert batch[keys.MEMORY].dtype == torch.float16 and batch[keys.MEMORY].shape == (2, 12, 5, 274)
@@ -138,7 +163,9 @@ def test_stage2_memory_log_probs_recompute_exactly(fake_checkpoints):
     minibatch = flat[torch.randperm(len(flat), generator=torch.Generator().manual_seed(1))].clone()
     with torch.no_grad():
         dist = modules.actor.get_dist(minibatch.exclude(keys.LOGITS, keys.STATE_VALUE))
-    torch.testing.assert_close(dist.log_prob(minibatch[keys.ACTION]), minibatch[keys.ACTION_LOG_PROB], atol=1e-6, rtol=1e-6)
+    torch.testing.assert_close(
+        dist.log_prob(minibatch[keys.ACTION]), minibatch[keys.ACTION_LOG_PROB], atol=1e-6, rtol=1e-6
+    )
     # GEN^v ran in the env: the stage-2 policy reads its output, and computing it in the network agrees
     assert keys.VISION_GEN in modules.actor.in_keys and keys.VISION_SCORES not in modules.actor.in_keys
     with torch.no_grad():
@@ -165,7 +192,11 @@ def test_the_one_pass_loss_equals_clip_ppo_with_the_critic_and_a_separate_locato
         sum(v for k, v in losses.items() if k.startswith("loss_")).backward()
         return {k: p.grad.clone() for k, p in net.named_parameters() if p.grad is not None}
 
-    one = dict(SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, entropy_coeff=0.05, critic_coeff=0.5)(batch.clone()))
+    one = dict(
+        SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, entropy_coeff=0.05, critic_coeff=0.5)(
+            batch.clone()
+        )
+    )
     reference = dict(ClipPPOLoss(modules.actor, modules.critic, entropy_coeff=0.05, critic_coeff=0.5)(batch.clone()))
     location, drr = net.locator(batch[keys.SPECTROGRAM])
     heard = batch[keys.SOUND_ON].reshape(-1) & ~batch[keys.SILENT].reshape(-1)  # the predictor runs on these only
@@ -190,8 +221,9 @@ def test_the_policy_hears_the_spectrogram_standardised_and_sees_the_whole_view_r
 
     audio, vision = fake_checkpoints
     env = make_agent_env(2, audio_checkpoint=audio, vision_checkpoint=vision, world=World(num_houses=6))
-    raw = TransformedEnv(SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors()),
-                         BinauralSpectrogram())  # fmt: skip
+    raw = TransformedEnv(
+        SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors()), BinauralSpectrogram()
+    )
     td, reference = env.reset(), raw.reset()
     stats = load_checkpoint(audio)["model_config"]
     mean, std = (torch.tensor(stats[k]).reshape(3, 1, 1) for k in ("mean", "std"))
@@ -200,6 +232,7 @@ def test_the_policy_hears_the_spectrogram_standardised_and_sees_the_whole_view_r
     assert td[keys.RGB].shape == (2, 3, 64, 64) and torch.equal(td[keys.RGB], resized)
     torch.testing.assert_close(td[keys.DEPTH], area_resize(reference[keys.DEPTH], 64))
     assert keys.AUDIO not in td.keys()
-    cropped = make_agent_env(2, audio_checkpoint=audio, vision_checkpoint=vision, world=World(num_houses=6),
-                             view="crop").reset()  # fmt: skip
+    cropped = make_agent_env(
+        2, audio_checkpoint=audio, vision_checkpoint=vision, world=World(num_houses=6), view="crop"
+    ).reset()
     assert torch.equal(cropped[keys.RGB], reference[keys.RGB][..., 32:96, 32:96])

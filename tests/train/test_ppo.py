@@ -22,10 +22,13 @@ def tiny_net(name="ksaven"):
     graph, emb = KnowledgeGraph.from_tables(), load_node_embeddings()
     torch.manual_seed(0)
     return SMTActorCritic(
-        spec, GraphEncoderNetwork.from_graph(graph, emb, scored="all") if spec.gen_v else None,
+        spec,
+        GraphEncoderNetwork.from_graph(graph, emb, scored="all") if spec.gen_v else None,
         GraphEncoderNetwork.from_graph(graph, emb, scored="objects") if spec.gen_b else None,
-        d_model=32, heads=4, location_width=4,
-    )  # fmt: skip
+        d_model=32,
+        heads=4,
+        location_width=4,
+    )
 
 
 @pytest.fixture
@@ -34,9 +37,14 @@ def checkpoints(fake_checkpoints):
 
 
 def env_factory(checkpoints, vision=True):
-    return functools.partial(make_agent_env, 2, audio_checkpoint=checkpoints[0],
-                             vision_checkpoint=checkpoints[1] if vision else None, world=World(num_houses=6),
-                             max_steps=10)  # fmt: skip
+    return functools.partial(
+        make_agent_env,
+        2,
+        audio_checkpoint=checkpoints[0],
+        vision_checkpoint=checkpoints[1] if vision else None,
+        world=World(num_houses=6),
+        max_steps=10,
+    )
 
 
 def test_updates_are_finite_train_the_network_and_resume(tmp_path, checkpoints):
@@ -55,15 +63,26 @@ def test_updates_are_finite_train_the_network_and_resume(tmp_path, checkpoints):
     assert (tmp_path / "logs").exists()
     # resume: a new network loads the checkpoint and goes on to the new total
     again = tiny_net()
-    summary = train_ppo(again, env_factory(checkpoints), PPOConfig(total_frames=48, frames_per_batch=16, logger=""),
-                        tmp_path, resume=True, progress=False)  # fmt: skip
+    summary = train_ppo(
+        again,
+        env_factory(checkpoints),
+        PPOConfig(total_frames=48, frames_per_batch=16, logger=""),
+        tmp_path,
+        resume=True,
+        progress=False,
+    )
     assert summary["frames"] == 48 and summary["updates"] == 3
 
 
 def test_savi_trains_without_vision_scores_or_a_drr_head(tmp_path, checkpoints):
     net = tiny_net("savi")
-    summary = train_ppo(net, env_factory(checkpoints, vision=False), PPOConfig(total_frames=16, frames_per_batch=16,
-                        logger=""), tmp_path, progress=False)  # fmt: skip
+    summary = train_ppo(
+        net,
+        env_factory(checkpoints, vision=False),
+        PPOConfig(total_frames=16, frames_per_batch=16, logger=""),
+        tmp_path,
+        progress=False,
+    )
     assert summary["updates"] == 1 and "train/loss_drr" not in summary
 
 
@@ -73,10 +92,12 @@ def test_the_seq2seq_baseline_trains_its_gru(tmp_path, checkpoints):
     torch.manual_seed(0)
     net = build_network("audioobjectgoal", hidden=16)
     before = {k: v.clone() for k, v in net.state_dict().items()}
-    make_env = functools.partial(make_agent_env, 2, audio_checkpoint=checkpoints[0], world=World(num_houses=6),
-                                 max_steps=10, recurrent_size=16)  # fmt: skip
-    summary = train_ppo(net, make_env, PPOConfig(total_frames=16, frames_per_batch=16, logger=""), tmp_path,
-                        progress=False)  # fmt: skip
+    make_env = functools.partial(
+        make_agent_env, 2, audio_checkpoint=checkpoints[0], world=World(num_houses=6), max_steps=10, recurrent_size=16
+    )
+    summary = train_ppo(
+        net, make_env, PPOConfig(total_frames=16, frames_per_batch=16, logger=""), tmp_path, progress=False
+    )
     assert summary["updates"] == 1 and "train/loss_location" not in summary
     assert any(not torch.equal(v, before[k]) for k, v in net.state_dict().items() if k.startswith("gru."))
 
@@ -108,9 +129,12 @@ def test_periodic_evaluation_is_logged_under_eval(tmp_path, checkpoints):
 def _run(tmp_path, checkpoints, total, resume=False, evaluation=None, eval_every=0):
     torch.manual_seed(123)  # the network's initial weights are the run's
     net = tiny_net()
-    config = PPOConfig(total_frames=total, frames_per_batch=16, checkpoint_every=100, eval_every=eval_every, logger="csv")
-    summary = train_ppo(net, env_factory(checkpoints), config, tmp_path, resume=resume, progress=False,
-                        evaluation=evaluation)  # fmt: skip
+    config = PPOConfig(
+        total_frames=total, frames_per_batch=16, checkpoint_every=100, eval_every=eval_every, logger="csv"
+    )
+    summary = train_ppo(
+        net, env_factory(checkpoints), config, tmp_path, resume=resume, progress=False, evaluation=evaluation
+    )
     return net, summary
 
 
@@ -164,8 +188,9 @@ def test_sigterm_stops_after_the_update_with_a_checkpoint_and_resume_continues(t
     _same_run(resumed, tmp_path / "run", uninterrupted)
 
 
-@pytest.mark.parametrize("name", ["audiogoal", "ksaven-gen-b", "ksaven-gen-v", "ksaven-both-gens",
-                                  "ksaven-both-gens-drr-delta"])  # fmt: skip
+@pytest.mark.parametrize(
+    "name", ["audiogoal", "ksaven-gen-b", "ksaven-gen-v", "ksaven-both-gens", "ksaven-both-gens-drr-delta"]
+)
 def test_every_other_variant_builds_and_takes_ppo_updates(tmp_path, checkpoints, name):
     """(ksaven, savi and audioobjectgoal are above.) Finite losses, and the parameters that train change."""
     from ksaven.modules.variants import variant as spec_of
@@ -175,11 +200,18 @@ def test_every_other_variant_builds_and_takes_ppo_updates(tmp_path, checkpoints,
     net = build_network(name, d_model=16, heads=2, location_width=4, hidden=16)
     spec = spec_of(name)
     before = {k: v.clone() for k, v in net.state_dict().items()}
-    make_env = functools.partial(make_agent_env, 2, audio_checkpoint=checkpoints[0],
-                                 vision_checkpoint=checkpoints[1] if spec.gen_v else None, world=World(num_houses=6),
-                                 max_steps=10, recurrent_size=16 if spec.policy == "gru" else 0)  # fmt: skip
-    summary = train_ppo(net, make_env, PPOConfig(total_frames=32, frames_per_batch=16, logger=""), tmp_path,
-                        progress=False)  # fmt: skip
+    make_env = functools.partial(
+        make_agent_env,
+        2,
+        audio_checkpoint=checkpoints[0],
+        vision_checkpoint=checkpoints[1] if spec.gen_v else None,
+        world=World(num_houses=6),
+        max_steps=10,
+        recurrent_size=16 if spec.policy == "gru" else 0,
+    )
+    summary = train_ppo(
+        net, make_env, PPOConfig(total_frames=32, frames_per_batch=16, logger=""), tmp_path, progress=False
+    )
     assert summary["updates"] == 2
     losses = {k: v for k, v in summary.items() if k.startswith("train/loss_")}
     assert losses and all(torch.isfinite(torch.tensor(v)) for v in losses.values())
@@ -196,8 +228,13 @@ def test_the_training_device_comes_from_the_config(tmp_path, checkpoints):
         training_device("tpu")
     if not torch.cuda.is_available():  # here: a CUDA config is refused before anything is built or written
         with pytest.raises(ValueError, match="ppo.device=cuda but torch sees no CUDA device"):
-            train_ppo(tiny_net(), env_factory(checkpoints), PPOConfig(total_frames=8, frames_per_batch=4,
-                                                                      device="cuda"), tmp_path / "run", progress=False)  # fmt: skip
+            train_ppo(
+                tiny_net(),
+                env_factory(checkpoints),
+                PPOConfig(total_frames=8, frames_per_batch=4, device="cuda"),
+                tmp_path / "run",
+                progress=False,
+            )
         assert not (tmp_path / "run").exists()
 
 
@@ -222,8 +259,13 @@ def test_a_curriculum_caps_the_starts_of_the_first_updates_then_lifts(tmp_path, 
     logged = (tmp_path / "logs" / "scalars" / "train" / "max_start_distance.csv").read_text().splitlines()
     assert [line.split(",")[:2] for line in logged] == [["16", "5.0"], ["32", "5.0"]]
     with pytest.raises(ValueError, match="caps starts at 2.0 m"):
-        train_ppo(tiny_net(), env_factory(checkpoints), PPOConfig(total_frames=16, curriculum=[[1.0, 2.0]]),
-                  tmp_path / "bad", progress=False)  # fmt: skip
+        train_ppo(
+            tiny_net(),
+            env_factory(checkpoints),
+            PPOConfig(total_frames=16, curriculum=[[1.0, 2.0]]),
+            tmp_path / "bad",
+            progress=False,
+        )
 
 
 def test_collector_workers_collect_with_the_weights_of_the_last_update(tmp_path, checkpoints):
@@ -233,8 +275,16 @@ def test_collector_workers_collect_with_the_weights_of_the_last_update(tmp_path,
 
     net = tiny_net()
     before = {k: v.clone() for k, v in net.state_dict().items()}
-    config = PPOConfig(total_frames=48, frames_per_batch=16, epochs=1, minibatches=1, lr=1e-2, logger="csv",
-                       collector_workers=2, curriculum=[[0.5, 5.0]])  # fmt: skip
+    config = PPOConfig(
+        total_frames=48,
+        frames_per_batch=16,
+        epochs=1,
+        minibatches=1,
+        lr=1e-2,
+        logger="csv",
+        collector_workers=2,
+        curriculum=[[0.5, 5.0]],
+    )
     summary = train_ppo(net, env_factory(checkpoints), config, tmp_path, progress=False)
     assert summary["frames"] == 48 and summary["updates"] == 3
     assert any(not torch.equal(v, before[k]) for k, v in net.state_dict().items())
@@ -246,16 +296,27 @@ def test_collector_workers_collect_with_the_weights_of_the_last_update(tmp_path,
     state = load_checkpoint(tmp_path / "last.pt", "ppo")
     assert state["collection"] == {"workers": 2}
     with pytest.warns(UserWarning, match="episodes start afresh"):
-        summary = train_ppo(tiny_net(), env_factory(checkpoints), dataclasses_replace(config, total_frames=64),
-                            tmp_path, resume=True, progress=False)  # fmt: skip
+        summary = train_ppo(
+            tiny_net(),
+            env_factory(checkpoints),
+            dataclasses_replace(config, total_frames=64),
+            tmp_path,
+            resume=True,
+            progress=False,
+        )
     assert summary["frames"] == 64
 
 
 def test_collector_workers_must_be_a_positive_whole_number(tmp_path, checkpoints):
     for bad in (0, -1, 1.5, True):
         with pytest.raises(ValueError, match="ppo.collector_workers"):
-            train_ppo(tiny_net(), env_factory(checkpoints), PPOConfig(total_frames=16, collector_workers=bad),
-                      tmp_path, progress=False)  # fmt: skip
+            train_ppo(
+                tiny_net(),
+                env_factory(checkpoints),
+                PPOConfig(total_frames=16, collector_workers=bad),
+                tmp_path,
+                progress=False,
+            )
 
 
 def test_on_workers_calls_every_workers_env_and_names_a_failure(checkpoints):
@@ -263,8 +324,9 @@ def test_on_workers_calls_every_workers_env_and_names_a_failure(checkpoints):
 
     from ksaven.train.ppo import on_workers
 
-    collector = MultiSyncCollector([env_factory(checkpoints)] * 2, None, frames_per_batch=8, total_frames=8,
-                                   cat_results=0, use_buffers=True)  # fmt: skip
+    collector = MultiSyncCollector(
+        [env_factory(checkpoints)] * 2, None, frames_per_batch=8, total_frames=8, cat_results=0, use_buffers=True
+    )
     try:
         assert on_workers(collector, "env.base_env.max_start_distance") == [None, None]
         on_workers(collector, "env.base_env.limit_start_distance", 5.0)

@@ -27,11 +27,24 @@ def collected(fake_checkpoints):
     with torch.no_grad():  # Stop at about 4% a step (not the initial 25%): episodes end both ways in a rollout
         net.actor.bias[0] = -2.0
     base = SemanticAudioVisualNavEnv(ENVS, world=World(num_houses=6), sensors=default_sensors(), max_steps=4)
-    env = TransformedEnv(base, agent_transforms(ENVS, audio_checkpoint=audio, vision_checkpoint=vision,
-                                                memory=(SLOTS, net.spec.entry_dim), gen_v=net.entry.gen_v))  # fmt: skip
+    env = TransformedEnv(
+        base,
+        agent_transforms(
+            ENVS,
+            audio_checkpoint=audio,
+            vision_checkpoint=vision,
+            memory=(SLOTS, net.spec.entry_dim),
+            gen_v=net.entry.gen_v,
+        ),
+    )
     modules = make_actor_critic(net, memory_size=SLOTS)
-    collector = Collector(env, modules.policy, frames_per_batch=ENVS * STEPS, total_frames=2 * ENVS * STEPS,
-                          auto_register_policy_transforms=False)  # fmt: skip
+    collector = Collector(
+        env,
+        modules.policy,
+        frames_per_batch=ENVS * STEPS,
+        total_frames=2 * ENVS * STEPS,
+        auto_register_policy_transforms=False,
+    )
     batches = [batch.clone() for batch in collector]
     collector.shutdown()
     return batches, modules
@@ -60,7 +73,9 @@ def test_log_probs_recompute_exactly_from_the_compact_rollout(collected):
     assert keys.NEXT not in shuffled.keys()
     with torch.no_grad():
         dist = modules.actor.get_dist(shuffled.exclude(keys.LOGITS, keys.STATE_VALUE))
-    torch.testing.assert_close(dist.log_prob(shuffled[keys.ACTION]), shuffled[keys.ACTION_LOG_PROB], atol=1e-6, rtol=1e-6)
+    torch.testing.assert_close(
+        dist.log_prob(shuffled[keys.ACTION]), shuffled[keys.ACTION_LOG_PROB], atol=1e-6, rtol=1e-6
+    )
 
 
 def test_the_compact_rollout_is_smaller_and_without_a_memory_it_only_drops_next(collected):
@@ -76,7 +91,6 @@ def test_the_compact_rollout_is_smaller_and_without_a_memory_it_only_drops_next(
 def test_memory_window_checks_shapes():
     with pytest.raises(ValueError, match=r"\[N, T, S, E\]"):
         memory_window(torch.zeros(2, 3, 4), torch.zeros(2, 3, 4))
-
 
 
 def test_the_collected_values_are_the_critics_on_every_root_and_next_observation(collected):

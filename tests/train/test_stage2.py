@@ -19,17 +19,33 @@ TINY_PPO = PPOConfig(total_frames=16, frames_per_batch=16, logger="")
 @pytest.fixture(scope="module")
 def stage1(tmp_path_factory, fake_checkpoints):
     out = tmp_path_factory.mktemp("stage1")
-    config = Stage1Config(out_dir=str(out), audio_checkpoint=str(fake_checkpoints[0]),
-                          vision_checkpoint=str(fake_checkpoints[1]), num_envs=2, max_steps=8, num_houses=6,
-                          model=MODEL, ppo=TINY_PPO)  # fmt: skip
+    config = Stage1Config(
+        out_dir=str(out),
+        audio_checkpoint=str(fake_checkpoints[0]),
+        vision_checkpoint=str(fake_checkpoints[1]),
+        num_envs=2,
+        max_steps=8,
+        num_houses=6,
+        model=MODEL,
+        ppo=TINY_PPO,
+    )
     run_stage1(config, progress=False)
     return config
 
 
 def stage2_config(stage1, out, **changes):
-    base = Stage2Config(out_dir=str(out), stage1_checkpoint=f"{stage1.out_dir}/last.pt", memory_size=4,
-                        audio_checkpoint=stage1.audio_checkpoint, vision_checkpoint=stage1.vision_checkpoint,
-                        num_envs=2, max_steps=8, num_houses=6, model=MODEL, ppo=TINY_PPO)  # fmt: skip
+    base = Stage2Config(
+        out_dir=str(out),
+        stage1_checkpoint=f"{stage1.out_dir}/last.pt",
+        memory_size=4,
+        audio_checkpoint=stage1.audio_checkpoint,
+        vision_checkpoint=stage1.vision_checkpoint,
+        num_envs=2,
+        max_steps=8,
+        num_houses=6,
+        model=MODEL,
+        ppo=TINY_PPO,
+    )
     return dataclasses.replace(base, **changes)
 
 
@@ -68,8 +84,10 @@ def test_stage2_names_what_is_wrong(stage1, tmp_path):
     with pytest.raises(ValueError, match="memory_size=1"):
         run_stage2(stage2_config(stage1, tmp_path / "c", memory_size=1), progress=False)
     with pytest.raises(ValueError, match="does not fit model"):
-        run_stage2(stage2_config(stage1, tmp_path / "d", model=AgentModelConfig(d_model=32, heads=2, location_width=4)),
-                   progress=False)  # fmt: skip
+        run_stage2(
+            stage2_config(stage1, tmp_path / "d", model=AgentModelConfig(d_model=32, heads=2, location_width=4)),
+            progress=False,
+        )
 
 
 def test_stage2_collects_with_worker_processes_and_names_a_bad_split(stage1, tmp_path):
@@ -90,8 +108,9 @@ def test_stage2_by_imitation_learns_with_the_memory_and_keeps_the_entry_frozen(s
     from ksaven.evaluate.trained import load_trained_agent
     from ksaven.train.imitation import ImitationConfig
 
-    imitation = ImitationConfig(total_frames=32, frames_per_batch=16, teacher=[1.0, 0.0], epochs=3, batch_size=8,
-                                logger="")  # fmt: skip
+    imitation = ImitationConfig(
+        total_frames=32, frames_per_batch=16, teacher=[1.0, 0.0], epochs=3, batch_size=8, logger=""
+    )
     start = load_checkpoint(f"{stage1.out_dir}/last.pt", "ppo")["model"]
     config = stage2_config(stage1, tmp_path / "im", trainer="imitation", imitation=imitation)
     summary = run_stage2(config, progress=False)

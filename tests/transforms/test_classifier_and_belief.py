@@ -1,6 +1,5 @@
 import functools
 
-import numpy as np
 import pytest
 import torch
 from tensordict import TensorDict
@@ -28,8 +27,16 @@ def checkpoint(path, kind, in_channels, outputs, stem, **extra):
 def checkpoints(tmp_path_factory):
     root = tmp_path_factory.mktemp("ckpt")
     audio = checkpoint(root / "audio.pt", "audio_classifier", 3, 21, "small", output="softmax", channels=3)
-    vision = checkpoint(root / "vision.pt", "vision_classifier", 3, 45, "image", output="sigmoid",
-                        mean=[0.5, 0.5, 0.5], std=[0.25, 0.25, 0.25])  # fmt: skip
+    vision = checkpoint(
+        root / "vision.pt",
+        "vision_classifier",
+        3,
+        45,
+        "image",
+        output="sigmoid",
+        mean=[0.5, 0.5, 0.5],
+        std=[0.25, 0.25, 0.25],
+    )
     return audio, vision
 
 
@@ -37,12 +44,15 @@ def make_env(audio_ckpt, vision_ckpt, num_envs=2):
     """Module-level so ParallelEnv can pickle it."""
     sensors = [PoseSensor(), EpisodeIdSensor(), VisionSensor(), AudioSensor(), GoalSensor()]
     env = SemanticAudioVisualNavEnv(num_envs, world=World(num_houses=6), sensors=sensors, max_steps=40)
-    return TransformedEnv(env, Compose(
-        BinauralSpectrogram(),
-        ClassifierScores(audio_ckpt, keys.SPECTROGRAM, keys.AUDIO_SCORES),
-        ScoreBelief(),
-        ClassifierScores(vision_ckpt, keys.RGB, keys.VISION_SCORES),
-    ))  # fmt: skip
+    return TransformedEnv(
+        env,
+        Compose(
+            BinauralSpectrogram(),
+            ClassifierScores(audio_ckpt, keys.SPECTROGRAM, keys.AUDIO_SCORES),
+            ScoreBelief(),
+            ClassifierScores(vision_ckpt, keys.RGB, keys.VISION_SCORES),
+        ),
+    )
 
 
 @pytest.mark.parametrize("batch", [(), (2,), (2, 3)])
@@ -78,7 +88,9 @@ def test_a_checkpoint_for_another_input_fails_clearly(checkpoints, tmp_path):
     two = checkpoint(tmp_path / "wide.pt", "audio_classifier", 4, 21, "small", output="softmax")
     env = SemanticAudioVisualNavEnv(1, world=World(num_houses=6), sensors=[PoseSensor(), AudioSensor(), GoalSensor()])
     with pytest.raises(ValueError, match="has 3 channels .* takes 4"):
-        TransformedEnv(env, Compose(BinauralSpectrogram(), ClassifierScores(two, keys.SPECTROGRAM, keys.AUDIO_SCORES))).observation_spec
+        _ = TransformedEnv(
+            env, Compose(BinauralSpectrogram(), ClassifierScores(two, keys.SPECTROGRAM, keys.AUDIO_SCORES))
+        ).observation_spec
     save_checkpoint(tmp_path / "toy.pt", {"model": {}}, kind="toy")
     with pytest.raises(ValueError, match="'toy' checkpoint; expected one of"):
         ClassifierScores(tmp_path / "toy.pt", keys.RGB, keys.VISION_SCORES)

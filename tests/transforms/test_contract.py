@@ -38,13 +38,17 @@ class ForeignEnv(EnvBase):
     def __init__(self, seed: int = 0):
         super().__init__(batch_size=())
         self.observation_spec = Composite(
-            {A: Composite({
-                "ears": Bounded(-1.0, 1.0, (2, 16000), dtype=torch.float32),
-                "camera": Bounded(0, 255, (3, 128, 128), dtype=torch.uint8),
-                "range": Bounded(0.0, 1.0, (1, 128, 128), dtype=torch.float32),
-                "probs": Bounded(0.0, 1.0, (45,), dtype=torch.float32),
-                "quiet": Categorical(2, (1,), dtype=torch.bool),
-            })}  # fmt: skip
+            {
+                A: Composite(
+                    {
+                        "ears": Bounded(-1.0, 1.0, (2, 16000), dtype=torch.float32),
+                        "camera": Bounded(0, 255, (3, 128, 128), dtype=torch.uint8),
+                        "range": Bounded(0.0, 1.0, (1, 128, 128), dtype=torch.float32),
+                        "probs": Bounded(0.0, 1.0, (45,), dtype=torch.float32),
+                        "quiet": Categorical(2, (1,), dtype=torch.bool),
+                    }
+                )
+            }
         )
         self.action_spec = Categorical(4, ())
         self.reward_spec = Unbounded((1,))
@@ -54,13 +58,15 @@ class ForeignEnv(EnvBase):
         g = self.rng
         quiet = bool(torch.rand((), generator=g) < 0.3)
         ears = torch.zeros(2, 16000) if quiet else (torch.rand(2, 16000, generator=g) - 0.5) * 0.2
-        obs = TensorDict({
-            "ears": ears,
-            "camera": torch.randint(0, 256, (3, 128, 128), dtype=torch.uint8, generator=g),
-            "range": torch.rand(1, 128, 128, generator=g),
-            "probs": torch.rand(45, generator=g),
-            "quiet": torch.tensor([quiet]),
-        })  # fmt: skip
+        obs = TensorDict(
+            {
+                "ears": ears,
+                "camera": torch.randint(0, 256, (3, 128, 128), dtype=torch.uint8, generator=g),
+                "range": torch.rand(1, 128, 128, generator=g),
+                "probs": torch.rand(45, generator=g),
+                "quiet": torch.tensor([quiet]),
+            }
+        )
         return TensorDict({A: obs})
 
     def _reset(self, tensordict=None):
@@ -151,14 +157,18 @@ def test_serial_env_and_on_top_of_one(factory, vision_checkpoint):
     inside = SerialEnv(2, [functools.partial(make_env, factory, vision_checkpoint, seed) for seed in (0, 1)])
     check_env_specs(inside)
     check_outputs(factory(vision_checkpoint), inside.rollout(2)["next"])
-    outside = TransformedEnv(SerialEnv(2, [functools.partial(ForeignEnv, s) for s in (0, 1)]), factory(vision_checkpoint))
+    outside = TransformedEnv(
+        SerialEnv(2, [functools.partial(ForeignEnv, s) for s in (0, 1)]), factory(vision_checkpoint)
+    )
     check_env_specs(outside)
     check_outputs(outside.transform, outside.rollout(2)["next"])
 
 
 def test_every_transform_inside_and_on_top_of_a_parallel_env(vision_checkpoint):
     # One pair of ParallelEnvs for all transforms: spawning workers is the slow part.
-    inside = ParallelEnv(2, functools.partial(TransformedEnv, ForeignEnv(), make_all(vision_checkpoint)), mp_start_method="spawn")
+    inside = ParallelEnv(
+        2, functools.partial(TransformedEnv, ForeignEnv(), make_all(vision_checkpoint)), mp_start_method="spawn"
+    )
     try:
         check_env_specs(inside)
         check_outputs(make_all(vision_checkpoint), inside.rollout(2)["next"])

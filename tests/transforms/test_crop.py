@@ -37,7 +37,9 @@ def test_the_resize_is_the_2x2_mean_in_the_images_dtype_and_the_encoder_reads_it
 
 @pytest.mark.parametrize("transform", [CentreCrop, AreaResize])
 def test_specs_are_shrunk_in_an_env(transform):
-    env = TransformedEnv(SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors()), transform(32))
+    env = TransformedEnv(
+        SemanticAudioVisualNavEnv(2, world=World(num_houses=6), sensors=default_sensors()), transform(32)
+    )
     assert env.observation_spec[keys.RGB].shape == (2, 3, 32, 32)
     assert env.observation_spec[keys.DEPTH].shape == (2, 1, 32, 32)
     check_env_specs(env, seed=0)
@@ -47,4 +49,4 @@ def test_specs_are_shrunk_in_an_env(transform):
 def test_a_size_larger_than_the_image_is_refused():
     env = SemanticAudioVisualNavEnv(1, world=World(num_houses=6), sensors=default_sensors())
     with pytest.raises(ValueError, match="cannot shrink it to 256 x 256"):
-        TransformedEnv(env, AreaResize(256)).observation_spec
+        _ = TransformedEnv(env, AreaResize(256)).observation_spec

@@ -171,7 +171,9 @@ def test_log_mel_is_log1p_of_pooled_mel_power_over_the_floor():
     expected = (pooled / F.POWER_FLOOR).log1p()
     torch.testing.assert_close(F.binaural_spectrogram(audio)[0][:2], expected, rtol=1e-4, atol=1e-4)
     floor = 1e-3
-    torch.testing.assert_close(F.binaural_spectrogram(audio, power_floor=floor)[0][:2], (pooled / floor).log1p(), rtol=1e-4, atol=1e-4)
+    torch.testing.assert_close(
+        F.binaural_spectrogram(audio, power_floor=floor)[0][:2], (pooled / floor).log1p(), rtol=1e-4, atol=1e-4
+    )
 
 
 @pytest.mark.parametrize("delay", [-32, -17, -3, 0, 1, 5, 20, 32])

@@ -14,7 +14,9 @@ from ksaven.world import World
 
 def _env(*transforms):
     sensors = [PoseSensor(), EpisodeIdSensor(), AudioSensor(), GoalSensor()]
-    return TransformedEnv(SemanticAudioVisualNavEnv(3, world=World(num_houses=6), sensors=sensors), Compose(*transforms))
+    return TransformedEnv(
+        SemanticAudioVisualNavEnv(3, world=World(num_houses=6), sensors=sensors), Compose(*transforms)
+    )
 
 
 def _rollout(env):

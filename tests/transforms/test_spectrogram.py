@@ -82,7 +82,9 @@ def test_without_an_env(batch):
 
 
 def test_nested_and_renamed_keys():
-    t = BinauralSpectrogram(in_keys=[("agent", keys.AUDIO)], out_keys=[("agent", keys.SPECTROGRAM), ("agent", "heard_nothing")])
+    t = BinauralSpectrogram(
+        in_keys=[("agent", keys.AUDIO)], out_keys=[("agent", keys.SPECTROGRAM), ("agent", "heard_nothing")]
+    )
     td = TensorDict({"agent": TensorDict({keys.AUDIO: audio_batch(3, silent_rows=(1,))}, [3])}, [3])
     out = t(td)
     assert out["agent", keys.SPECTROGRAM].shape == (3, *SHAPE)

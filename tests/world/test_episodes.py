@@ -92,8 +92,18 @@ def test_files_round_trip_with_soundspaces_field_names(tmp_path, small_world, te
     import json
 
     first = json.loads(gzip.decompress(path.read_bytes()))["episodes"][0]
-    for field in ("episode_id", "scene_id", "start_position", "start_rotation", "goals", "object_category",
-                  "sound_id", "offset", "duration", "info"):  # fmt: skip
+    for field in (
+        "episode_id",
+        "scene_id",
+        "start_position",
+        "start_rotation",
+        "goals",
+        "object_category",
+        "sound_id",
+        "offset",
+        "duration",
+        "info",
+    ):
         assert field in first
     assert {"geodesic_distance", "num_action"} <= set(first["info"])
     assert "view_points" in first["goals"][0]

@@ -7,4 +7,11 @@ from ksaven.envs.nav_env import SemanticAudioVisualNavEnv, episode_source
 from ksaven.envs.sources import EpisodeSource, FixedEpisodes, SampledEpisodes
 from ksaven.envs.task import NavTask
 
-__all__ = ["EpisodeSource", "FixedEpisodes", "NavTask", "SampledEpisodes", "SemanticAudioVisualNavEnv", "episode_source"]
+__all__ = [
+    "EpisodeSource",
+    "FixedEpisodes",
+    "NavTask",
+    "SampledEpisodes",
+    "SemanticAudioVisualNavEnv",
+    "episode_source",
+]

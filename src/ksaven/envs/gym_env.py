@@ -163,8 +163,10 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
         )
         self.action_space = spaces.Discrete(NUM_ACTIONS)
         if render_mode is not None and keys.RGB not in self.task.obs:
-            raise ValueError(f"render_mode={render_mode!r} renders the rgb view, and no sensor provides {keys.RGB!r}; "
-                             f"add a VisionSensor or leave render_mode None")  # fmt: skip
+            raise ValueError(
+                f"render_mode={render_mode!r} renders the rgb view, and no sensor provides {keys.RGB!r}; "
+                f"add a VisionSensor or leave render_mode None"
+            )
         self.render_mode = render_mode
 
     def _observation(self) -> dict:
@@ -197,10 +199,14 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
 
     def step(self, action):
         value = np.asarray(action)
-        integral = value.shape == () and (np.issubdtype(value.dtype, np.integer) or (
-            np.issubdtype(value.dtype, np.floating) and np.isfinite(value) and value == np.round(value)))  # fmt: skip
+        integral = value.shape == () and (
+            np.issubdtype(value.dtype, np.integer)
+            or (np.issubdtype(value.dtype, np.floating) and np.isfinite(value) and value == np.round(value))
+        )
         if not integral or value.dtype == np.bool_ or not self.action_space.contains(np.int64(value)):
-            raise ValueError(f"action {action!r} is not in {self.action_space}: expected an int in 0..{NUM_ACTIONS - 1}")
+            raise ValueError(
+                f"action {action!r} is not in {self.action_space}: expected an int in 0..{NUM_ACTIONS - 1}"
+            )
         result = self.task.step(np.array([int(action)]))
         info = self._info()
         if result.done[0]:

@@ -103,7 +103,9 @@ class SemanticAudioVisualNavEnv(EnvBase):
         self.world = World() if world is None else world
         self._object_split = object_split
         source = episode_source(self.world, episodes, object_split=object_split, seed=seed)
-        self.task = NavTask(int(num_envs), self.world, source, default_sensors() if sensors is None else sensors, max_steps)
+        self.task = NavTask(
+            int(num_envs), self.world, source, default_sensors() if sensors is None else sensors, max_steps
+        )
         self._make_specs()
 
     # ------------------------------------------------------------------ specs
@@ -140,7 +142,9 @@ class SemanticAudioVisualNavEnv(EnvBase):
     def _output(self, obs: dict, metrics: dict, reward=None, terminated=None, truncated=None) -> TensorDict:
         if terminated is None:
             terminated = truncated = np.zeros(self.batch_size[0], dtype=bool)
-        metrics_td = TensorDict({k: self._tensor(v, True) for k, v in metrics.items()}, self.batch_size, device=self.device)
+        metrics_td = TensorDict(
+            {k: self._tensor(v, True) for k, v in metrics.items()}, self.batch_size, device=self.device
+        )
         out = {
             **obs,
             keys.METRICS: metrics_td,
@@ -168,8 +172,10 @@ class SemanticAudioVisualNavEnv(EnvBase):
         if action.shape != self.batch_size:
             if action.shape == (*self.batch_size, NUM_ACTIONS):  # one-hot
                 if not (((action == 0) | (action == 1)).all() and (action.sum(-1) == 1).all()):
-                    raise ValueError(f"a one-hot action must hold a single 1 and {NUM_ACTIONS - 1} zeros per env, "
-                                     f"got {action.tolist()}")  # fmt: skip
+                    raise ValueError(
+                        f"a one-hot action must hold a single 1 and {NUM_ACTIONS - 1} zeros per env, "
+                        f"got {action.tolist()}"
+                    )
                 action = action.long().argmax(-1)
             else:
                 raise ValueError(
@@ -194,15 +200,20 @@ class SemanticAudioVisualNavEnv(EnvBase):
         (``ksaven.train.curriculum``); the episodes in progress are left as they are."""
         limit = getattr(self.task.source, "limit_start_distance", None)
         if limit is None:
-            raise ValueError(f"this env runs {self.task.source!r}, a fixed episode set; only sampled training "
-                             "episodes (episodes=None or 'train') can have their start distance capped")  # fmt: skip
+            raise ValueError(
+                f"this env runs {self.task.source!r}, a fixed episode set; only sampled training "
+                "episodes (episodes=None or 'train') can have their start distance capped"
+            )
         limit(max_geodesic)
 
     # ------------------------------------------------------------------ exact resume
     def snapshot(self) -> dict:
         """The whole env state (episodes, positions, step counts, generators, sensor state) as plain data."""
-        return {"task": self.task.snapshot(), "source_seed": self.task.source.seed,
-                "max_geodesic": self.max_start_distance}
+        return {
+            "task": self.task.snapshot(),
+            "source_seed": self.task.source.seed,
+            "max_geodesic": self.max_start_distance,
+        }
 
     def restore(self, state: dict) -> TensorDictBase:
         """Return to a :meth:`snapshot`; returns the observation tensordict of that moment."""

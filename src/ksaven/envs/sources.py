@@ -46,8 +46,11 @@ class SampledEpisodes:
 
     def with_seed(self, seed: int) -> SampledEpisodes:
         s = self.sampler
-        return SampledEpisodes(EpisodeSampler(s.world, s.split.name, s.object_split.name, seed=seed, houses=s.houses,
-                                              max_geodesic=s.max_geodesic))  # fmt: skip
+        return SampledEpisodes(
+            EpisodeSampler(
+                s.world, s.split.name, s.object_split.name, seed=seed, houses=s.houses, max_geodesic=s.max_geodesic
+            )
+        )
 
     def limit_start_distance(self, max_geodesic: float | None) -> None:
         """Episodes started from now on start at most ``max_geodesic`` m from the goal (None: no cap)."""

@@ -61,7 +61,9 @@ class NavTask:
         max_steps: actions before an episode is truncated.
     """
 
-    def __init__(self, num_envs: int, world: World, source: EpisodeSource, sensors: list[Sensor], max_steps: int = MAX_STEPS):
+    def __init__(
+        self, num_envs: int, world: World, source: EpisodeSource, sensors: list[Sensor], max_steps: int = MAX_STEPS
+    ):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs must be at least 1, got {num_envs}")
         if int(max_steps) < 1:
@@ -240,9 +242,20 @@ class NavTask:
 
     # ------------------------------------------------------------------ exact resume
     _ARRAYS = (
-        "house_index", "node", "heading", "t", "walked", "distance", "running", "episode_ids", "duration",
-        "d0", "n_star", "start_node", "start_heading",
-    )  # fmt: skip
+        "house_index",
+        "node",
+        "heading",
+        "t",
+        "walked",
+        "distance",
+        "running",
+        "episode_ids",
+        "duration",
+        "d0",
+        "n_star",
+        "start_node",
+        "start_heading",
+    )
 
     def snapshot(self) -> dict:
         """The whole state as plain data: episodes, positions, counters, generators, sensors."""

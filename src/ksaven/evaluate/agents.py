@@ -30,9 +30,11 @@ def counter_uniform(seed: int, episode_id: np.ndarray, t: np.ndarray) -> np.ndar
     batch slot ran it, with no per-slot state to keep in sync.
     """
     with np.errstate(over="ignore"):  # arithmetic modulo 2**64 is the point
-        x = (np.uint64(seed & _MASK64) * np.uint64(0x9E3779B97F4A7C15)) ^ (
-            episode_id.astype(np.uint64) * np.uint64(0xBF58476D1CE4E5B9)
-        ) ^ (t.astype(np.uint64) * np.uint64(0x94D049BB133111EB))
+        x = (
+            (np.uint64(seed & _MASK64) * np.uint64(0x9E3779B97F4A7C15))
+            ^ (episode_id.astype(np.uint64) * np.uint64(0xBF58476D1CE4E5B9))
+            ^ (t.astype(np.uint64) * np.uint64(0x94D049BB133111EB))
+        )
         x = x + np.uint64(0x9E3779B97F4A7C15)
         x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
         x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)

@@ -129,15 +129,21 @@ def _fill_in(result: EpisodeResult, ep, world: World, max_steps: int) -> Episode
     stopped = result.stopped
     if stopped is None and (result.success > 0 or result.num_actions < max_steps):
         stopped = True
-    return dataclasses.replace(result, min_distance_to_goal=closest, reached_goal=reached, stopped=stopped,
-                               failure=None)  # fmt: skip
+    return dataclasses.replace(
+        result, min_distance_to_goal=closest, reached_goal=reached, stopped=stopped, failure=None
+    )
 
 
 def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict, max_steps: int) -> dict[int, EpisodeResult]:
     """Results ``jsonl`` already holds for this evaluation (old lines' failure fields filled in, see
     :func:`_fill_in`); writes its metadata for a new one."""
-    meta = {"tag": tag, "split": episodes.split, "object_split": episodes.object_split, "seed": episodes.seed,
-            "world": world.describe()}  # fmt: skip
+    meta = {
+        "tag": tag,
+        "split": episodes.split,
+        "object_split": episodes.object_split,
+        "seed": episodes.seed,
+        "world": world.describe(),
+    }
     meta_path = jsonl.with_name(jsonl.name + ".meta.json")
     jsonl.parent.mkdir(parents=True, exist_ok=True)
     if jsonl.exists():
@@ -234,8 +240,9 @@ def _run(agent, episodes: EpisodeSet, world, num_envs, jsonl, max_steps, progres
                     if ep.episode_id in wanted and ep.episode_id not in done:
                         # the slot still holds this episode's tables: maybe_reset below replaces them
                         closest, reached = path_progress(paths[row], task.goal_distance[row], task.is_viewpoint[row])
-                        result = _result(ep, episodes.split, metrics[row], paths[row], closest, reached,
-                                         bool(stopped[row]))  # fmt: skip
+                        result = _result(
+                            ep, episodes.split, metrics[row], paths[row], closest, reached, bool(stopped[row])
+                        )
                         done[ep.episode_id] = result
                         if sink is not None:
                             sink.write(result.to_json() + "\n")
@@ -251,8 +258,9 @@ def _run(agent, episodes: EpisodeSet, world, num_envs, jsonl, max_steps, progres
             sink.close()
 
 
-def _result(ep, split: str, metrics: TensorDictBase, path: list[int], closest: float, reached: bool,
-            stopped: bool) -> EpisodeResult:  # fmt: skip
+def _result(
+    ep, split: str, metrics: TensorDictBase, path: list[int], closest: float, reached: bool, stopped: bool
+) -> EpisodeResult:
     m = {k: float(v) for k, v in metrics.items()}
     return EpisodeResult(
         episode_id=ep.episode_id,

@@ -46,8 +46,13 @@ ALL, SOUND_ON, SOUND_ENDED = "all", "sound on", "sound ended"
 GROUPS = (ALL, SOUND_ON, SOUND_ENDED)
 
 
-def classify_failure(success: float, min_distance_to_goal: float | None, reached_goal: bool | None,
-                     stopped: bool | None, near: float = NEAR) -> str:  # fmt: skip
+def classify_failure(
+    success: float,
+    min_distance_to_goal: float | None,
+    reached_goal: bool | None,
+    stopped: bool | None,
+    near: float = NEAR,
+) -> str:
     """The category of one episode (see the module docstring for the precedence), or ``"unknown"`` when a field
     the decision needs is None (``success`` alone decides a success; a failure that reached a viewpoint needs
     nothing else; ``never_near`` needs the minimum distance; the last two need ``stopped`` too)."""
@@ -146,12 +151,16 @@ def format_failures(failures: dict[str, dict[str, dict]], compact: bool = False)
         for agent, by_split in failures.items():
             for split in (s for s in splits if s in by_split):
                 groups = by_split[split]
-                cells = [f"{_percent(groups[ALL][c])} ({_percent(groups[SOUND_ON][c])}/"
-                         f"{_percent(groups[SOUND_ENDED][c])})" for c in columns]  # fmt: skip
+                cells = [
+                    f"{_percent(groups[ALL][c])} ({_percent(groups[SOUND_ON][c])}/{_percent(groups[SOUND_ENDED][c])})"
+                    for c in columns
+                ]
                 lines.append(f"| {agent} | {split} | " + " | ".join(cells) + " |")
         return "\n".join(lines)
-    lines = ["| Method | Split | Episodes | n | " + " | ".join(columns) + " |",
-             "|---|---|---|---:|" + "---:|" * len(columns)]  # fmt: skip
+    lines = [
+        "| Method | Split | Episodes | n | " + " | ".join(columns) + " |",
+        "|---|---|---|---:|" + "---:|" * len(columns),
+    ]
     for agent, by_split in failures.items():
         for split in (s for s in splits if s in by_split):
             for group in GROUPS:

@@ -104,8 +104,10 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
     runs = [Path(r) for r in runs]
     missing = [str(r) for r in runs if not (r / "logs" / "scalars").is_dir()]
     if missing:
-        raise FileNotFoundError(f"no training logs (logs/scalars/) in {', '.join(missing)}; pass the out_dir of a "
-                                "recipes/stage1.py or stage2.py run with ppo.logger=csv")  # fmt: skip
+        raise FileNotFoundError(
+            f"no training logs (logs/scalars/) in {', '.join(missing)}; pass the out_dir of a "
+            "recipes/stage1.py or stage2.py run with ppo.logger=csv"
+        )
     labels = list(labels) if labels is not None else [r.name for r in runs]
     offsets = [start_frames(r) if continued else 0 for r in runs]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"] * 4
@@ -117,13 +119,26 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
                 if len(frames) == 0:
                     continue
                 y = values if name.startswith("eval/") else _smooth(values, smooth)
-                ax.plot(frames + offset, y, style, color=color, label=f"{label} ({kind})" if len(series) > 1 else label,
-                        markersize=3)  # fmt: skip
+                ax.plot(
+                    frames + offset,
+                    y,
+                    style,
+                    color=color,
+                    label=f"{label} ({kind})" if len(series) > 1 else label,
+                    markersize=3,
+                )
         for run, offset in zip(runs, offsets):
             for k, (first, last, cap) in enumerate(curriculum_phases(run)):
                 ax.axvspan(first + offset, last + offset, color="0.5", alpha=0.06 + 0.06 * (k % 2), lw=0)
-                ax.text(first + offset, 0.98, f" starts ≤ {cap:g} m", transform=ax.get_xaxis_transform(),
-                        fontsize=6, va="top", color="0.35")  # fmt: skip
+                ax.text(
+                    first + offset,
+                    0.98,
+                    f" starts ≤ {cap:g} m",
+                    transform=ax.get_xaxis_transform(),
+                    fontsize=6,
+                    va="top",
+                    color="0.35",
+                )
         ax.set_title(title)
         ax.set_xlabel("frames")
         ax.grid(alpha=0.3)
@@ -140,8 +155,9 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
 DISTANCE_BINS = (4.0, 6.0, 8.0, 10.0, 12.0, 15.0, float("inf"))
 
 
-def success_by_distance(table: dict[str, dict[str, list]], out: str | os.PathLike, *,
-                        bins: tuple[float, ...] = DISTANCE_BINS) -> Path:  # fmt: skip
+def success_by_distance(
+    table: dict[str, dict[str, list]], out: str | os.PathLike, *, bins: tuple[float, ...] = DISTANCE_BINS
+) -> Path:
     """Success rate by the episodes' geodesic distance to the goal, one panel per split and one line per agent,
     with 95% bootstrap intervals, into the PNG ``out``. ``table`` is ``{agent: {split: [EpisodeResult]}}``
     (e.g. read back from ``ksaven evaluate``'s JSONL with :func:`read_evaluation`). Returns ``out``."""
@@ -159,8 +175,9 @@ def success_by_distance(table: dict[str, dict[str, list]], out: str | os.PathLik
         raise ValueError("no episode results to draw")
     edges = np.asarray(bins, dtype=float)
     labels = [f"{lo:.0f}–{hi:.0f}" if np.isfinite(hi) else f"> {lo:.0f}" for lo, hi in zip(edges[:-1], edges[1:])]
-    fig, axes = plt.subplots(1, len(splits), figsize=(3.8 * len(splits), 3.4), sharey=True, constrained_layout=True,
-                             squeeze=False)  # fmt: skip
+    fig, axes = plt.subplots(
+        1, len(splits), figsize=(3.8 * len(splits), 3.4), sharey=True, constrained_layout=True, squeeze=False
+    )
     for ax, split in zip(axes[0], splits):
         for k, (agent, by_split) in enumerate(table.items()):
             results = by_split.get(split)
@@ -209,8 +226,10 @@ def read_evaluation(directory: str | os.PathLike) -> dict[str, dict[str, list]]:
         if split is not None and results:
             table.setdefault(path.parent.relative_to(directory).as_posix(), {})[split] = results
     if not table:
-        raise FileNotFoundError(f"no per-episode results (<agent>/<split>.jsonl) in {directory}; pass the --out "
-                                "folder of a `ksaven evaluate` run")  # fmt: skip
+        raise FileNotFoundError(
+            f"no per-episode results (<agent>/<split>.jsonl) in {directory}; pass the --out "
+            "folder of a `ksaven evaluate` run"
+        )
     return table
 
 
@@ -293,8 +312,9 @@ def choose_split(table: dict[str, dict[str, list]], split: str | None = None) ->
     return split
 
 
-def select_trajectories(table: dict[str, dict[str, list]], world, episodes, *, split: str | None = None,
-                        episode_ids=None, agents=None) -> list[Trajectory]:  # fmt: skip
+def select_trajectories(
+    table: dict[str, dict[str, list]], world, episodes, *, split: str | None = None, episode_ids=None, agents=None
+) -> list[Trajectory]:
     """The panels of the trajectory figure (see :func:`trajectories` for the arguments), checked against the
     episode set: an episode of the results must be the same house, goal category and start there."""
     split = choose_split(table, split)
@@ -311,8 +331,9 @@ def select_trajectories(table: dict[str, dict[str, list]], world, episodes, *, s
         agents = list(agents)
         unknown = [a for a in agents if a not in holding]
         if unknown:
-            raise ValueError(f"no results of {', '.join(unknown)} on {split}; the results hold "
-                             f"{', '.join(holding)} there")  # fmt: skip
+            raise ValueError(
+                f"no results of {', '.join(unknown)} on {split}; the results hold {', '.join(holding)} there"
+            )
     by_agent = {a: {r.episode_id: r for r in table[a][split]} for a in agents}
     oracle = {r.episode_id: r for r in table.get(ORACLE, {}).get(split, [])}
     if episode_ids is None:
@@ -326,19 +347,25 @@ def select_trajectories(table: dict[str, dict[str, list]], world, episodes, *, s
     for i in episode_ids:
         for agent in agents or [ORACLE]:
             if i not in by_agent.get(agent, oracle):
-                raise ValueError(f"episode {i} is not in the results of {agent} on {split}; they hold "
-                                 f"{_id_range(by_agent.get(agent, oracle))}")  # fmt: skip
+                raise ValueError(
+                    f"episode {i} is not in the results of {agent} on {split}; they hold "
+                    f"{_id_range(by_agent.get(agent, oracle))}"
+                )
         if i not in in_set:
-            raise ValueError(f"episode {i} is not in the episode set of {split} ({_id_range(in_set)}); pass the "
-                             "episode options the evaluation used (--num-episodes)")  # fmt: skip
+            raise ValueError(
+                f"episode {i} is not in the episode set of {split} ({_id_range(in_set)}); pass the "
+                "episode options the evaluation used (--num-episodes)"
+            )
         ep = in_set[i]
         results = {a: by_agent[a][i] for a in agents}
         for agent, r in [*results.items(), *([(ORACLE, oracle[i])] if i in oracle else [])]:
             if (r.scene_id, r.object_category, r.path[:1]) != (ep.scene_id, ep.object_category, [ep.start_node]):
-                raise ValueError(f"episode {i} of {agent} ({r.scene_id}, {r.object_category}) is not episode {i} of "
-                                 f"the episode set ({ep.scene_id}, {ep.object_category}, start node "
-                                 f"{ep.start_node}); pass the world and episode options the evaluation used "
-                                 "(--world-seed, --num-houses, --object-split, --episode-seed)")  # fmt: skip
+                raise ValueError(
+                    f"episode {i} of {agent} ({r.scene_id}, {r.object_category}) is not episode {i} of "
+                    f"the episode set ({ep.scene_id}, {ep.object_category}, start node "
+                    f"{ep.start_node}); pass the world and episode options the evaluation used "
+                    "(--world-seed, --num-houses, --object-split, --episode-seed)"
+                )
         if i in oracle:
             path, planned = list(oracle[i].path), False
         else:
@@ -356,8 +383,17 @@ def draw_trajectory(ax, house, trajectory: Trajectory, colors=AGENT_COLORS) -> d
     ep = trajectory.episode
     draw_top_down(ax, house, highlight=ep.goal_object, names=True)
     vps = house.nav.positions[np.asarray(ep.view_points, dtype=np.int64)]
-    ax.scatter(vps[:, 0], vps[:, 1], s=22, marker="o", facecolors="none", edgecolors="crimson", lw=1.1,
-               label="goal viewpoints", zorder=5)  # fmt: skip
+    ax.scatter(
+        vps[:, 0],
+        vps[:, 1],
+        s=22,
+        marker="o",
+        facecolors="none",
+        edgecolors="crimson",
+        lw=1.1,
+        label="goal viewpoints",
+        zorder=5,
+    )
     lines = {}
     label = "oracle (planned)" if trajectory.oracle_planned else "oracle"
     draw_path(ax, house, trajectory.oracle_path, "seagreen", label, width=2.6, style="--")
@@ -374,14 +410,25 @@ def draw_trajectory(ax, house, trajectory: Trajectory, colors=AGENT_COLORS) -> d
     x, y = house.nav.positions[ep.start_node]
     ax.scatter([x], [y], s=90, marker="*", color="gold", edgecolors="black", lw=0.7, zorder=9, label="start")
     scores = "\n".join(f"{a}: success {r.success:.0f}, SPL {r.spl:.2f}" for a, r in trajectory.results.items())
-    ax.set_title(f"episode {ep.episode_id}: {ep.scene_id}, {ep.object_category} "
-                 f"({ep.geodesic_distance:.1f} m, sound {ep.duration} s)" + (f"\n{scores}" if scores else ""),
-                 fontsize=8)  # fmt: skip
+    ax.set_title(
+        f"episode {ep.episode_id}: {ep.scene_id}, {ep.object_category} "
+        f"({ep.geodesic_distance:.1f} m, sound {ep.duration} s)" + (f"\n{scores}" if scores else ""),
+        fontsize=8,
+    )
     return lines
 
 
-def trajectories(table: dict[str, dict[str, list]], world, episodes, out: str | os.PathLike, *,
-                 split: str | None = None, episode_ids=None, agents=None, columns: int = 4) -> Path:  # fmt: skip
+def trajectories(
+    table: dict[str, dict[str, list]],
+    world,
+    episodes,
+    out: str | os.PathLike,
+    *,
+    split: str | None = None,
+    episode_ids=None,
+    agents=None,
+    columns: int = 4,
+) -> Path:
     """Draw chosen episodes' trajectories on the top-down map, one panel per episode, into the PNG ``out``.
 
     Args:
@@ -408,17 +455,28 @@ def trajectories(table: dict[str, dict[str, list]], world, episodes, out: str | 
     rows = -(-len(panels) // columns)
     houses = [world.house(p.episode.house) for p in panels]
     aspect = max(h.room_map.shape[0] / h.room_map.shape[1] for h in houses)
-    fig, axes = plt.subplots(rows, columns, figsize=(4.0 * columns, (3.7 * aspect + 0.8) * rows + 0.5),
-                             squeeze=False, constrained_layout=True)  # fmt: skip
+    fig, axes = plt.subplots(
+        rows,
+        columns,
+        figsize=(4.0 * columns, (3.7 * aspect + 0.8) * rows + 0.5),
+        squeeze=False,
+        constrained_layout=True,
+    )
     legend: dict[str, object] = {}
     for ax, house, panel in zip(axes.ravel(), houses, panels):
         draw_trajectory(ax, house, panel)
         for handle, label in zip(*ax.get_legend_handles_labels()):
             legend.setdefault(label, handle)
-    for ax in axes.ravel()[len(panels):]:
+    for ax in axes.ravel()[len(panels) :]:
         ax.axis("off")
-    fig.legend(list(legend.values()), list(legend.keys()), loc="outside lower center",
-               ncols=min(len(legend), 2 * columns + 1), fontsize=8, frameon=False)  # fmt: skip
+    fig.legend(
+        list(legend.values()),
+        list(legend.keys()),
+        loc="outside lower center",
+        ncols=min(len(legend), 2 * columns + 1),
+        fontsize=8,
+        frameon=False,
+    )
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)

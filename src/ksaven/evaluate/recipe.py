@@ -68,8 +68,14 @@ class Evaluation:
 MUTE = "mute:"  # an agent name's prefix: the checkpoint's agent with its audio zeroed
 
 
-def load_agent(name: str, *, seed: int = 0, greedy: bool = False, audio_checkpoint: str | None = None,
-               vision_checkpoint: str | None = None):  # fmt: skip
+def load_agent(
+    name: str,
+    *,
+    seed: int = 0,
+    greedy: bool = False,
+    audio_checkpoint: str | None = None,
+    vision_checkpoint: str | None = None,
+):
     """(agent, table row, output folder, resume tag) for ``random``, ``oracle`` or a training checkpoint.
 
     ``LABEL=PATH`` names a checkpoint's row and folder ``LABEL`` (default: its variant and stage), so runs of
@@ -80,21 +86,32 @@ def load_agent(name: str, *, seed: int = 0, greedy: bool = False, audio_checkpoi
     label, sep, path = name.partition("=")
     if sep:
         if not label.strip() or "/" in label:
-            raise ValueError(f"agent {name!r}: the label before '=' must be non-empty and have no '/' (it names a "
-                             "table row and a folder)")  # fmt: skip
-        agent, _, _, info = load_agent(path, seed=seed, greedy=greedy, audio_checkpoint=audio_checkpoint,
-                                       vision_checkpoint=vision_checkpoint)  # fmt: skip
+            raise ValueError(
+                f"agent {name!r}: the label before '=' must be non-empty and have no '/' (it names a "
+                "table row and a folder)"
+            )
+        agent, _, _, info = load_agent(
+            path, seed=seed, greedy=greedy, audio_checkpoint=audio_checkpoint, vision_checkpoint=vision_checkpoint
+        )
         return agent, label.strip(), label.strip().replace(" ", "_"), info
     if name in REFERENCE_AGENTS:
         return make_agent(name, seed=seed), name, name, {"agent": name, "agent_seed": seed}
     mute, checkpoint = name.startswith(MUTE), name.removeprefix(MUTE)
     if not (checkpoint.endswith(".pt") or Path(checkpoint).is_file()):
-        raise ValueError(f"unknown agent {name!r}; expected one of {tuple(REFERENCE_AGENTS)} or a checkpoint file "
-                         f"(the last.pt of recipes/stage1.py or stage2.py), or mute:<checkpoint>")  # fmt: skip
+        raise ValueError(
+            f"unknown agent {name!r}; expected one of {tuple(REFERENCE_AGENTS)} or a checkpoint file "
+            f"(the last.pt of recipes/stage1.py or stage2.py), or mute:<checkpoint>"
+        )
     from ksaven.evaluate.trained import load_trained_agent
 
-    agent = load_trained_agent(checkpoint, greedy=greedy, seed=seed, audio_checkpoint=audio_checkpoint,
-                               vision_checkpoint=vision_checkpoint, mute=mute)  # fmt: skip
+    agent = load_trained_agent(
+        checkpoint,
+        greedy=greedy,
+        seed=seed,
+        audio_checkpoint=audio_checkpoint,
+        vision_checkpoint=vision_checkpoint,
+        mute=mute,
+    )
     info = agent.info
     row = f"{info['variant']} (stage {info['stage']}{', greedy' if greedy else ''}{', audio zeroed' if mute else ''})"
     folder = f"{info['variant']}-stage{info['stage']}{'-greedy' if greedy else ''}{'-mute' if mute else ''}"
@@ -114,8 +131,10 @@ def training_runs(name: str) -> list[str]:
     label, sep, paths = name.partition("=")
     if not sep or "," not in paths:
         if "," in name:
-            raise ValueError(f"agent {name!r}: checkpoints of several training seeds need a label naming their row: "
-                             f"LABEL=PATH1,PATH2 (e.g. 'ksaven={name}')")  # fmt: skip
+            raise ValueError(
+                f"agent {name!r}: checkpoints of several training seeds need a label naming their row: "
+                f"LABEL=PATH1,PATH2 (e.g. 'ksaven={name}')"
+            )
         return [name]
     parts = [p.strip() for p in paths.split(",")]
     if not all(parts):
@@ -143,8 +162,10 @@ def _pairs(compare, agents: list[str]) -> list[tuple[str, str]]:
             raise ValueError(f"compare takes two agents, got {list(pair)}")
         missing = [a for a in pair if a not in agents]
         if missing:
-            raise ValueError(f"compare: {missing} {'is' if len(missing) == 1 else 'are'} not among the evaluated "
-                             f"agents {agents}; add {'it' if len(missing) == 1 else 'them'} to the agents")  # fmt: skip
+            raise ValueError(
+                f"compare: {missing} {'is' if len(missing) == 1 else 'are'} not among the evaluated "
+                f"agents {agents}; add {'it' if len(missing) == 1 else 'them'} to the agents"
+            )
         if pair[0] == pair[1]:
             raise ValueError(f"compare: {pair[0]!r} against itself; name two agents")
     return pairs
@@ -154,8 +175,10 @@ def _episode_counts(num_episodes: int | Mapping[str, int], splits: list[str]) ->
     if isinstance(num_episodes, Mapping):
         missing = [s for s in splits if s not in num_episodes]
         if missing:
-            raise ValueError(f"num_episodes names no count for {', '.join(missing)}; give one for every split "
-                             f"evaluated ({', '.join(splits)}) or a single count")  # fmt: skip
+            raise ValueError(
+                f"num_episodes names no count for {', '.join(missing)}; give one for every split "
+                f"evaluated ({', '.join(splits)}) or a single count"
+            )
         counts = {s: num_episodes[s] for s in splits}
     else:
         counts = dict.fromkeys(splits, num_episodes)
@@ -165,10 +188,23 @@ def _episode_counts(num_episodes: int | Mapping[str, int], splits: list[str]) ->
     return counts
 
 
-def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes: int | Mapping[str, int] = 1000,
-                    object_split: str = "default", episode_seed: int = 0, num_envs: int = 32, agent_seeds=(0,),
-                    greedy: bool = False, audio_checkpoint: str | None = None, vision_checkpoint: str | None = None,
-                    compare=(), progress: bool = True) -> Evaluation:  # fmt: skip
+def evaluate_agents(
+    agents: list[str],
+    *,
+    world,
+    out,
+    splits=None,
+    num_episodes: int | Mapping[str, int] = 1000,
+    object_split: str = "default",
+    episode_seed: int = 0,
+    num_envs: int = 32,
+    agent_seeds=(0,),
+    greedy: bool = False,
+    audio_checkpoint: str | None = None,
+    vision_checkpoint: str | None = None,
+    compare=(),
+    progress: bool = True,
+) -> Evaluation:
     """Evaluate ``agents`` on ``splits`` (default: the four test splits) for each of ``agent_seeds``; writes the
     per-episode results, the tables and the comparisons under ``out`` (see the module docstring) and resumes
     from the results already there. ``num_episodes`` is per split: one count for all, or ``{split: count}``
@@ -194,31 +230,56 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
     rows: dict[str, str] = {}
     results: dict[tuple[str, str], list[list]] = {}
     for split in splits:
-        episodes = load_or_build_episode_set(world, split, num_episodes=counts[split], object_split=object_split,
-                                             seed=episode_seed)  # fmt: skip
+        episodes = load_or_build_episode_set(
+            world, split, num_episodes=counts[split], object_split=object_split, seed=episode_seed
+        )
         for name in agents:
             grouped = len(members[name]) > 1
-            loaded = [(k, seed, *load_agent(member, seed=seed, greedy=greedy, audio_checkpoint=audio_checkpoint,
-                                            vision_checkpoint=vision_checkpoint))
-                      for k, member in enumerate(members[name]) for seed in seeds]  # fmt: skip
+            loaded = [
+                (
+                    k,
+                    seed,
+                    *load_agent(
+                        member,
+                        seed=seed,
+                        greedy=greedy,
+                        audio_checkpoint=audio_checkpoint,
+                        vision_checkpoint=vision_checkpoint,
+                    ),
+                )
+                for k, member in enumerate(members[name])
+                for seed in seeds
+            ]
             kinds = {(tag.get("variant", tag.get("agent")), tag.get("stage")) for *_, tag in loaded}
             if len(kinds) > 1:
                 found = ", ".join(f"{v} stage {s}" for v, s in sorted(kinds, key=str))
-                raise ValueError(f"agent {name!r}: its checkpoints are of {found}; a row over training seeds "
-                                 "takes checkpoints of one variant and stage (give the others rows of their own)")
+                raise ValueError(
+                    f"agent {name!r}: its checkpoints are of {found}; a row over training seeds "
+                    "takes checkpoints of one variant and stage (give the others rows of their own)"
+                )
             runs = []
             for k, seed, agent, row, folder, tag in loaded:
                 directory = out / folder / f"train{k}" if grouped else out / folder
                 directory = directory / f"seed{seed}" if len(seeds) > 1 else directory
                 description = f"{row} {split}{f' run {k}' if grouped else ''}{f' seed {seed}' * (len(seeds) > 1)}"
-                runs.append(evaluate(agent, episodes, world=world, num_envs=num_envs, progress=progress, tag=tag,
-                                     jsonl=directory / f"{ontology.split_file_name(split)}.jsonl",
-                                     description=description))  # fmt: skip
+                runs.append(
+                    evaluate(
+                        agent,
+                        episodes,
+                        world=world,
+                        num_envs=num_envs,
+                        progress=progress,
+                        tag=tag,
+                        jsonl=directory / f"{ontology.split_file_name(split)}.jsonl",
+                        description=description,
+                    )
+                )
             rows[name] = loaded[0][3]
             results[name, split] = runs
             several = len(runs) > 1
-            table.setdefault(rows[name], {})[split] = (summarize_seeds(runs) if several
-                                                       else summarize(runs[0], intervals=True))  # fmt: skip
+            table.setdefault(rows[name], {})[split] = (
+                summarize_seeds(runs) if several else summarize(runs[0], intervals=True)
+            )
             failures.setdefault(rows[name], {})[split] = summarize_failures(runs)
     comparison: dict[str, dict] = {}
     for a, b in pairs:
@@ -230,8 +291,10 @@ def evaluate_agents(agents: list[str], *, world, out, splits=None, num_episodes:
     for fmt, suffix in (("markdown", "md"), ("csv", "csv"), ("latex", "tex")):
         (out / f"table.{suffix}").write_text(format_table(table, fmt) + "\n")
     groups = {rows[name]: [m.partition("=")[2] for m in runs] for name, runs in members.items() if len(runs) > 1}
-    (out / "table.json").write_text(json.dumps({"agent_seeds": seeds, "training_runs": groups, "table": table,
-                                                "failures": failures}, indent=1) + "\n")  # fmt: skip
+    (out / "table.json").write_text(
+        json.dumps({"agent_seeds": seeds, "training_runs": groups, "table": table, "failures": failures}, indent=1)
+        + "\n"
+    )
     (out / "failures.md").write_text(_failures_text(failures, seeds, groups) + "\n")
     if comparison:
         (out / "comparison.md").write_text(_comparison_text(comparison, seeds, groups) + "\n")
@@ -244,8 +307,10 @@ def _seeds_note(seeds: list[int], groups: dict | None = None) -> str:
     if len(seeds) > 1:
         notes.append(f"Each row is the mean over agent seeds {', '.join(map(str, seeds))} of each seed's mean")
     for row, paths in (groups or {}).items():
-        notes.append(f"'{row}' is the mean over its {len(paths)} training runs ({', '.join(paths)})"
-                     + (", each with every agent seed" if len(seeds) > 1 else ""))  # fmt: skip
+        notes.append(
+            f"'{row}' is the mean over its {len(paths)} training runs ({', '.join(paths)})"
+            + (", each with every agent seed" if len(seeds) > 1 else "")
+        )
     if not notes:
         return ""
     return "; ".join(notes) + "; the 95% interval resamples the runs and the episodes (a two-level bootstrap)."
@@ -254,8 +319,10 @@ def _seeds_note(seeds: list[int], groups: dict | None = None) -> str:
 def _comparison_text(comparison: dict, seeds: list[int], groups: dict | None = None) -> str:
     from ksaven.evaluate.tables import format_table
 
-    text = ("Paired differences, first agent minus second, on the same episodes: mean [95% bootstrap interval]; "
-            "SR, SPL, SNA and SWS in percentage points, DTG in metres.")  # fmt: skip
+    text = (
+        "Paired differences, first agent minus second, on the same episodes: mean [95% bootstrap interval]; "
+        "SR, SPL, SNA and SWS in percentage points, DTG in metres."
+    )
     note = _seeds_note(seeds, groups)
     if note:
         text += " " + note.replace("Each row", "Each agent")
@@ -297,11 +364,20 @@ def run_evaluate(config: EvaluateConfig, *, resume: bool = False, progress: bool
         raise ValueError(f"compare takes two of the agents, or none ([]), got {config.compare}")
     world = World(seed=config.world_seed, num_houses=config.num_houses)
     evaluation = evaluate_agents(
-        config.agents, world=world, out=config.out_dir, splits=config.splits, num_episodes=config.num_episodes,
-        object_split=config.object_split, episode_seed=config.episode_seed, num_envs=config.num_envs,
-        agent_seeds=config.agent_seeds, greedy=config.greedy, audio_checkpoint=config.audio_checkpoint,
-        vision_checkpoint=config.vision_checkpoint, compare=[config.compare] if config.compare else [],
+        config.agents,
+        world=world,
+        out=config.out_dir,
+        splits=config.splits,
+        num_episodes=config.num_episodes,
+        object_split=config.object_split,
+        episode_seed=config.episode_seed,
+        num_envs=config.num_envs,
+        agent_seeds=config.agent_seeds,
+        greedy=config.greedy,
+        audio_checkpoint=config.audio_checkpoint,
+        vision_checkpoint=config.vision_checkpoint,
+        compare=[config.compare] if config.compare else [],
         progress=progress,
-    )  # fmt: skip
+    )
     dump_config(config, Path(config.out_dir) / "config.yaml")
     return evaluation

@@ -54,21 +54,30 @@ def _values(values: Sequence[float], name: str) -> np.ndarray:
     return x
 
 
-def mean_interval(values: Sequence[float], confidence: float = CONFIDENCE, *, resamples: int = RESAMPLES,
-                  seed: int = 0) -> Interval:  # fmt: skip
+def mean_interval(
+    values: Sequence[float], confidence: float = CONFIDENCE, *, resamples: int = RESAMPLES, seed: int = 0
+) -> Interval:
     """The mean of ``values`` with its percentile-bootstrap ``confidence`` interval."""
     x = _values(values, "mean_interval")
     mean = float(x.mean())
     if np.ptp(x) == 0:
         return Interval(mean, mean, mean)
-    result = stats.bootstrap((x,), np.mean, confidence_level=confidence, n_resamples=resamples, method="percentile",
-                             vectorized=True, rng=np.random.default_rng(seed))  # fmt: skip
+    result = stats.bootstrap(
+        (x,),
+        np.mean,
+        confidence_level=confidence,
+        n_resamples=resamples,
+        method="percentile",
+        vectorized=True,
+        rng=np.random.default_rng(seed),
+    )
     ci = result.confidence_interval
     return Interval(mean, float(ci.low), float(ci.high))
 
 
-def paired_difference(a: Sequence[float], b: Sequence[float], confidence: float = CONFIDENCE, *,
-                      resamples: int = RESAMPLES, seed: int = 0) -> Interval:  # fmt: skip
+def paired_difference(
+    a: Sequence[float], b: Sequence[float], confidence: float = CONFIDENCE, *, resamples: int = RESAMPLES, seed: int = 0
+) -> Interval:
     """mean(a - b) over paired values (two agents on the same episodes, in the same order), with its interval."""
     x, y = _values(a, "paired_difference"), _values(b, "paired_difference")
     if x.shape != y.shape:
@@ -145,9 +154,14 @@ def _percentiles(mean: float, draws: np.ndarray, confidence: float) -> Interval:
     return Interval(mean, float(low), float(high))
 
 
-def mean_interval_over_seeds(values: Sequence[Sequence[float]], confidence: float = CONFIDENCE, *,
-                             same_episodes: bool = False, resamples: int = RESAMPLES,
-                             seed: int = 0) -> Interval:  # fmt: skip
+def mean_interval_over_seeds(
+    values: Sequence[Sequence[float]],
+    confidence: float = CONFIDENCE,
+    *,
+    same_episodes: bool = False,
+    resamples: int = RESAMPLES,
+    seed: int = 0,
+) -> Interval:
     """The mean over seeds of each seed's mean, with its two-level percentile-bootstrap interval.
 
     Args:
@@ -176,9 +190,14 @@ def mean_interval_over_seeds(values: Sequence[Sequence[float]], confidence: floa
     return _percentiles(mean, draws, confidence)
 
 
-def paired_difference_over_seeds(a: Sequence[Sequence[float]], b: Sequence[Sequence[float]],
-                                 confidence: float = CONFIDENCE, *, resamples: int = RESAMPLES,
-                                 seed: int = 0) -> Interval:  # fmt: skip
+def paired_difference_over_seeds(
+    a: Sequence[Sequence[float]],
+    b: Sequence[Sequence[float]],
+    confidence: float = CONFIDENCE,
+    *,
+    resamples: int = RESAMPLES,
+    seed: int = 0,
+) -> Interval:
     """The difference of two agents' means over their seeds on the same episodes, with its interval.
 
     ``a`` and ``b`` hold one sequence per seed of each agent (the agents may have different numbers of seeds),

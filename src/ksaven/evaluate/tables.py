@@ -41,7 +41,9 @@ def summarize(results, intervals: bool = False) -> dict[str, float]:
 
 def _columns(results) -> dict[str, np.ndarray]:
     """Per-episode values of each column: percent for SR, SPL, SNA, SWS, metres for DTG."""
-    values = {name: 100.0 * np.array([getattr(r, attr) for r in results], dtype=float) for name, attr in _PERCENT.items()}
+    values = {
+        name: 100.0 * np.array([getattr(r, attr) for r in results], dtype=float) for name, attr in _PERCENT.items()
+    }
     values["DTG"] = np.array([r.distance_to_goal for r in results], dtype=float)
     return values
 
@@ -86,11 +88,15 @@ def _aligned(runs: list, names: list[str], what: str) -> list[list] | None:
         if changed:
             key = min(changed)
             a, b = first[key], by_key[key]
-            problems.append(f"{len(changed)} with the same id but another episode (episode {key[0]} {key[1]} is "
-                            f"{a.scene_id} {a.object_category} in {names[0]}, {b.scene_id} {b.object_category} in "
-                            f"{names[k]})")  # fmt: skip
-        raise ValueError(f"{what}: {names[0]} and {names[k]} ran different episodes: {'; '.join(problems)}; "
-                         f"evaluate both on the same episode set")  # fmt: skip
+            problems.append(
+                f"{len(changed)} with the same id but another episode (episode {key[0]} {key[1]} is "
+                f"{a.scene_id} {a.object_category} in {names[0]}, {b.scene_id} {b.object_category} in "
+                f"{names[k]})"
+            )
+        raise ValueError(
+            f"{what}: {names[0]} and {names[k]} ran different episodes: {'; '.join(problems)}; "
+            f"evaluate both on the same episode set"
+        )
     order = [_episode_key(r) for r in runs[0]]
     indexed = [{_episode_key(r): r for r in run} for run in runs]
     return [[by_key[key] for key in order] for by_key in indexed]
@@ -133,8 +139,9 @@ def summarize_seeds(seeds, *, seed: int = 0) -> dict:
     return out
 
 
-def compare(results_a, results_b, *, names: tuple[str, str] = ("the first agent", "the second agent"),
-            seed: int = 0) -> dict:  # fmt: skip
+def compare(
+    results_a, results_b, *, names: tuple[str, str] = ("the first agent", "the second agent"), seed: int = 0
+) -> dict:
     """The paired difference ``a - b`` of two agents on the same episodes, per column, with its 95% interval.
 
     ``results_a`` and ``results_b`` are each a list of results, or a list of per-seed lists; every one must hold
@@ -153,8 +160,9 @@ def compare(results_a, results_b, *, names: tuple[str, str] = ("the first agent"
     columns = [_columns(run) for run in aligned]
     out = {}
     for c in COLUMNS:
-        ci = paired_difference_over_seeds([v[c] for v in columns[: len(a)]], [v[c] for v in columns[len(a) :]],
-                                          seed=seed)  # fmt: skip
+        ci = paired_difference_over_seeds(
+            [v[c] for v in columns[: len(a)]], [v[c] for v in columns[len(a) :]], seed=seed
+        )
         out[c], out[f"{c} low"], out[f"{c} high"] = ci.mean, ci.low, ci.high
     out["n"] = len(aligned[0])
     return out
@@ -184,8 +192,19 @@ def _splits(table: dict[str, dict[str, dict]]) -> list[str]:
     return ordered + sorted(present - set(ordered))
 
 
-_LATEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{",
-          "}": r"\}", "~": r"\textasciitilde{}", "^": r"\^{}", "δ": r"$\delta$"}  # fmt: skip
+_LATEX = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\^{}",
+    "δ": r"$\delta$",
+}
 
 
 def latex_escape(text: str) -> str:
@@ -215,7 +234,10 @@ def format_table(table: dict[str, dict[str, dict]], fmt: str = "markdown") -> st
             block = splits[b : b + 2]
             header = "| Method | " + " | ".join(f"{s} {c}" for s in block for c in COLUMNS) + " |"
             rule = "|---|" + "---:|" * (len(block) * width)
-            body = [f"| {agent} | " + " | ".join(cells[b * width : (b + len(block)) * width]) + " |" for agent, cells in rows]
+            body = [
+                f"| {agent} | " + " | ".join(cells[b * width : (b + len(block)) * width]) + " |"
+                for agent, cells in rows
+            ]
             blocks.append("\n".join([header, rule, *body]))
         return "\n\n".join(blocks)
     if fmt == "csv":

@@ -68,9 +68,18 @@ class TrainedAgent(TensorDictModuleBase):
 
     sensors = None  # the default sensors, as in training
 
-    def __init__(self, net: Network, *, audio_checkpoint: str | os.PathLike,
-                 vision_checkpoint: str | os.PathLike | None = None, memory_size: int = 1, greedy: bool = False,
-                 seed: int = 0, families: str = "default", mute: bool = False):  # fmt: skip
+    def __init__(
+        self,
+        net: Network,
+        *,
+        audio_checkpoint: str | os.PathLike,
+        vision_checkpoint: str | os.PathLike | None = None,
+        memory_size: int = 1,
+        greedy: bool = False,
+        seed: int = 0,
+        families: str = "default",
+        mute: bool = False,
+    ):
         from ksaven.sensors.sounds import family_assignment
 
         super().__init__()
@@ -82,19 +91,30 @@ class TrainedAgent(TensorDictModuleBase):
         self.body = make_actor_critic(net, self.memory_size).actor.module[0]  # logits and the next state
         self.in_keys = [*self.body.in_keys, keys.EPISODE_ID]
         # what was evaluated (load_trained_agent adds the checkpoint); the default sounds leave it as it was
-        self.info: dict = {"variant": net.spec.name, "memory_size": self.memory_size, "greedy": self.greedy,
-                           "seed": self.seed, **({"families": families} if families != "default" else {}),
-                           **({"muted": True} if self.mute else {})}  # fmt: skip
+        self.info: dict = {
+            "variant": net.spec.name,
+            "memory_size": self.memory_size,
+            "greedy": self.greedy,
+            "seed": self.seed,
+            **({"families": families} if families != "default" else {}),
+            **({"muted": True} if self.mute else {}),
+        }
         self.out_keys = [keys.ACTION, *self.body.out_keys, (keys.NEXT, keys.PREV_ACTION)]
 
     def transform(self, num_envs: int):
         """The env transforms this agent reads through, for a batch of ``num_envs``."""
         recurrent = self.net.hidden_size if isinstance(self.net, Seq2SeqActorCritic) else 0
         memory = (self.memory_size, self.net.spec.entry_dim) if self.memory_size > 1 else None
-        return agent_transforms(num_envs, audio_checkpoint=self.audio_checkpoint,
-                                vision_checkpoint=self.vision_checkpoint, recurrent_size=recurrent, memory=memory,
-                                gen_v=self.net.entry.gen_v if memory is not None else None, mute=self.mute,
-                                view=self.net.entry.vision.view)  # fmt: skip
+        return agent_transforms(
+            num_envs,
+            audio_checkpoint=self.audio_checkpoint,
+            vision_checkpoint=self.vision_checkpoint,
+            recurrent_size=recurrent,
+            memory=memory,
+            gen_v=self.net.entry.gen_v if memory is not None else None,
+            mute=self.mute,
+            view=self.net.entry.vision.view,
+        )
 
     @torch.no_grad()
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -122,15 +142,23 @@ def _classifier(path: str | None, option: str, source: Path) -> str | None:
     if path is None:
         return None
     if not Path(path).exists():
-        raise FileNotFoundError(f"{option}={path} (from {source}'s config) does not exist; relative paths are "
-                                f"read from the current folder: run from the folder the training ran in, or give "
-                                f"{option} (--{option.replace('_', '-')} on the command line)")  # fmt: skip
+        raise FileNotFoundError(
+            f"{option}={path} (from {source}'s config) does not exist; relative paths are "
+            f"read from the current folder: run from the folder the training ran in, or give "
+            f"{option} (--{option.replace('_', '-')} on the command line)"
+        )
     return path
 
 
-def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: int = 0,
-                       audio_checkpoint: str | None = None, vision_checkpoint: str | None = None,
-                       mute: bool = False) -> TrainedAgent:  # fmt: skip
+def load_trained_agent(
+    path: str | os.PathLike,
+    *,
+    greedy: bool = False,
+    seed: int = 0,
+    audio_checkpoint: str | None = None,
+    vision_checkpoint: str | None = None,
+    mute: bool = False,
+) -> TrainedAgent:
     """The agent of a stage-1 or stage-2 checkpoint (``last.pt`` of ``recipes/stage1.py`` or ``stage2.py``);
     the classifier checkpoints default to the ones its run used; ``mute``: it hears nothing (``MuteAudio``)."""
     from ksaven.modules.variants import variant
@@ -141,7 +169,13 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     # a checkpoint without `ears` or `view` was made before them, with the ears as they are and the centre crop;
     # the knowledge graph and a pretrained location predictor come from the weights (each GEN's adjacency buffer,
     # the locator's parameters), not from files that may have moved
-    model = {"ears": "left-right", "view": "crop", **config["model"], "knowledge_graph": "paper", "locator_checkpoint": ""}
+    model = {
+        "ears": "left-right",
+        "view": "crop",
+        **config["model"],
+        "knowledge_graph": "paper",
+        "locator_checkpoint": "",
+    }
     net = build_network(state["variant"], **model)
     net.load_state_dict(state["model"])
     audio = _classifier(audio_checkpoint or config["audio_checkpoint"], "audio_checkpoint", path)
@@ -149,10 +183,22 @@ def load_trained_agent(path: str | os.PathLike, *, greedy: bool = False, seed: i
     vision = _classifier(vision, "vision_checkpoint", path) if variant(state["variant"]).gen_v else None
     stage = int(state.get("stage", 1))
     memory = int(config.get("memory_size", 1)) if stage == 2 else 1
-    agent = TrainedAgent(net, audio_checkpoint=audio, vision_checkpoint=vision, memory_size=memory, greedy=greedy,
-                         seed=seed, families=config.get("families", "default"), mute=mute)  # fmt: skip
-    agent.info.update(checkpoint=str(path), stage=stage, frames=int(state.get("frames", 0)),
-                      knowledge_graph=config["model"].get("knowledge_graph", "paper"))
+    agent = TrainedAgent(
+        net,
+        audio_checkpoint=audio,
+        vision_checkpoint=vision,
+        memory_size=memory,
+        greedy=greedy,
+        seed=seed,
+        families=config.get("families", "default"),
+        mute=mute,
+    )
+    agent.info.update(
+        checkpoint=str(path),
+        stage=stage,
+        frames=int(state.get("frames", 0)),
+        knowledge_graph=config["model"].get("knowledge_graph", "paper"),
+    )
     return agent
 
 
@@ -175,14 +221,23 @@ class PeriodicEvaluation:
 
     def __call__(self, net: Network) -> dict[str, float]:
         training = net.training
-        agent = TrainedAgent(net, audio_checkpoint=self.audio_checkpoint, vision_checkpoint=self.vision_checkpoint,
-                             memory_size=self.memory_size, seed=self.seed, families=self.families)  # fmt: skip
+        agent = TrainedAgent(
+            net,
+            audio_checkpoint=self.audio_checkpoint,
+            vision_checkpoint=self.vision_checkpoint,
+            memory_size=self.memory_size,
+            seed=self.seed,
+            families=self.families,
+        )
         try:
-            results = evaluate(agent, self.episodes, world=self.world, num_envs=self.num_envs,
-                               max_steps=self.max_steps, progress=False)  # fmt: skip
+            results = evaluate(
+                agent, self.episodes, world=self.world, num_envs=self.num_envs, max_steps=self.max_steps, progress=False
+            )
         finally:
             net.train(training)
         s = summarize(results)
-        out = {f"eval/{name}": s[column] / 100.0 for name, column in
-               ((keys.SUCCESS, "SR"), (keys.SPL, "SPL"), (keys.SNA, "SNA"), (keys.SWS, "SWS"))}  # fmt: skip
+        out = {
+            f"eval/{name}": s[column] / 100.0
+            for name, column in ((keys.SUCCESS, "SR"), (keys.SPL, "SPL"), (keys.SNA, "SNA"), (keys.SWS, "SWS"))
+        }
         return {**out, "eval/dtg": s["DTG"], "eval/episodes": float(s["n"])}

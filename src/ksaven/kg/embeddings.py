@@ -262,9 +262,7 @@ def load_glove(path: str | Path, vertices=ontology.VERTEX_IDS) -> NodeEmbeddings
                         raise ValueError(f"{path}:{number} has a word and no numbers; expected 'word v1 ... vD'")
                 if len(fields) != dim + 1:
                     hint = " (line 1 looks like a word2vec header: remove it)" if number == 2 and dim == 1 else ""
-                    raise ValueError(
-                        f"{path}:{number} has {len(fields) - 1} numbers, expected {dim} like line 1{hint}"
-                    )
+                    raise ValueError(f"{path}:{number} has {len(fields) - 1} numbers, expected {dim} like line 1{hint}")
                 if fields[0] in wanted and fields[0] not in found:
                     try:
                         found[fields[0]] = np.array(fields[1:], dtype=np.float64)

@@ -181,8 +181,9 @@ def force_layout(weights: np.ndarray, iterations: int = 500) -> np.ndarray:
     linked = adjacency.sum(axis=1) > 0
     layout = np.zeros((adjacency.shape[0], 2))
     isolated = np.nonzero(~linked)[0]
-    layout[isolated] = np.stack([np.linspace(0.0, 0.15 * (len(isolated) - 1), len(isolated)),
-                                 np.full(len(isolated), -0.1)], axis=1)  # fmt: skip
+    layout[isolated] = np.stack(
+        [np.linspace(0.0, 0.15 * (len(isolated) - 1), len(isolated)), np.full(len(isolated), -0.1)], axis=1
+    )
     a = adjacency[np.ix_(linked, linked)]
     n = a.shape[0]
     if n < 3:
@@ -293,8 +294,16 @@ def _draw_vertices(ax, vertices, coords: np.ndarray) -> None:
         (ontology.OBJECT_NAMESPACE, OBJECT_COLOR, "o", 0.6 * MARKER_AREA),
     ):
         chosen = namespaces == namespace
-        ax.scatter(*coords[chosen].T, s=area, c=color, marker=marker, edgecolors="white", linewidths=0.8,
-                   zorder=5, label=f"{namespace} ({int(chosen.sum())})")  # fmt: skip
+        ax.scatter(
+            *coords[chosen].T,
+            s=area,
+            c=color,
+            marker=marker,
+            edgecolors="white",
+            linewidths=0.8,
+            zorder=5,
+            label=f"{namespace} ({int(chosen.sum())})",
+        )
     span = np.ptp(coords, axis=0).max() or 1.0
     ax.set_xlim(coords[:, 0].min() - 0.1 * span, coords[:, 0].max() + 0.1 * span)
     ax.set_ylim(coords[:, 1].min() - 0.06 * span, coords[:, 1].max() + 0.08 * span)
@@ -305,9 +314,17 @@ def _draw_vertices(ax, vertices, coords: np.ndarray) -> None:
     texts = []
     for group in groups:
         edge = colors[group[0]] if len(set(colors[group])) == 1 else "0.3"
-        texts.append(ax.text(*coords[group[0]], _group_label([vertices[i] for i in group]), fontsize=9,
-                             ha="center", va="center", zorder=4,
-                             bbox=dict(boxstyle="round,pad=0.15", fc="white", ec=edge, lw=0.7, alpha=0.9)))  # fmt: skip
+        texts.append(
+            ax.text(
+                *coords[group[0]],
+                _group_label([vertices[i] for i in group]),
+                fontsize=9,
+                ha="center",
+                va="center",
+                zorder=4,
+                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec=edge, lw=0.7, alpha=0.9),
+            )
+        )
     sizes = np.array([[b.width, b.height] for b in (t.get_window_extent(renderer) for t in texts)])
     firsts = [g[0] for g in groups]
     centers = _place_labels(sizes, anchors[firsts], marker, ax.get_window_extent(renderer).extents)
@@ -395,8 +412,7 @@ def plot_adjacency_isomap(graph: KnowledgeGraph, path: str | Path, n_neighbors: 
         True
     """
     coords = isomap(graph.adjacency().numpy(), n_neighbors=n_neighbors)
-    title = (f"Adjacency rows, ISOMAP (k={n_neighbors}): {graph.num_vertices} vertices, "
-             f"{graph.num_edges} edges")  # fmt: skip
+    title = f"Adjacency rows, ISOMAP (k={n_neighbors}): {graph.num_vertices} vertices, {graph.num_edges} edges"
     return plot_points(graph.vertices, coords, path, title, dpi=dpi)
 
 
@@ -435,8 +451,9 @@ def plot_graph(graph: KnowledgeGraph, path: str | Path, dpi: int = DPI) -> Path:
     _draw_vertices(ax, graph.vertices, coords)
     isolated = [ontology.parse_id(graph.vertices[i])[1] for i in np.nonzero(graph.weights.sum(axis=1) == 0)[0]]
     note = f"; no edges, bottom row: {', '.join(isolated)}" if isolated else ""
-    ax.set_title(f"Knowledge graph: {graph.num_vertices} vertices, {graph.num_edges} edges (force layout{note})",
-                 fontsize=12)  # fmt: skip
+    ax.set_title(
+        f"Knowledge graph: {graph.num_vertices} vertices, {graph.num_edges} edges (force layout{note})", fontsize=12
+    )
     ax.set_xticks([])
     ax.set_yticks([])
     return _save(figure, path, dpi)

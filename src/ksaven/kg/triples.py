@@ -62,7 +62,9 @@ def graph_triples(graph: KnowledgeGraph, used_for: bool = True) -> list[Triple]:
                 continue
             regions = [ontology.parse_id(r)[1] for r in graph.neighbors(vertex) if r.startswith("region:")]
             if regions and all(r in REGION_ACTIVITIES for r in regions):
-                out += [Triple(vertex, USED_FOR, f"{ACTIVITY_NAMESPACE}:{a}") for r in regions for a in REGION_ACTIVITIES[r]]
+                out += [
+                    Triple(vertex, USED_FOR, f"{ACTIVITY_NAMESPACE}:{a}") for r in regions for a in REGION_ACTIVITIES[r]
+                ]
     return out
 
 
@@ -76,7 +78,9 @@ def _check(triple: Triple, where: str) -> Triple:
         raise ValueError(f"{where}: unknown relation {triple.relation!r}; expected LocatedNear, AtLocation or UsedFor")
     expected = relation_of(triple.head, triple.tail)
     if expected != triple.relation:
-        raise ValueError(f"{where}: {triple.head} and {triple.tail} can only be joined by {expected}, not {triple.relation}")
+        raise ValueError(
+            f"{where}: {triple.head} and {triple.tail} can only be joined by {expected}, not {triple.relation}"
+        )
     if not triple.weight > 0:
         raise ValueError(f"{where}: weight must be positive, got {triple.weight}")
     return triple
@@ -118,7 +122,9 @@ def read_triples(path: str | os.PathLike) -> list[Triple]:
             if tuple(reader.fieldnames or ()) != FIELDS:
                 raise ValueError(f"{path} has columns {reader.fieldnames}; expected {list(FIELDS)}")
             for n, row in enumerate(reader, start=2):
-                out.append(_check(Triple(row["head"], row["relation"], row["tail"], float(row["weight"])), f"{path}:{n}"))
+                out.append(
+                    _check(Triple(row["head"], row["relation"], row["tail"], float(row["weight"])), f"{path}:{n}")
+                )
     elif path.suffix == ".jsonl":
         with path.open() as f:
             for n, line in enumerate(f, start=1):
@@ -147,8 +153,10 @@ def load_graph(source: str | os.PathLike = PAPER) -> KnowledgeGraph:
         return KnowledgeGraph.from_tables()
     path = Path(source)
     if not path.exists():
-        raise FileNotFoundError(f"knowledge_graph={source}: no such file; give a triples file (.csv or .jsonl, "
-                                f"from `ksaven kg build` or `ksaven kg export`) or '{PAPER}' for the paper's tables")  # fmt: skip
+        raise FileNotFoundError(
+            f"knowledge_graph={source}: no such file; give a triples file (.csv or .jsonl, "
+            f"from `ksaven kg build` or `ksaven kg export`) or '{PAPER}' for the paper's tables"
+        )
     if path.suffix not in (".csv", ".jsonl"):
         raise ValueError(f"knowledge_graph={source}: expected a .csv or .jsonl triples file, or '{PAPER}'")
     return graph_from_triples(read_triples(path))

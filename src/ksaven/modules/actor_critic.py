@@ -51,7 +51,9 @@ class StepOutput(NamedTuple):
     value: torch.Tensor  # [..., 1]
     location: torch.Tensor  # [..., 2], the new location belief (detached)
     entry: torch.Tensor  # [..., E], the new memory entry
-    location_hat: torch.Tensor  # [..., 2], this step's predicted location (for the auxiliary loss; the belief uses it detached)
+    location_hat: (
+        torch.Tensor
+    )  # [..., 2], this step's predicted location (for the auxiliary loss; the belief uses it detached)
     drr_hat: torch.Tensor  # [..., 1], this step's predicted DRR (likewise)
     memory: torch.Tensor | None = None  # [..., S, E] the memory the next step reads (stage 2; float16, detached)
     memory_mask: torch.Tensor | None = None  # [..., S]
@@ -101,11 +103,14 @@ class SMTActorCritic(nn.Module):
         if spec.policy != "smt":
             raise ValueError(f"variant {spec.name!r} has no SMT policy (its policy is {spec.policy!r})")
         self.spec = spec
-        self.entry = MemoryEntryEncoder(spec, gen_v, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears,
-                                        view=view)
+        self.entry = MemoryEntryEncoder(
+            spec, gen_v, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears, view=view
+        )
         self.query = BeliefQueryEncoder(spec, gen_b)
         self.locator = LocationPredictor(width=location_width, ears=ears)
-        self.smt = SceneMemoryTransformer(spec.entry_dim, spec.query_dim, d_model, heads, encoder_layers, decoder_layers)
+        self.smt = SceneMemoryTransformer(
+            spec.entry_dim, spec.query_dim, d_model, heads, encoder_layers, decoder_layers
+        )
         self.actor = nn.Linear(d_model, NUM_ACTIONS)
         self.critic = nn.Linear(d_model, 1)
         init_heads(self.actor, self.critic)
@@ -133,11 +138,20 @@ class SMTActorCritic(nn.Module):
         location_hat, drr_hat = self.locator.sounding(spectrogram, silent)  # with gradient: the auxiliary losses
         with torch.no_grad():  # the belief is state: the predictor learns from its own losses only
             delta = drr_hat.detach() if self.spec.delta == DELTA_FROM_DRR else float(self.spec.delta)
-            location = location_belief(prev_location, location_hat.detach(), prev_pose, pose, silent, delta,
-                                       first=is_init)  # fmt: skip
+            location = location_belief(
+                prev_location, location_hat.detach(), prev_pose, pose, silent, delta, first=is_init
+            )
         prev_action = torch.where(is_init.squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())
-        entry = self.entry(rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action,
-                           vision_scores=vision_scores, category=category, vision_gen=vision_gen)  # fmt: skip
+        entry = self.entry(
+            rgb=rgb,
+            depth=depth,
+            spectrogram=spectrogram,
+            pose=pose,
+            prev_action=prev_action,
+            vision_scores=vision_scores,
+            category=category,
+            vision_gen=vision_gen,
+        )
         if memory is None:  # stage 1: the memory is the current entry
             slots, mask = entry.unsqueeze(-2), torch.ones(*entry.shape[:-1], 1, dtype=torch.bool, device=entry.device)
             kept = (None, None)

@@ -91,8 +91,9 @@ def mid_side(spectrogram: torch.Tensor, gain: float | torch.Tensor = SIDE_GAIN) 
     """[..., C, F, T] (left, right, then GCC-PHAT if C = 3) -> (mean of the ears, ``gain`` x left minus right,
     the rest unchanged)."""
     if spectrogram.dim() < 3 or spectrogram.shape[-3] < 2:
-        raise ValueError(f"expected a spectrogram [..., C >= 2 (left, right, ...), F, T], "
-                         f"got {list(spectrogram.shape)}")  # fmt: skip
+        raise ValueError(
+            f"expected a spectrogram [..., C >= 2 (left, right, ...), F, T], got {list(spectrogram.shape)}"
+        )
     left, right, rest = spectrogram[..., :1, :, :], spectrogram[..., 1:2, :, :], spectrogram[..., 2:, :, :]
     return torch.cat([(left + right) / 2, gain * (left - right), rest], dim=-3)
 
@@ -148,7 +149,9 @@ class SimpleCNN(nn.Module):
             layers += [nn.Conv2d(channels, out, kernel_size=tuple(ks), stride=tuple(st)), nn.ReLU(inplace=True)]
             shape = [_conv_out(s, k, t) for s, k, t in zip(shape, ks, st)]
             channels = out
-        self.cnn = nn.Sequential(*layers, nn.Flatten(), nn.Linear(channels * shape[0] * shape[1], out_features), nn.ReLU(True))
+        self.cnn = nn.Sequential(
+            *layers, nn.Flatten(), nn.Linear(channels * shape[0] * shape[1], out_features), nn.ReLU(True)
+        )
         self.in_shape = (in_channels, height, width)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -196,8 +199,16 @@ class VisionEncoder(nn.Module):
 class AudioEncoder(nn.Module):
     """f_e^b: spectrogram [..., 3, 65, 26] -> [..., out] (64), reading the ears as ``ears`` says."""
 
-    def __init__(self, out_features: int = 64, kind: str = "cnn", width: int = 16, in_channels: int = 3,
-                 height: int = 65, width_px: int = 26, ears: str = "mid-side"):  # fmt: skip
+    def __init__(
+        self,
+        out_features: int = 64,
+        kind: str = "cnn",
+        width: int = 16,
+        in_channels: int = 3,
+        height: int = 65,
+        width_px: int = 26,
+        ears: str = "mid-side",
+    ):
         super().__init__()
         self.ears = EarChannels(ears)
         self.net = _backbone(kind, in_channels, height, width_px, out_features, width)
@@ -217,6 +228,8 @@ class ActionEmbedding(nn.Embedding):
     def forward(self, action: torch.Tensor) -> torch.Tensor:
         action = action.long()
         if action.numel() and (action.min() < 0 or action.max() > START_ACTION):
-            raise ValueError(f"previous actions must lie in 0..{START_ACTION} ({START_ACTION} = none yet), got "
-                             f"{action.min().item()}..{action.max().item()}")  # fmt: skip
+            raise ValueError(
+                f"previous actions must lie in 0..{START_ACTION} ({START_ACTION} = none yet), got "
+                f"{action.min().item()}..{action.max().item()}"
+            )
         return super().forward(action)

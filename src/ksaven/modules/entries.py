@@ -50,8 +50,16 @@ class MemoryEntryEncoder(nn.Module):
     ``audio_kind`` (``cnn`` or ``resnet``), ``ears`` (``mid-side`` or ``left-right``) and ``view`` (``resize``
     or ``crop``; see ``ksaven.modules.encoders``)."""
 
-    def __init__(self, spec: VariantSpec, gen_v: GraphEncoderNetwork | None = None, *, vision_kind: str = "cnn",
-                 audio_kind: str = "cnn", ears: str = "mid-side", view: str = "resize"):  # fmt: skip
+    def __init__(
+        self,
+        spec: VariantSpec,
+        gen_v: GraphEncoderNetwork | None = None,
+        *,
+        vision_kind: str = "cnn",
+        audio_kind: str = "cnn",
+        ears: str = "mid-side",
+        view: str = "resize",
+    ):
         super().__init__()
         _check_gen(gen_v, spec.gen_v, "GEN^v", spec)
         self.spec = spec
@@ -61,8 +69,9 @@ class MemoryEntryEncoder(nn.Module):
         self.gen_v = gen_v
         self.out_features = spec.entry_dim
 
-    def forward(self, *, rgb, depth, spectrogram, pose, prev_action, vision_scores=None, category=None,
-                vision_gen=None) -> torch.Tensor:  # fmt: skip
+    def forward(
+        self, *, rgb, depth, spectrogram, pose, prev_action, vision_scores=None, category=None, vision_gen=None
+    ) -> torch.Tensor:
         """``vision_gen``, GEN^v's output computed in the env (``ksaven.transforms.GraphEmbedding``, stage 2),
         replaces running GEN^v on ``vision_scores`` here."""
         parts = [self.vision(rgb, depth)]
@@ -70,7 +79,9 @@ class MemoryEntryEncoder(nn.Module):
             if vision_gen is not None:
                 parts.append(vision_gen.float())
             elif vision_scores is None:
-                raise ValueError(f"variant {self.spec.name!r} reads vision_scores (GEN^v); add ClassifierScores to the env")
+                raise ValueError(
+                    f"variant {self.spec.name!r} reads vision_scores (GEN^v); add ClassifierScores to the env"
+                )
             else:
                 parts.append(self.gen_v(vision_scores)[1])
         parts += [self.audio(spectrogram), pose[..., :POSE_FEATURES].float(), self.action(prev_action)]

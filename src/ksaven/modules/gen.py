@@ -76,7 +76,9 @@ class GraphEncoderNetwork(nn.Module):
         widths = [hidden] * (num_layers - 1) + [out_features]
         self.embed = nn.Linear(node_features.shape[1], widths[0], bias=False)  # W^(0) rows of the embeddings
         self.score = nn.Parameter(torch.empty(widths[0]))  # W^(0) row of the score
-        nn.init.uniform_(self.score, -1.0 / (node_features.shape[1] + 1) ** 0.5, 1.0 / (node_features.shape[1] + 1) ** 0.5)
+        nn.init.uniform_(
+            self.score, -1.0 / (node_features.shape[1] + 1) ** 0.5, 1.0 / (node_features.shape[1] + 1) ** 0.5
+        )
         self.layers = nn.ModuleList(nn.Linear(a, b, bias=False) for a, b in zip(widths[:-1], widths[1:]))
         self.activation = nn.ReLU()
         self.out_features = out_features

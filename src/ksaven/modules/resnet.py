@@ -60,7 +60,9 @@ class BasicBlock(nn.Module):
         self.relu = nn.ReLU(inplace=True)
         self.downsample = None
         if stride != 1 or in_planes != planes:
-            self.downsample = nn.Sequential(nn.Conv2d(in_planes, planes, 1, stride=stride, bias=False), _norm(norm, planes))
+            self.downsample = nn.Sequential(
+                nn.Conv2d(in_planes, planes, 1, stride=stride, bias=False), _norm(norm, planes)
+            )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         # contiguous: a channels-last 1x1 stride-2 convolution's weight gradient can crash (see the module docstring)
@@ -82,8 +84,15 @@ class ResNet(nn.Module):
     Shapes: [B, in_channels, H, W] -> [B, num_outputs] (or [B, 8 * width]).
     """
 
-    def __init__(self, in_channels: int, num_outputs: int | None, width: int = 64, layers=(2, 2, 2, 2), stem: str = "image",
-                 norm: str = "batch"):  # fmt: skip
+    def __init__(
+        self,
+        in_channels: int,
+        num_outputs: int | None,
+        width: int = 64,
+        layers=(2, 2, 2, 2),
+        stem: str = "image",
+        norm: str = "batch",
+    ):
         super().__init__()
         if stem not in STEMS:
             raise ValueError(f"unknown stem {stem!r}; expected one of {STEMS}")
@@ -137,7 +146,9 @@ class ResNet(nn.Module):
         self.load_state_dict(fitting, strict=False)
         skipped = sorted(set(own) - set(fitting))
         if skipped:
-            warnings.warn(f"{path}: {len(skipped)} tensors not loaded (shapes differ or absent): {skipped[:6]}...", stacklevel=2)
+            warnings.warn(
+                f"{path}: {len(skipped)} tensors not loaded (shapes differ or absent): {skipped[:6]}...", stacklevel=2
+            )
         return skipped
 
 

@@ -37,8 +37,16 @@ class RecurrentStepOutput(NamedTuple):
 class Seq2SeqActorCritic(nn.Module):
     """Args: spec (``audiogoal`` or ``audioobjectgoal``), hidden (the GRU's size), vision_kind, audio_kind, ears."""
 
-    def __init__(self, spec: VariantSpec, *, hidden: int = 128, vision_kind: str = "cnn", audio_kind: str = "cnn",
-                 ears: str = "mid-side", view: str = "resize"):  # fmt: skip
+    def __init__(
+        self,
+        spec: VariantSpec,
+        *,
+        hidden: int = 128,
+        vision_kind: str = "cnn",
+        audio_kind: str = "cnn",
+        ears: str = "mid-side",
+        view: str = "resize",
+    ):
         super().__init__()
         if spec.policy != "gru":
             raise ValueError(f"variant {spec.name!r} is not a seq2seq baseline (its policy is {spec.policy!r})")
@@ -49,11 +57,15 @@ class Seq2SeqActorCritic(nn.Module):
         self.critic = nn.Linear(hidden, 1)
         init_heads(self.actor, self.critic)
 
-    def forward(self, rgb, depth, spectrogram, pose, prev_action, hidden, is_init, category=None) -> RecurrentStepOutput:
+    def forward(
+        self, rgb, depth, spectrogram, pose, prev_action, hidden, is_init, category=None
+    ) -> RecurrentStepOutput:
         first = is_init.bool()
         hidden = torch.where(first, torch.zeros_like(hidden), hidden)
         prev_action = torch.where(first.squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())
-        x = self.entry(rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action, category=category)
+        x = self.entry(
+            rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action, category=category
+        )
         batch = x.shape[:-1]
         h = self.gru(x.reshape(-1, x.shape[-1]), hidden.reshape(-1, self.hidden_size)).reshape(*batch, self.hidden_size)
         return RecurrentStepOutput(self.actor(h), self.critic(h), h.detach())

@@ -49,9 +49,10 @@ class SceneMemoryTransformer(nn.Module):
         self.embed_memory = nn.Sequential(nn.Linear(entry_dim, d_model), nn.ReLU())
         self.embed_query = nn.Sequential(nn.Linear(query_dim, d_model), nn.ReLU())
         self.encoder = nn.TransformerEncoder(
-            nn.TransformerEncoderLayer(d_model, heads, feedforward, dropout, batch_first=True), encoder_layers,
+            nn.TransformerEncoderLayer(d_model, heads, feedforward, dropout, batch_first=True),
+            encoder_layers,
             enable_nested_tensor=False,
-        )  # fmt: skip
+        )
         self.decoder = nn.TransformerDecoder(
             nn.TransformerDecoderLayer(d_model, heads, feedforward, dropout, batch_first=True), decoder_layers
         )
@@ -63,7 +64,9 @@ class SceneMemoryTransformer(nn.Module):
                 f"{list(memory.shape)} and {list(query.shape)}"
             )
         if mask.shape != memory.shape[:-1]:
-            raise ValueError(f"mask {list(mask.shape)} must be memory's shape without its last dim, {list(memory.shape[:-1])}")
+            raise ValueError(
+                f"mask {list(mask.shape)} must be memory's shape without its last dim, {list(memory.shape[:-1])}"
+            )
         batch, slots = memory.shape[:-2], memory.shape[-2]
         memory = memory.reshape(-1, slots, self.entry_dim)
         mask = mask.reshape(-1, slots).bool()

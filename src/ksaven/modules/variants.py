@@ -76,8 +76,16 @@ VARIANTS: dict[str, VariantSpec] = {
         VariantSpec("ksaven-gen-b", "smt", gen_b=True, beliefs=True, row="K-SAVEN only-GEN^b"),
         VariantSpec("ksaven-gen-v", "smt", gen_v=True, beliefs=True, row="K-SAVEN only-GEN^v"),
         VariantSpec("ksaven-both-gens", "smt", gen_v=True, gen_b=True, beliefs=True, row="K-SAVEN both GENs"),
-        VariantSpec("ksaven-both-gens-drr-delta", "smt", gen_v=True, gen_b=True, beliefs=True, drr_head=True,
-                    delta=DELTA_FROM_DRR, row="K-SAVEN both GENs + DRR + δ_t"),  # fmt: skip
+        VariantSpec(
+            "ksaven-both-gens-drr-delta",
+            "smt",
+            gen_v=True,
+            gen_b=True,
+            beliefs=True,
+            drr_head=True,
+            delta=DELTA_FROM_DRR,
+            row="K-SAVEN both GENs + DRR + δ_t",
+        ),
         VariantSpec("ksaven", "smt", gen_v=True, gen_b=True, beliefs=True, drr_head=True, row="K-SAVEN (full)"),
     )
 }

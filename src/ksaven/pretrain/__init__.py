@@ -17,10 +17,15 @@ def run_pretraining(config, *, resume: bool | str = False, progress: bool = True
     from ksaven.pretrain.locator import LocatorPretrainConfig, train_locator
     from ksaven.pretrain.vision import VisionPretrainConfig, train_vision_classifier
 
-    trainers = {AudioPretrainConfig: train_audio_classifier, VisionPretrainConfig: train_vision_classifier,
-                LocatorPretrainConfig: train_locator}
+    trainers = {
+        AudioPretrainConfig: train_audio_classifier,
+        VisionPretrainConfig: train_vision_classifier,
+        LocatorPretrainConfig: train_locator,
+    }
     if type(config) not in trainers:
-        raise TypeError(f"no pretraining for a {type(config).__name__}; expected one of {[t.__name__ for t in trainers]}")
+        raise TypeError(
+            f"no pretraining for a {type(config).__name__}; expected one of {[t.__name__ for t in trainers]}"
+        )
     from ksaven.run_directory import start_run
 
     resume = start_run(config, resume, overwrite)

@@ -129,7 +129,9 @@ def _check(data: AudioDataConfig) -> None:
     ontology.object_split(data.object_split)
     for name in (*SETS, "shard_size"):
         if getattr(data, name) < (1 if name == "shard_size" else 0):
-            raise ValueError(f"data.{name}={getattr(data, name)} must be {'positive' if name == 'shard_size' else '>= 0'}")
+            raise ValueError(
+                f"data.{name}={getattr(data, name)} must be {'positive' if name == 'shard_size' else '>= 0'}"
+            )
     if data.workers < 0:
         raise ValueError(f"data.workers={data.workers} must be >= 0 (0 generates in this process)")
 
@@ -183,10 +185,12 @@ class _Generator:
         spectrogram = np.empty((len(info), *SHAPE), dtype=np.float16)
         targets = np.empty((len(info), 3), dtype=np.float32)
         for block in range(0, len(info), 64):
-            audio, ratio = sensor.render_many([
-                (int(h), self.world.house(int(h)), int(o), int(n), int(d), ontology.OBJECTS[c], int(k), int(s))
-                for h, o, n, d, k, s, c in info[block : block + 64]
-            ])  # fmt: skip
+            audio, ratio = sensor.render_many(
+                [
+                    (int(h), self.world.house(int(h)), int(o), int(n), int(d), ontology.OBJECTS[c], int(k), int(s))
+                    for h, o, n, d, k, s, c in info[block : block + 64]
+                ]
+            )
             spectrogram[block : block + 64] = binaural_spectrogram(torch.from_numpy(audio))[0].numpy()
             targets[block : block + 64, 2] = ratio
         for row, (h, o, n, d, *_) in enumerate(info):
@@ -273,8 +277,13 @@ def generate_audio_data(data: AudioDataConfig, directory: str | os.PathLike, *, 
                 jobs.append((name, start, stop, str(_shard_dir(root, name, i))))
     if not jobs:
         return root
-    bar = tqdm(total=sum(stop - start for _, start, stop, _ in jobs), desc="spectrograms", unit="sample",
-               disable=not progress, smoothing=0.05)  # fmt: skip
+    bar = tqdm(
+        total=sum(stop - start for _, start, stop, _ in jobs),
+        desc="spectrograms",
+        unit="sample",
+        disable=not progress,
+        smoothing=0.05,
+    )
     if data.workers == 0:  # one thread, as in a worker: the samples are the same bits either way
         threads = torch.get_num_threads()
         torch.set_num_threads(1)
@@ -314,8 +323,10 @@ class SpectrogramSet(Dataset):
                 try:
                     check_digests(shard, json.loads((shard / "digests.json").read_text()))
                 except ValueError as exc:
-                    raise FileFormatError(f"{exc}; run generate_audio_data (or the pretrain_audio recipe) again and "
-                                          f"it makes the damaged shard anew") from exc  # fmt: skip
+                    raise FileFormatError(
+                        f"{exc}; run generate_audio_data (or the pretrain_audio recipe) again and "
+                        f"it makes the damaged shard anew"
+                    ) from exc
         self.channels = channels
         self.spectrograms = [np.load(s / "spectrograms.npy", mmap_mode="r") for s in shards]
         self.labels = np.concatenate([np.load(s / "labels.npy") for s in shards])
@@ -344,8 +355,13 @@ class SpectrogramSet(Dataset):
 
 
 # ------------------------------------------------------------------------------------------------ report
-def audio_report(test: tuple[torch.Tensor, torch.Tensor], unheard: tuple[torch.Tensor, torch.Tensor],
-                 *, families: str = "default", object_split: str = "default") -> dict:  # fmt: skip
+def audio_report(
+    test: tuple[torch.Tensor, torch.Tensor],
+    unheard: tuple[torch.Tensor, torch.Tensor],
+    *,
+    families: str = "default",
+    object_split: str = "default",
+) -> dict:
     """Accuracy overall and per class on ``test``, the confusion matrix of both sets, and the family mass
     of the ``unheard`` sounds (overall, and per unheard object)."""
     from ksaven.sensors.sounds import family_assignment
@@ -417,8 +433,10 @@ def _markdown(report: dict, seconds: float) -> str:
         f"on {report['test_samples']} spectrograms (paper: 97.3%)",
     ]
     if "unheard_family_mass" in report:
-        lines.append(f"unheard objects: mean probability on the sound's family {report['unheard_family_mass']:.2f} "
-                     f"(objects with a heard relative), accuracy {100 * report['unheard_accuracy']:.1f}%")  # fmt: skip
+        lines.append(
+            f"unheard objects: mean probability on the sound's family {report['unheard_family_mass']:.2f} "
+            f"(objects with a heard relative), accuracy {100 * report['unheard_accuracy']:.1f}%"
+        )
     lines += ["", f"time: {seconds:.0f} s", "", "| object | test accuracy |", "|---|---|"]
     lines += [f"| {o} | {100 * a:.1f}% |" for o, a in report["per_class_accuracy"].items()]
     if report.get("unheard_family_mass_per_object"):
@@ -442,25 +460,56 @@ def train_audio_classifier(config: AudioPretrainConfig, *, resume: bool | str = 
     channels = config.model.channels
     mean, std = SpectrogramSet(data_dir, "train", channels).channel_stats()
     sets = {name: SpectrogramSet(data_dir, name, channels, mean, std) for name in SETS}
-    model_config = {"in_channels": channels, "num_outputs": ontology.NUM_OBJECTS, "width": config.model.width,
-                    "stem": config.model.stem, "output": "softmax", "channels": channels, "mean": mean, "std": std}  # fmt: skip
+    model_config = {
+        "in_channels": channels,
+        "num_outputs": ontology.NUM_OBJECTS,
+        "width": config.model.width,
+        "stem": config.model.stem,
+        "output": "softmax",
+        "channels": channels,
+        "mean": mean,
+        "std": std,
+    }
     torch.manual_seed(config.train.seed)
-    net = resnet18(channels, ontology.NUM_OBJECTS, width=config.model.width, stem=config.model.stem,
-                   weights=config.model.weights or None)  # fmt: skip
+    net = resnet18(
+        channels,
+        ontology.NUM_OBJECTS,
+        width=config.model.width,
+        stem=config.model.stem,
+        weights=config.model.weights or None,
+    )
     result = fit(
-        net, torch.nn.functional.cross_entropy, sets["train"], sets["val"], config=config.train, directory=out,
-        kind="audio_classifier", model_config=model_config, run_config=config_dict(config),
-        metrics_fn=lambda o, t: {"accuracy": metrics.accuracy(o, t)}, resume=resume, progress=progress,
-    )  # fmt: skip
+        net,
+        torch.nn.functional.cross_entropy,
+        sets["train"],
+        sets["val"],
+        config=config.train,
+        directory=out,
+        kind="audio_classifier",
+        model_config=model_config,
+        run_config=config_dict(config),
+        metrics_fn=lambda o, t: {"accuracy": metrics.accuracy(o, t)},
+        resume=resume,
+        progress=progress,
+    )
     from ksaven.checkpoints import load_checkpoint
 
     net.load_state_dict(load_checkpoint(out / "best.pt", "audio_classifier")["model"])
     softmax = functools.partial(torch.softmax, dim=-1)
-    report = audio_report(predict(net, sets["test"], softmax), predict(net, sets["unheard"], softmax),
-                          families=config.data.families, object_split=config.data.object_split)  # fmt: skip
+    report = audio_report(
+        predict(net, sets["test"], softmax),
+        predict(net, sets["unheard"], softmax),
+        families=config.data.families,
+        object_split=config.data.object_split,
+    )
     seconds = time.perf_counter() - start
-    report.update(best_epoch=result.best_epoch, epochs_run=len(result.history), seconds=seconds,
-                  protocol=config.data.protocol, checkpoint=str(out / "best.pt"))  # fmt: skip
+    report.update(
+        best_epoch=result.best_epoch,
+        epochs_run=len(result.history),
+        seconds=seconds,
+        protocol=config.data.protocol,
+        checkpoint=str(out / "best.pt"),
+    )
     (out / "report.json").write_text(json.dumps(report, indent=1))
     (out / "report.md").write_text(_markdown(report, seconds))
     plot_confusion(report["confusion"], out / "confusion.png", f"audio classifier ({config.data.protocol})")

@@ -66,8 +66,10 @@ class LocatorSet(Dataset):
         shards = sorted((Path(directory) / name).glob("shard_*"))
         missing = [s for s in shards if not (s / "targets.npy").exists()]
         if missing:
-            raise FileFormatError(f"{missing[0]} has no targets.npy (made by an older ksaven): delete {directory} "
-                                  f"and run again to make the spectrograms with their targets")  # fmt: skip
+            raise FileFormatError(
+                f"{missing[0]} has no targets.npy (made by an older ksaven): delete {directory} "
+                f"and run again to make the spectrograms with their targets"
+            )
         self.spectrograms = SpectrogramSet(directory, name)
         self.targets = torch.from_numpy(np.concatenate([np.load(s / "targets.npy") for s in shards]))
 
@@ -99,9 +101,14 @@ def locator_metrics(output: torch.Tensor, target: torch.Tensor) -> dict[str, flo
     error = ((output[:, :2] - target[:, :2]) ** 2).sum(-1).mean()
     spread = ((target[:, :2] - target[:, :2].mean(0)) ** 2).sum(-1).mean()
     corr = [float(torch.corrcoef(torch.stack([output[:, i], target[:, i]]))[0, 1]) for i in range(2)]
-    return {"mse": float(error), "mse_zero": float((target[:, :2] ** 2).sum(-1).mean()), "r2": float(1 - error / spread),
-            "corr_ahead": corr[0], "corr_left": corr[1],
-            "drr_mse": float(((output[:, 2] - target[:, 2]) ** 2).mean())}  # fmt: skip
+    return {
+        "mse": float(error),
+        "mse_zero": float((target[:, :2] ** 2).sum(-1).mean()),
+        "r2": float(1 - error / spread),
+        "corr_ahead": corr[0],
+        "corr_left": corr[1],
+        "drr_mse": float(((output[:, 2] - target[:, 2]) ** 2).mean()),
+    }
 
 
 def plot_locator(outputs: dict[str, tuple[torch.Tensor, torch.Tensor]], path: str | os.PathLike) -> Path:
@@ -129,16 +136,23 @@ def plot_locator(outputs: dict[str, tuple[torch.Tensor, torch.Tensor]], path: st
 
 
 def _markdown(report: dict) -> str:
-    lines = ["# Location predictor", "", f"{report['train_samples']} training spectrograms, best epoch "
-             f"{report['best_epoch'] + 1}, {report['seconds']:.0f} s", "",
-             "| set | offset MSE (m²) | predicting zero | R² | correlation ahead / left | DRR MSE |",
-             "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+    lines = [
+        "# Location predictor",
+        "",
+        f"{report['train_samples']} training spectrograms, best epoch "
+        f"{report['best_epoch'] + 1}, {report['seconds']:.0f} s",
+        "",
+        "| set | offset MSE (m²) | predicting zero | R² | correlation ahead / left | DRR MSE |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     for name, label in (("val", "val (seen houses)"), ("test", "test (unseen houses)")):
         if name not in report:
             continue
         m = report[name]
-        lines.append(f"| {label} | {m['mse']:.1f} | {m['mse_zero']:.1f} | {m['r2']:.3f} | "
-                     f"{m['corr_ahead']:.2f} / {m['corr_left']:.2f} | {m['drr_mse']:.4f} |")  # fmt: skip
+        lines.append(
+            f"| {label} | {m['mse']:.1f} | {m['mse_zero']:.1f} | {m['r2']:.3f} | "
+            f"{m['corr_ahead']:.2f} / {m['corr_left']:.2f} | {m['drr_mse']:.4f} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -156,14 +170,30 @@ def train_locator(config: LocatorPretrainConfig, *, resume: bool | str = False, 
     model_config = {"width": config.model.width, "ears": config.model.ears}
     torch.manual_seed(config.train.seed)
     net = JoinedLocator(config.model.width, ears=config.model.ears)
-    result = fit(net, locator_loss, sets["train"], sets["val"], config=config.train, directory=out, kind=KIND,
-                 model_config=model_config, run_config=config_dict(config), metrics_fn=locator_metrics, resume=resume,
-                 progress=progress)  # fmt: skip
+    result = fit(
+        net,
+        locator_loss,
+        sets["train"],
+        sets["val"],
+        config=config.train,
+        directory=out,
+        kind=KIND,
+        model_config=model_config,
+        run_config=config_dict(config),
+        metrics_fn=locator_metrics,
+        resume=resume,
+        progress=progress,
+    )
     net.load_state_dict(load_checkpoint(out / "best.pt", KIND)["model"])
     outputs = {name: predict(net, s, lambda x: x) for name, s in sets.items() if name != "train"}
     report = {name: locator_metrics(*outputs[name]) for name in outputs}
-    report.update(train_samples=len(sets["train"]), best_epoch=result.best_epoch, epochs_run=len(result.history),
-                  seconds=time.perf_counter() - start, checkpoint=str(out / "best.pt"))  # fmt: skip
+    report.update(
+        train_samples=len(sets["train"]),
+        best_epoch=result.best_epoch,
+        epochs_run=len(result.history),
+        seconds=time.perf_counter() - start,
+        checkpoint=str(out / "best.pt"),
+    )
     plot_locator(outputs, out / "locator.png")
     (out / "report.json").write_text(json.dumps(report, indent=1))
     (out / "report.md").write_text(_markdown(report))

@@ -61,7 +61,11 @@ def _worker_init(_: int) -> None:
 
 def _generator_state() -> dict:
     state = np.random.get_state()
-    return {"torch": torch.get_rng_state(), "numpy": [state[0], state[1].tolist(), *state[2:]], "python": list(random.getstate()[1])}
+    return {
+        "torch": torch.get_rng_state(),
+        "numpy": [state[0], state[1].tolist(), *state[2:]],
+        "python": list(random.getstate()[1]),
+    }
 
 
 def _set_generator_state(state: dict) -> None:
@@ -138,28 +142,44 @@ def fit(
     if claim_run_directory(directory, resume):
         state = load_checkpoint(directory / "last.pt", kind)
         if state["model_config"] != model_config:
-            raise ValueError(f"{directory / 'last.pt'} was made for the model {state['model_config']}, not {model_config}")
+            raise ValueError(
+                f"{directory / 'last.pt'} was made for the model {state['model_config']}, not {model_config}"
+            )
         check_resumed_config(state.get("config"), run_config, directory / "last.pt")
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
-        history, best_val, best_epoch, bad = state["history"], state["best_val_loss"], state["best_epoch"], state["bad_epochs"]
+        history, best_val, best_epoch, bad = (
+            state["history"],
+            state["best_val_loss"],
+            state["best_epoch"],
+            state["bad_epochs"],
+        )
         start = state["epoch"] + 1
         trim_logs(directory / "logs", state["epoch"])  # what was logged after the checkpoint is logged again
         _set_generator_state(state["generators"])
     logger = make_logger(config.logger, directory, "logs")
-    val_loader = DataLoader(val_set, batch_size=config.batch_size, shuffle=False, num_workers=workers,
-                            worker_init_fn=_worker_init)  # fmt: skip
+    val_loader = DataLoader(
+        val_set, batch_size=config.batch_size, shuffle=False, num_workers=workers, worker_init_fn=_worker_init
+    )
     stopped = False
     for epoch in range(start, config.epochs):
         if bad >= config.patience:
             stopped = True
             break
         order = torch.Generator().manual_seed(config.seed * 100_003 + epoch)
-        train_loader = DataLoader(train_set, batch_size=config.batch_size, shuffle=True, generator=order,
-                                  num_workers=workers, worker_init_fn=_worker_init)  # fmt: skip
+        train_loader = DataLoader(
+            train_set,
+            batch_size=config.batch_size,
+            shuffle=True,
+            generator=order,
+            num_workers=workers,
+            worker_init_fn=_worker_init,
+        )
         model.train()
         total, count = 0.0, 0
-        for inputs, targets in tqdm(train_loader, desc=f"epoch {epoch}", unit="batch", disable=not progress, leave=False):
+        for inputs, targets in tqdm(
+            train_loader, desc=f"epoch {epoch}", unit="batch", disable=not progress, leave=False
+        ):
             optimizer.zero_grad(set_to_none=True)
             loss = loss_fn(model(inputs), targets)
             loss.backward()
@@ -181,10 +201,17 @@ def fit(
         else:
             bad += 1
         payload = {
-            "model": model.state_dict(), "optimizer": optimizer.state_dict(), "epoch": epoch, "history": history,
-            "best_val_loss": best_val, "best_epoch": best_epoch, "bad_epochs": bad, "generators": _generator_state(),
-            "model_config": model_config, "config": run_config or {},
-        }  # fmt: skip
+            "model": model.state_dict(),
+            "optimizer": optimizer.state_dict(),
+            "epoch": epoch,
+            "history": history,
+            "best_val_loss": best_val,
+            "best_epoch": best_epoch,
+            "bad_epochs": bad,
+            "generators": _generator_state(),
+            "model_config": model_config,
+            "config": run_config or {},
+        }
         if improved:  # best first: a kill between the two leaves last.pt behind, and its resume redoes this epoch
             save_checkpoint(directory / "best.pt", payload, kind)
         save_checkpoint(directory / "last.pt", payload, kind)

@@ -85,8 +85,17 @@ class ViewSet(Dataset):
     room by its contents. Draws come from torch's generator, so a seeded run (and its resume) draws the same.
     """
 
-    def __init__(self, data: VisionDataset, index=None, mean=None, std=None, *, augment: bool = False, shift: int = 0,
-                 jitter: float = 0.0):  # fmt: skip
+    def __init__(
+        self,
+        data: VisionDataset,
+        index=None,
+        mean=None,
+        std=None,
+        *,
+        augment: bool = False,
+        shift: int = 0,
+        jitter: float = 0.0,
+    ):
         self.data = data
         self.augment, self.shift, self.jitter = bool(augment), int(shift), float(jitter)
         self.index = np.arange(len(data)) if index is None else np.asarray(index)
@@ -173,8 +182,15 @@ def _support(targets: torch.Tensor, houses) -> tuple[list[int], list[int]]:
     return views, [int(torch.unique(houses[targets[:, j]]).numel()) for j in range(targets.shape[1])]
 
 
-def vision_report(probabilities: torch.Tensor, targets: torch.Tensor, train_targets: torch.Tensor,
-                  threshold: float = 0.5, *, train_houses=None, test_houses=None) -> dict:  # fmt: skip
+def vision_report(
+    probabilities: torch.Tensor,
+    targets: torch.Tensor,
+    train_targets: torch.Tensor,
+    threshold: float = 0.5,
+    *,
+    train_houses=None,
+    test_houses=None,
+) -> dict:
     """EMR and per-class Hamming loss of the test predictions, beside the two baselines without images.
 
     Per class (under ``"objects"`` and ``"regions"``: ``toilet`` is both) it also counts the true and false
@@ -234,11 +250,14 @@ def plot_hamming(report: dict, path: str | os.PathLike) -> Path:
     for ax, names, title in ((axes[0], ontology.OBJECTS, "objects"), (axes[1], ontology.REGIONS, "regions")):
         x = np.arange(len(names))
         ax.bar(x - 0.2, [report["hamming"][title][n] for n in names], 0.4, label="classifier")
-        ax.bar(x + 0.2, [report["hamming_all_negative"][title][n] for n in names], 0.4, label="always negative",
-               alpha=0.6)  # fmt: skip
+        ax.bar(
+            x + 0.2, [report["hamming_all_negative"][title][n] for n in names], 0.4, label="always negative", alpha=0.6
+        )
         ax.set_xticks(x, names, rotation=60, ha="right", fontsize=8)
         ax.set_ylabel("Hamming loss")
-        ax.set_title(f"{title}: EMR {report[f'emr_{title}']:.2f} (most frequent label set: {report[f'baseline_emr_{title}']:.2f})")
+        ax.set_title(
+            f"{title}: EMR {report[f'emr_{title}']:.2f} (most frequent label set: {report[f'baseline_emr_{title}']:.2f})"
+        )
         ax.legend(fontsize=8)
     shown = report["regions_shown"]
     margin = [report["true_positives"]["regions"][r] - report["false_positives"]["regions"][r] for r in shown]
@@ -249,11 +268,14 @@ def plot_hamming(report: dict, path: str | os.PathLike) -> Path:
     axes[2].scatter(ties, [0] * len(ties), color="tab:gray", zorder=3, s=18, label="tie (often: never predicted)")
     if ties:
         axes[2].legend(fontsize=8)
-    axes[2].set_xticks(x, [f"{r} ({report['train_houses']['regions'][r]})" for r in shown], rotation=60, ha="right",
-                       fontsize=8)  # fmt: skip
+    axes[2].set_xticks(
+        x, [f"{r} ({report['train_houses']['regions'][r]})" for r in shown], rotation=60, ha="right", fontsize=8
+    )
     axes[2].set_ylabel("true - false positives")
-    axes[2].set_title(f"regions the test views show: {len(report['regions_below_all_negative'])} of {len(shown)} beat "
-                      "always-negative (green); in brackets, the training houses that show each")  # fmt: skip
+    axes[2].set_title(
+        f"regions the test views show: {len(report['regions_below_all_negative'])} of {len(shown)} beat "
+        "always-negative (green); in brackets, the training houses that show each"
+    )
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -287,15 +309,27 @@ def _markdown(report: dict, seconds: float, protocol: str) -> str:
         for n in names:
             loss, base = report["hamming"][kind][n], report["hamming_all_negative"][kind][n]
             mark = " **below**" if loss < base else ""
-            counts = {c: report[c][kind][n] for c in ("true_positives", "false_positives", "train_views",
-                                                      "train_houses", "test_views", "test_houses")}  # fmt: skip
+            counts = {
+                c: report[c][kind][n]
+                for c in (
+                    "true_positives",
+                    "false_positives",
+                    "train_views",
+                    "train_houses",
+                    "test_views",
+                    "test_houses",
+                )
+            }
             lines.append(
                 f"| {n} | {loss:.4f}{mark} | {base:.4f} | {counts['true_positives']} / {counts['false_positives']} | "
                 f"{counts['train_views']} ({counts['train_houses']}) | {counts['test_views']} ({counts['test_houses']}) |"
             )
     shown, below = report["regions_shown"], report["regions_below_all_negative"]
-    lines += ["", f"Regions below always-negative: {len(below)} of the {len(shown)} the test views show. A class goes "
-              "below exactly when it has more true than false positives."]  # fmt: skip
+    lines += [
+        "",
+        f"Regions below always-negative: {len(below)} of the {len(shown)} the test views show. A class goes "
+        "below exactly when it has more true than false positives.",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -304,10 +338,14 @@ def load_or_build(world, protocol: str, houses: str | None, path: Path, progress
     if path.exists():
         data = VisionDataset.load(path)
         expected = houses or ontology.protocol(protocol)["houses"]
-        if data.meta.get("house_split", ontology.protocol(data.meta["protocol"])["houses"]) != expected or \
-                data.meta["world"] != world.describe():  # fmt: skip
-            raise ValueError(f"{path} holds views of {data.meta.get('house_split')} houses of {data.meta['world']}, "
-                             f"not {expected} houses of {world.describe()}; delete it or choose another data_dir")  # fmt: skip
+        if (
+            data.meta.get("house_split", ontology.protocol(data.meta["protocol"])["houses"]) != expected
+            or data.meta["world"] != world.describe()
+        ):
+            raise ValueError(
+                f"{path} holds views of {data.meta.get('house_split')} houses of {data.meta['world']}, "
+                f"not {expected} houses of {world.describe()}; delete it or choose another data_dir"
+            )
         return data
     from ksaven.pretrain.vision_dataset import build_vision_dataset
 
@@ -327,34 +365,73 @@ def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool | str 
         raise ValueError(f"model.threshold={config.model.threshold} must lie strictly between 0 and 1")
     out, data_dir = Path(config.out_dir), Path(config.data_dir)
     world = World(config.data.world_seed, config.data.num_houses)
-    train_data = load_or_build(world, config.data.protocol, None, data_dir / f"vision_{config.data.protocol}.npz", progress)
+    train_data = load_or_build(
+        world, config.data.protocol, None, data_dir / f"vision_{config.data.protocol}.npz", progress
+    )
     test_data = load_or_build(world, config.data.protocol, "unseen", data_dir / "vision_unseen.npz", progress)
     train_rows, val_rows = split_houses(train_data.house, config.data.val_share, config.data.split_seed)
     mean, std = channel_stats(train_data.rgb[train_rows])
-    train_set = ViewSet(train_data, train_rows, mean, std, augment=config.data.augment,
-                        shift=config.data.shift, jitter=config.data.jitter)  # fmt: skip
+    train_set = ViewSet(
+        train_data,
+        train_rows,
+        mean,
+        std,
+        augment=config.data.augment,
+        shift=config.data.shift,
+        jitter=config.data.jitter,
+    )
     val_set = ViewSet(train_data, val_rows, mean, std)
     test_set = ViewSet(test_data, None, mean, std)
-    model_config = {"in_channels": 3, "num_outputs": NUM_LABELS, "width": config.model.width, "stem": config.model.stem,
-                    "output": "sigmoid", "channels": 3, "mean": mean, "std": std,
-                    "threshold": config.model.threshold}  # fmt: skip
+    model_config = {
+        "in_channels": 3,
+        "num_outputs": NUM_LABELS,
+        "width": config.model.width,
+        "stem": config.model.stem,
+        "output": "sigmoid",
+        "channels": 3,
+        "mean": mean,
+        "std": std,
+        "threshold": config.model.threshold,
+    }
     torch.manual_seed(config.train.seed)
-    net = resnet18(3, NUM_LABELS, width=config.model.width, stem=config.model.stem, weights=config.model.weights or None)
+    net = resnet18(
+        3, NUM_LABELS, width=config.model.width, stem=config.model.stem, weights=config.model.weights or None
+    )
     threshold = config.model.threshold
     result = fit(
-        net, lambda o, t: torch.nn.functional.binary_cross_entropy_with_logits(o, t.float()), train_set, val_set,
-        config=config.train, directory=out, kind="vision_classifier", model_config=model_config,
-        run_config=config_dict(config), metrics_fn=lambda o, t: emr_metrics(o, t, threshold), resume=resume,
+        net,
+        lambda o, t: torch.nn.functional.binary_cross_entropy_with_logits(o, t.float()),
+        train_set,
+        val_set,
+        config=config.train,
+        directory=out,
+        kind="vision_classifier",
+        model_config=model_config,
+        run_config=config_dict(config),
+        metrics_fn=lambda o, t: emr_metrics(o, t, threshold),
+        resume=resume,
         progress=progress,
-    )  # fmt: skip
+    )
     net.load_state_dict(load_checkpoint(out / "best.pt", "vision_classifier")["model"])
     probabilities, _ = predict(net, test_set, torch.sigmoid, batch_size=256)
-    report = vision_report(probabilities, test_set.targets(), train_set.targets(), threshold,
-                           train_houses=train_data.house[train_rows], test_houses=test_data.house)  # fmt: skip
+    report = vision_report(
+        probabilities,
+        test_set.targets(),
+        train_set.targets(),
+        threshold,
+        train_houses=train_data.house[train_rows],
+        test_houses=test_data.house,
+    )
     seconds = time.perf_counter() - start
-    report.update(best_epoch=result.best_epoch, epochs_run=len(result.history), seconds=seconds,
-                  train_images=len(train_set), val_images=len(val_set), protocol=config.data.protocol,
-                  checkpoint=str(out / "best.pt"))  # fmt: skip
+    report.update(
+        best_epoch=result.best_epoch,
+        epochs_run=len(result.history),
+        seconds=seconds,
+        train_images=len(train_set),
+        val_images=len(val_set),
+        protocol=config.data.protocol,
+        checkpoint=str(out / "best.pt"),
+    )
     (out / "report.json").write_text(json.dumps(report, indent=1))
     (out / "report.md").write_text(_markdown(report, seconds, config.data.protocol))
     plot_hamming(report, out / "hamming.png")

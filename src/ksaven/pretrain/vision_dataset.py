@@ -54,8 +54,15 @@ class VisionDataset:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.name}.tmp.npz")
-        np.savez_compressed(tmp, rgb=self.rgb, targets=self.targets, house=self.house, node=self.node,
-                            heading=self.heading, meta=np.array(json.dumps(self.meta)))  # fmt: skip
+        np.savez_compressed(
+            tmp,
+            rgb=self.rgb,
+            targets=self.targets,
+            house=self.house,
+            node=self.node,
+            heading=self.heading,
+            meta=np.array(json.dumps(self.meta)),
+        )
         os.replace(tmp, path)
         return path
 
@@ -84,7 +91,9 @@ def label_targets(objects: np.ndarray, regions: np.ndarray) -> tuple[np.ndarray,
     targets[: ontology.NUM_OBJECTS] = object_counts >= OBJECT_LABEL_RATIO * object_counts.max()
     targets[: ontology.NUM_OBJECTS] &= object_counts > 0
     if region_counts.sum():
-        targets[ontology.NUM_OBJECTS :] = (region_counts >= REGION_LABEL_RATIO * region_counts.max()) & (region_counts > 0)
+        targets[ontology.NUM_OBJECTS :] = (region_counts >= REGION_LABEL_RATIO * region_counts.max()) & (
+            region_counts > 0
+        )
     return targets, None
 
 
@@ -125,8 +134,15 @@ def build_vision_dataset(
                 house_ids.append(index)
                 nodes.append(node)
                 headings.append(heading)
-    meta = {"protocol": protocol, "house_split": split, "world": world.describe(), "houses": list(houses), "views": total,
-            "kept": len(targets), "removed": removed}  # fmt: skip
+    meta = {
+        "protocol": protocol,
+        "house_split": split,
+        "world": world.describe(),
+        "houses": list(houses),
+        "views": total,
+        "kept": len(targets),
+        "removed": removed,
+    }
     shape = (0, 3, 128, 128)
     return VisionDataset(
         rgb=np.stack(rgb) if rgb else np.zeros(shape, dtype=np.uint8),

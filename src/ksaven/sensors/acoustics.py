@@ -78,12 +78,27 @@ _EAR_SIGNS = np.array([1.0, -1.0])  # left ear, right ear: the sign of the inter
 
 #: Mean absorption coefficient of a room's surfaces, by region type (0.2 where not listed).
 ABSORPTION = {
-    "bathroom": 0.07, "toilet": 0.08, "spa/sauna": 0.07, "kitchen": 0.12, "laundryroom/mudroom": 0.1,
-    "utilityroom/toolroom": 0.1, "hallway": 0.15, "entryway/foyer/lobby": 0.15, "stairs": 0.15,
-    "dining room": 0.18, "bedroom": 0.32, "living room": 0.25, "familyroom/lounge": 0.27, "lounge": 0.27,
-    "closet": 0.45, "office": 0.22, "workout/gym/exercise": 0.15, "outdoor": 0.95,
-    "porch/terrace/deck": 0.85, "balcony": 0.85,
-}  # fmt: skip
+    "bathroom": 0.07,
+    "toilet": 0.08,
+    "spa/sauna": 0.07,
+    "kitchen": 0.12,
+    "laundryroom/mudroom": 0.1,
+    "utilityroom/toolroom": 0.1,
+    "hallway": 0.15,
+    "entryway/foyer/lobby": 0.15,
+    "stairs": 0.15,
+    "dining room": 0.18,
+    "bedroom": 0.32,
+    "living room": 0.25,
+    "familyroom/lounge": 0.27,
+    "lounge": 0.27,
+    "closet": 0.45,
+    "office": 0.22,
+    "workout/gym/exercise": 0.15,
+    "outdoor": 0.95,
+    "porch/terrace/deck": 0.85,
+    "balcony": 0.85,
+}
 
 
 def drr(rir: np.ndarray, sample_rate: int = SAMPLE_RATE) -> float:
@@ -199,7 +214,10 @@ class AcousticModel:
             source = np.array(self.house.objects[obj].center[:2])
             n = len(self.portals)
             dist, prev = np.full(n, np.inf), np.full(n, -1)
-            heap = [(float(np.hypot(*(self.portals[p] - source))), p, -1) for p in self._by_room.get(self.house.objects[obj].room, [])]
+            heap = [
+                (float(np.hypot(*(self.portals[p] - source))), p, -1)
+                for p in self._by_room.get(self.house.objects[obj].room, [])
+            ]
             heapq.heapify(heap)
             while heap:
                 d, p, before = heapq.heappop(heap)
@@ -273,9 +291,11 @@ class AcousticModel:
             if room.open_air:
                 return []
             return [
-                (2 * room.x0 - point[0], point[1]), (2 * room.x1 - point[0], point[1]),
-                (point[0], 2 * room.y0 - point[1]), (point[0], 2 * room.y1 - point[1]),
-            ]  # fmt: skip
+                (2 * room.x0 - point[0], point[1]),
+                (2 * room.x1 - point[0], point[1]),
+                (point[0], 2 * room.y0 - point[1]),
+                (point[0], 2 * room.y1 - point[1]),
+            ]
 
         def heights(z: float) -> list[float]:  # vertical offsets of the direct path and the floor, ceiling images
             return [EAR_HEIGHT - z, EAR_HEIGHT + z] + ([] if room.open_air else [2 * CEILING - z - EAR_HEIGHT])

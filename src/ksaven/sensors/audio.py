@@ -186,9 +186,17 @@ class AudioSensor(Sensor):
             for row in rows[sounding]:
                 row = int(row)
                 episode = task.episodes[row]
-                requests.append((
-                    int(task.house_index[row]), task.house(row), episode.goal_object, int(task.node[row]),
-                    int(task.heading[row]), episode.object_category, episode.clip, episode.offset + int(task.t[row]),
-                ))  # fmt: skip
+                requests.append(
+                    (
+                        int(task.house_index[row]),
+                        task.house(row),
+                        episode.goal_object,
+                        int(task.node[row]),
+                        int(task.heading[row]),
+                        episode.object_category,
+                        episode.clip,
+                        episode.offset + int(task.t[row]),
+                    )
+                )
             audio[sounding], ratio[sounding, 0] = self.render_many(requests)
         return {keys.AUDIO: audio, keys.DRR: ratio}

@@ -78,16 +78,48 @@ _RAYS_PER_VIEW = 512  # level sight lines cast to find the rooms a view may see 
 # Palettes (RGB, 0-255). Shared between categories and regions on purpose: see the module docstring.
 # --------------------------------------------------------------------------------------------------
 
-WOODS = ((196, 160, 110), (214, 180, 135), (110, 75, 50), (150, 88, 55), (72, 52, 38), (222, 192, 142),
-         (160, 150, 138), (226, 214, 196), (128, 96, 64))  # fmt: skip
-FABRICS = ((130, 130, 136), (72, 74, 80), (200, 186, 160), (52, 62, 102), (42, 110, 116), (200, 160, 52),
-           (170, 82, 52), (120, 120, 62), (122, 42, 52), (226, 216, 196), (72, 112, 170), (82, 132, 92),
-           (210, 152, 162), (122, 78, 48), (44, 42, 42), (160, 130, 175), (235, 235, 232))  # fmt: skip
+WOODS = (
+    (196, 160, 110),
+    (214, 180, 135),
+    (110, 75, 50),
+    (150, 88, 55),
+    (72, 52, 38),
+    (222, 192, 142),
+    (160, 150, 138),
+    (226, 214, 196),
+    (128, 96, 64),
+)
+FABRICS = (
+    (130, 130, 136),
+    (72, 74, 80),
+    (200, 186, 160),
+    (52, 62, 102),
+    (42, 110, 116),
+    (200, 160, 52),
+    (170, 82, 52),
+    (120, 120, 62),
+    (122, 42, 52),
+    (226, 216, 196),
+    (72, 112, 170),
+    (82, 132, 92),
+    (210, 152, 162),
+    (122, 78, 48),
+    (44, 42, 42),
+    (160, 130, 175),
+    (235, 235, 232),
+)
 CERAMICS = ((246, 246, 243), (236, 233, 226), (212, 214, 216), (230, 222, 206), (214, 226, 236), (60, 60, 62))
 METALS = ((200, 205, 210), (160, 165, 170), (44, 44, 46), (190, 160, 92), (92, 94, 98))
 DARKS = ((22, 22, 24), (36, 36, 40), (54, 55, 60), (30, 32, 40))
-PLASTICS = ((236, 236, 232), (44, 44, 46), (200, 70, 60), (60, 110, 170), (240, 200, 60), (120, 160, 90),
-            (150, 150, 155))  # fmt: skip
+PLASTICS = (
+    (236, 236, 232),
+    (44, 44, 46),
+    (200, 70, 60),
+    (60, 110, 170),
+    (240, 200, 60),
+    (120, 160, 90),
+    (150, 150, 155),
+)
 FOLIAGE = ((60, 110, 50), (82, 132, 62), (42, 92, 46), (102, 142, 72), (52, 102, 72), (122, 150, 82))
 POTS = ((182, 96, 62), (236, 236, 230), (122, 122, 122), (46, 46, 46), (62, 92, 132), (182, 152, 102))
 STONES = ((232, 230, 224), (200, 196, 188), (120, 118, 116), (60, 60, 62), (214, 200, 176), (176, 150, 120))
@@ -578,8 +610,17 @@ class _Mesh:
                 right, up = right_dir * half[int(np.argmax(np.abs(right_dir)))], _UP * half[2]
             self.quad(c, right, up, swatch, face in textured)
 
-    def prism(self, center, radii, z0: float, z1: float, side: int, top: int | None = None,
-              bottom: int | None = None, sides: int = 8) -> None:  # fmt: skip
+    def prism(
+        self,
+        center,
+        radii,
+        z0: float,
+        z1: float,
+        side: int,
+        top: int | None = None,
+        bottom: int | None = None,
+        sides: int = 8,
+    ) -> None:
         """An upright prism with an elliptic (``sides``-gon) section; flat sides face the axes."""
         angles = 2 * np.pi * (np.arange(sides) + 0.5) / sides
         ring = np.stack([center[0] + radii[0] * np.cos(angles), center[1] + radii[1] * np.sin(angles)], axis=1)
@@ -648,9 +689,13 @@ class _Part:
         extent = np.array([x1 - x0, y1 - y0])
         self.W, self.D, self.H = float(abs(extent @ self.A[:2])), float(abs(extent @ self.B[:2])), z1 - z0
         self._local_faces = {
-            "front": _face_name(self.B), "back": _face_name(-self.B), "right": _face_name(self.A),
-            "left": _face_name(-self.A), "top": "+z", "bottom": "-z",
-        }  # fmt: skip
+            "front": _face_name(self.B),
+            "back": _face_name(-self.B),
+            "right": _face_name(self.A),
+            "left": _face_name(-self.A),
+            "top": "+z",
+            "bottom": "-z",
+        }
         self.touching = {k for k, v in self._local_faces.items() if v in touching}
 
     def to_world(self, a, b, z) -> np.ndarray:
@@ -1205,13 +1250,28 @@ def _build_clothes(o: _Part) -> None:
 
 
 _BUILDERS = {
-    "chair": _build_chair, "table": _build_table, "picture": _build_picture, "cabinet": _build_cabinet,
-    "cushion": _build_cushion, "sofa": _build_sofa, "bed": _build_bed, "chest_of_drawers": _build_chest_of_drawers,
-    "plant": _build_plant, "sink": _build_sink, "toilet": _build_toilet, "stool": _build_stool,
-    "towel": _build_towel, "tv_monitor": _build_tv_monitor, "shower": _build_shower, "bathtub": _build_bathtub,
-    "counter": _build_counter, "fireplace": _build_fireplace, "gym_equipment": _build_gym_equipment,
-    "seating": _build_seating, "clothes": _build_clothes,
-}  # fmt: skip
+    "chair": _build_chair,
+    "table": _build_table,
+    "picture": _build_picture,
+    "cabinet": _build_cabinet,
+    "cushion": _build_cushion,
+    "sofa": _build_sofa,
+    "bed": _build_bed,
+    "chest_of_drawers": _build_chest_of_drawers,
+    "plant": _build_plant,
+    "sink": _build_sink,
+    "toilet": _build_toilet,
+    "stool": _build_stool,
+    "towel": _build_towel,
+    "tv_monitor": _build_tv_monitor,
+    "shower": _build_shower,
+    "bathtub": _build_bathtub,
+    "counter": _build_counter,
+    "fireplace": _build_fireplace,
+    "gym_equipment": _build_gym_equipment,
+    "seating": _build_seating,
+    "clothes": _build_clothes,
+}
 
 _FACES_HOST = {"chair": ("table", "counter"), "stool": ("counter", "table")}
 
@@ -1519,9 +1579,13 @@ class HouseScene:
                 continue
             verts, normals, uvs, indices = mesh.arrays(rects, image.shape)
             shape = p.createVisualShape(
-                p.GEOM_MESH, vertices=verts.tolist(), indices=indices.tolist(), uvs=uvs.tolist(),
-                normals=normals.tolist(), physicsClientId=self._client,
-            )  # fmt: skip
+                p.GEOM_MESH,
+                vertices=verts.tolist(),
+                indices=indices.tolist(),
+                uvs=uvs.tolist(),
+                normals=normals.tolist(),
+                physicsClientId=self._client,
+            )
             body = p.createMultiBody(baseMass=0, baseVisualShapeIndex=shape, physicsClientId=self._client)
             p.changeVisualShape(body, -1, textureUniqueId=texture, rgbaColor=[1, 1, 1, 1], physicsClientId=self._client)
             self._bodies.append(body)
@@ -1595,10 +1659,13 @@ class HouseScene:
             )
         eye = house.nav.positions[node].astype(np.float64)
         inside = np.nonzero(
-            (self._boxes[:, 0] < eye[0]) & (eye[0] < self._boxes[:, 3]) & (self._boxes[:, 1] < eye[1])
-            & (eye[1] < self._boxes[:, 4]) & (self._boxes[:, 2] < camera.CAMERA_HEIGHT)
+            (self._boxes[:, 0] < eye[0])
+            & (eye[0] < self._boxes[:, 3])
+            & (self._boxes[:, 1] < eye[1])
+            & (eye[1] < self._boxes[:, 4])
+            & (self._boxes[:, 2] < camera.CAMERA_HEIGHT)
             & (camera.CAMERA_HEIGHT < self._boxes[:, 5])
-        )[0]  # fmt: skip
+        )[0]
         if len(inside):
             i = int(inside[0])
             raise ValueError(
@@ -1640,11 +1707,20 @@ class HouseScene:
         view = p.computeViewMatrix(eye, target, [0, 0, 1], physicsClientId=self._client)
         n = camera.RESOLUTION
         _, _, rgba, depth_buffer, seg = p.getCameraImage(
-            n, n, view, self._projection, lightDirection=LIGHT_DIRECTION, lightColor=[1, 1, 1], shadow=0,
-            lightAmbientCoeff=LIGHT_AMBIENT, lightDiffuseCoeff=LIGHT_DIFFUSE, lightSpecularCoeff=LIGHT_SPECULAR,
-            renderer=p.ER_TINY_RENDERER, flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+            n,
+            n,
+            view,
+            self._projection,
+            lightDirection=LIGHT_DIRECTION,
+            lightColor=[1, 1, 1],
+            shadow=0,
+            lightAmbientCoeff=LIGHT_AMBIENT,
+            lightDiffuseCoeff=LIGHT_DIFFUSE,
+            lightSpecularCoeff=LIGHT_SPECULAR,
+            renderer=p.ER_TINY_RENDERER,
+            flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
             physicsClientId=self._client,
-        )  # fmt: skip
+        )
         seg = np.asarray(seg, dtype=np.int64).reshape(n, n)
         body = np.where(seg >= 0, seg & ((1 << 24) - 1), len(self._body_room) - 1)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(n, n, 4)[:, :, :3].copy()

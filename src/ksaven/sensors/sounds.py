@@ -169,29 +169,62 @@ class FamilyTraits:
 
 FAMILY_TRAITS: dict[str, FamilyTraits] = {
     "water": FamilyTraits(
-        "bubbly", band_hz=(200.0, 8000.0), body=((2200.0, 1.0, 2.0),), hz=1300.0, ring=1.0,
-        flutter_hz=12.0, flutter_depth=0.35, bed=0.25,
+        "bubbly",
+        band_hz=(200.0, 8000.0),
+        body=((2200.0, 1.0, 2.0),),
+        hz=1300.0,
+        ring=1.0,
+        flutter_hz=12.0,
+        flutter_depth=0.35,
+        bed=0.25,
     ),
     "wood": FamilyTraits(
-        "stick_slip", band_hz=(120.0, 2500.0), body=((260.0, 2.0, 2.0), (750.0, 2.0, 1.5)), hz=600.0, ring=1.0,
-        bed=0.02, bed_pitch=30.0,
+        "stick_slip",
+        band_hz=(120.0, 2500.0),
+        body=((260.0, 2.0, 2.0), (750.0, 2.0, 1.5)),
+        hz=600.0,
+        ring=1.0,
+        bed=0.02,
+        bed_pitch=30.0,
     ),
     "fabric": FamilyTraits(
-        "fibre", band_hz=(500.0, 6500.0), hz=1600.0, ring=0.5, flutter_hz=35.0, flutter_depth=0.5, bed=0.08,
+        "fibre",
+        band_hz=(500.0, 6500.0),
+        hz=1600.0,
+        ring=0.5,
+        flutter_hz=35.0,
+        flutter_depth=0.5,
+        bed=0.08,
     ),
     "hard": FamilyTraits(
-        "clicks", band_hz=(500.0, 8000.0), body=((4200.0, 2.0, 2.0),), hz=2000.0, ring=2.0, bed=0.02,
+        "clicks",
+        band_hz=(500.0, 8000.0),
+        body=((4200.0, 2.0, 2.0),),
+        hz=2000.0,
+        ring=2.0,
+        bed=0.02,
     ),
     "upholstery": FamilyTraits(
-        "padded", band_hz=(40.0, 1200.0), body=((120.0, 1.5, 2.0),), hz=400.0, ring=0.5,
-        flutter_hz=3.0, flutter_depth=0.2, bed=0.05,
+        "padded",
+        band_hz=(40.0, 1200.0),
+        body=((120.0, 1.5, 2.0),),
+        hz=400.0,
+        ring=0.5,
+        flutter_hz=3.0,
+        flutter_depth=0.2,
+        bed=0.05,
     ),
     "crackle": FamilyTraits("crackle", band_hz=(60.0, 8000.0), hz=1000.0, ring=0.7, bed=0.25),
     "electronic": FamilyTraits(
-        "voiced", band_hz=(250.0, 3500.0), body=((600.0, 1.5, 1.0), (1600.0, 1.5, 1.0)), hz=800.0, ring=1.0,
-        bed=0.05, bed_pitch=50.0,
+        "voiced",
+        band_hz=(250.0, 3500.0),
+        body=((600.0, 1.5, 1.0), (1600.0, 1.5, 1.0)),
+        hz=800.0,
+        ring=1.0,
+        bed=0.05,
+        bed_pitch=50.0,
     ),
-}  # fmt: skip
+}
 
 # --------------------------------------------------------------------------------------------------
 # Excitations: (rng, n, pitch) -> float64 [n] of unit RMS. ``pitch`` (Hz, a scalar or [n]) is the
@@ -716,10 +749,21 @@ def _plant(rng, n, loop, mat):
 
 
 # F1, F2, F3 (Hz) of ten English vowels (Peterson & Barney's adult means, rounded).
-_VOWELS = np.array([
-    [270, 2290, 3010], [390, 1990, 2550], [530, 1840, 2480], [660, 1720, 2410], [730, 1090, 2440],
-    [570, 840, 2410], [440, 1020, 2240], [300, 870, 2240], [640, 1190, 2390], [490, 1350, 1690],
-], dtype=np.float64)  # fmt: skip
+_VOWELS = np.array(
+    [
+        [270, 2290, 3010],
+        [390, 1990, 2550],
+        [530, 1840, 2480],
+        [660, 1720, 2410],
+        [730, 1090, 2440],
+        [570, 840, 2410],
+        [440, 1020, 2240],
+        [300, 870, 2240],
+        [640, 1190, 2390],
+        [490, 1350, 1690],
+    ],
+    dtype=np.float64,
+)
 
 
 def _tv_monitor(rng, n, loop, mat):
@@ -749,12 +793,28 @@ def _tv_monitor(rng, n, loop, mat):
 
 
 _SIGNATURES: dict[str, Callable[[np.random.Generator, int, int, _Material], np.ndarray]] = {
-    "chair": _chair, "table": _table, "picture": _picture, "cabinet": _cabinet, "cushion": _cushion,
-    "sofa": _sofa, "bed": _bed, "chest_of_drawers": _chest_of_drawers, "plant": _plant, "sink": _sink,
-    "toilet": _toilet, "stool": _stool, "towel": _towel, "tv_monitor": _tv_monitor, "shower": _shower,
-    "bathtub": _bathtub, "counter": _counter, "fireplace": _fireplace, "gym_equipment": _gym_equipment,
-    "seating": _seating, "clothes": _clothes,
-}  # fmt: skip
+    "chair": _chair,
+    "table": _table,
+    "picture": _picture,
+    "cabinet": _cabinet,
+    "cushion": _cushion,
+    "sofa": _sofa,
+    "bed": _bed,
+    "chest_of_drawers": _chest_of_drawers,
+    "plant": _plant,
+    "sink": _sink,
+    "toilet": _toilet,
+    "stool": _stool,
+    "towel": _towel,
+    "tv_monitor": _tv_monitor,
+    "shower": _shower,
+    "bathtub": _bathtub,
+    "counter": _counter,
+    "fireplace": _fireplace,
+    "gym_equipment": _gym_equipment,
+    "seating": _seating,
+    "clothes": _clothes,
+}
 
 # --------------------------------------------------------------------------------------------------
 # Family assignment, loops and levels

@@ -69,8 +69,10 @@ class HouseViews:
                 with np.load(path) as f:
                     self._labels = {name: f[name] for name in LABELS}
             except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-                raise FileFormatError(f"view labels {path} are corrupt ({type(exc).__name__}: {exc}); delete "
-                                      f"{self.directory} and the views are rendered again") from exc  # fmt: skip
+                raise FileFormatError(
+                    f"view labels {path} are corrupt ({type(exc).__name__}: {exc}); delete "
+                    f"{self.directory} and the views are rendered again"
+                ) from exc
         return self._labels
 
 
@@ -119,8 +121,11 @@ class ViewCache:
             lock = FileLock(str(directory) + ".lock")
             lock.acquire()
         except OSError as exc:  # a read-only cache: render, keep in memory, say so
-            warnings.warn(f"cannot write the view cache under {self.root} ({exc}); views of {house.house_id} "
-                          f"are kept in memory only — set KSAVEN_CACHE to a writable directory", stacklevel=3)  # fmt: skip
+            warnings.warn(
+                f"cannot write the view cache under {self.root} ({exc}); views of {house.house_id} "
+                f"are kept in memory only — set KSAVEN_CACHE to a writable directory",
+                stacklevel=3,
+            )
             return self._in_memory(self._render(house, progress))
         try:
             if directory.exists():  # another process rendered it while we waited
@@ -158,9 +163,14 @@ class ViewCache:
                 regions=rendered["regions"].astype(np.int8),
                 instances=rendered["instances"].astype(np.int16),
             )
-            meta = {"format": VIEW_FORMAT, "renderer": _renderer_version(), "house": house.house_id,
-                    "hash": house.content_hash, "nodes": int(rendered[keys.RGB].shape[0]),
-                    "digests": {name: file_digest(tmp / name) for name in VIEW_FILES}}  # fmt: skip
+            meta = {
+                "format": VIEW_FORMAT,
+                "renderer": _renderer_version(),
+                "house": house.house_id,
+                "hash": house.content_hash,
+                "nodes": int(rendered[keys.RGB].shape[0]),
+                "digests": {name: file_digest(tmp / name) for name in VIEW_FILES},
+            }
             (tmp / "meta.json").write_text(json.dumps(meta))
             os.chmod(tmp, 0o777 & ~umask())  # mkdtemp makes it private; a shared cache must be readable
             os.replace(tmp, directory)

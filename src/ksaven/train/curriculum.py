@@ -32,17 +32,23 @@ def check_curriculum(curriculum) -> list[tuple[float, float]]:
     pairs = []
     for i, pair in enumerate(curriculum or ()):
         if len(pair) != 2:
-            raise ValueError(f"curriculum[{i}] = {list(pair)}: each entry is [until, max_geodesic] (a fraction of "
-                             "total_frames, a distance in metres), e.g. curriculum=[[0.33,6.0],[0.67,10.0]]")  # fmt: skip
+            raise ValueError(
+                f"curriculum[{i}] = {list(pair)}: each entry is [until, max_geodesic] (a fraction of "
+                "total_frames, a distance in metres), e.g. curriculum=[[0.33,6.0],[0.67,10.0]]"
+            )
         until, distance = float(pair[0]), float(pair[1])
         if not 0.0 < until <= 1.0:
             raise ValueError(f"curriculum[{i}] ends at {until} of the run; give a fraction of total_frames in (0, 1]")
         if pairs and until <= pairs[-1][0]:
-            raise ValueError(f"curriculum[{i}] ends at {until}, not after curriculum[{i - 1}] ({pairs[-1][0]}); "
-                             "list the stages in order")  # fmt: skip
+            raise ValueError(
+                f"curriculum[{i}] ends at {until}, not after curriculum[{i - 1}] ({pairs[-1][0]}); "
+                "list the stages in order"
+            )
         if not distance > MIN_GEODESIC:
-            raise ValueError(f"curriculum[{i}] caps starts at {distance} m; episodes start more than {MIN_GEODESIC} m "
-                             "from the goal, so give a cap above that")  # fmt: skip
+            raise ValueError(
+                f"curriculum[{i}] caps starts at {distance} m; episodes start more than {MIN_GEODESIC} m "
+                "from the goal, so give a cap above that"
+            )
         pairs.append((until, distance))
     return pairs
 

@@ -106,5 +106,7 @@ def check_in_sync(module: torch.nn.Module, ctx: Context) -> None:
     dist.all_reduce(low, op=dist.ReduceOp.MIN)
     dist.all_reduce(high, op=dist.ReduceOp.MAX)
     if low.item() != high.item():
-        raise RuntimeError(f"the ranks' weights differ (checksums {low.item()} to {high.item()}); "
-                           "gradients were not averaged the same way on every rank")  # fmt: skip
+        raise RuntimeError(
+            f"the ranks' weights differ (checksums {low.item()} to {high.item()}); "
+            "gradients were not averaged the same way on every rank"
+        )

@@ -67,8 +67,11 @@ def agent_transforms(
             transforms.append(GraphEmbedding(copy.deepcopy(gen_v)))  # its own frozen copy
     # the policy's spectrogram, standardised per channel with the audio classifier's training statistics (the
     # GCC-PHAT channel's scale is ~0.04, the log-mel channels' ~5: raw, the encoders would not hear direction)
-    transforms.append(ObservationNorm(loc=audio.mean.clone(), scale=audio.std.clone(), in_keys=[keys.SPECTROGRAM],
-                                      standard_normal=True))  # fmt: skip
+    transforms.append(
+        ObservationNorm(
+            loc=audio.mean.clone(), scale=audio.std.clone(), in_keys=[keys.SPECTROGRAM], standard_normal=True
+        )
+    )
     transforms.append(AreaResize() if view == "resize" else CentreCrop())
     transforms.append(policy_primers(num_envs, recurrent_size, memory))
     return Compose(*transforms)
@@ -95,11 +98,21 @@ def make_agent_env(
     classifier trained on the same sounds); ``oracle`` adds the privileged ``OracleSensor`` (stage 0's
     teacher); the other arguments are :func:`agent_transforms`'."""
     sensors = default_sensors(families) + ([OracleSensor()] if oracle else [])
-    base = SemanticAudioVisualNavEnv(num_envs, world=world, episodes=episodes, seed=seed, sensors=sensors,
-                                     max_steps=max_steps)  # fmt: skip
-    return TransformedEnv(base, agent_transforms(num_envs, audio_checkpoint=audio_checkpoint,
-                                                 vision_checkpoint=vision_checkpoint, recurrent_size=recurrent_size,
-                                                 memory=memory, gen_v=gen_v, view=view))  # fmt: skip
+    base = SemanticAudioVisualNavEnv(
+        num_envs, world=world, episodes=episodes, seed=seed, sensors=sensors, max_steps=max_steps
+    )
+    return TransformedEnv(
+        base,
+        agent_transforms(
+            num_envs,
+            audio_checkpoint=audio_checkpoint,
+            vision_checkpoint=vision_checkpoint,
+            recurrent_size=recurrent_size,
+            memory=memory,
+            gen_v=gen_v,
+            view=view,
+        ),
+    )
 
 
 def frozen_copy(module):
@@ -114,9 +127,13 @@ def worker_num_envs(num_envs: int, workers: int, frames_per_batch: int) -> int:
     (``ppo.collector_workers``): ``num_envs / workers``, so a batch holds the same rollouts however it is
     collected. A ValueError names the setting to change when they do not divide."""
     if num_envs % workers:
-        raise ValueError(f"num_envs={num_envs} cannot be shared by ppo.collector_workers={workers}: choose a "
-                         f"num_envs divisible by it")  # fmt: skip
+        raise ValueError(
+            f"num_envs={num_envs} cannot be shared by ppo.collector_workers={workers}: choose a "
+            f"num_envs divisible by it"
+        )
     if frames_per_batch % num_envs:
-        raise ValueError(f"ppo.frames_per_batch={frames_per_batch} is not a whole number of steps of num_envs="
-                         f"{num_envs} envs: choose a multiple of {num_envs}")  # fmt: skip
+        raise ValueError(
+            f"ppo.frames_per_batch={frames_per_batch} is not a whole number of steps of num_envs="
+            f"{num_envs} envs: choose a multiple of {num_envs}"
+        )
     return num_envs // workers

@@ -94,7 +94,9 @@ def mixed_policy(modules, mix: TeacherMix) -> TensorDictSequential:
     """The collector's policy: the student's actor, the teacher mix, then the taken action carried into the next
     step's state (``ActorCritic.policy`` with the mix before its last module)."""
     actor, carry_action = modules.policy[0], modules.policy[-1]
-    teacher = TensorDictModule(mix, in_keys=[keys.ACTION, keys.ORACLE_ACTION], out_keys=[keys.ACTION, keys.TEACHER_ACTED])
+    teacher = TensorDictModule(
+        mix, in_keys=[keys.ACTION, keys.ORACLE_ACTION], out_keys=[keys.ACTION, keys.TEACHER_ACTED]
+    )
     return TensorDictSequential(actor, teacher, carry_action)
 
 
@@ -102,8 +104,11 @@ def imitation_groups(net) -> dict[str, list[torch.nn.Parameter]]:
     """:func:`ksaven.train.parameters.parameter_groups` with the critic head apart from the policy."""
     groups = parameter_groups(net)
     critic = {id(p) for p in net.critic.parameters()}
-    return {"policy": [p for p in groups["policy"] if id(p) not in critic],
-            "critic": [p for p in net.critic.parameters() if p.requires_grad], "locator": groups["locator"]}  # fmt: skip
+    return {
+        "policy": [p for p in groups["policy"] if id(p) not in critic],
+        "critic": [p for p in net.critic.parameters() if p.requires_grad],
+        "locator": groups["locator"],
+    }
 
 
 def _detach_input(module, args):
@@ -113,8 +118,10 @@ def _detach_input(module, args):
 def imitation_losses(net, modules, batch) -> dict[str, torch.Tensor]:
     """The losses of a minibatch of labelled frames (see the module docstring), unweighted."""
     td = modules.actor(batch)  # logits, value and the locator's estimates of one pass
-    out = {"loss_imitation": torch.nn.functional.cross_entropy(td[keys.LOGITS], td[keys.ORACLE_ACTION].long()),
-           "loss_critic": torch.nn.functional.smooth_l1_loss(td[keys.VALUE_ESTIMATE], td[keys.VALUE_TARGET])}  # fmt: skip
+    out = {
+        "loss_imitation": torch.nn.functional.cross_entropy(td[keys.LOGITS], td[keys.ORACLE_ACTION].long()),
+        "loss_critic": torch.nn.functional.smooth_l1_loss(td[keys.VALUE_ESTIMATE], td[keys.VALUE_TARGET]),
+    }
     out.update(auxiliary_losses(net, td))
     with torch.no_grad():
         out["accuracy"] = (td[keys.LOGITS].argmax(-1) == td[keys.ORACLE_ACTION]).float().mean()
@@ -125,21 +132,34 @@ def check_imitation(config: ImitationConfig, num_envs: int | None = None) -> Non
     """Refuse settings that cannot run, naming the field (with ``num_envs``, also a batch that is not a whole
     number of the envs' steps)."""
     if num_envs is not None and config.frames_per_batch % num_envs:
-        raise ValueError(f"imitation.frames_per_batch={config.frames_per_batch} is not a whole number of steps of "
-                         f"num_envs={num_envs} envs: choose a multiple of {num_envs}")  # fmt: skip
+        raise ValueError(
+            f"imitation.frames_per_batch={config.frames_per_batch} is not a whole number of steps of "
+            f"num_envs={num_envs} envs: choose a multiple of {num_envs}"
+        )
     if not config.teacher or any(not 0.0 <= b <= 1.0 for b in config.teacher):
         raise ValueError(f"imitation.teacher={config.teacher}: expected one probability in [0, 1] per round")
     per_round = config.total_frames / len(config.teacher)
     if per_round < config.frames_per_batch:
-        raise ValueError(f"imitation.total_frames={config.total_frames} over {len(config.teacher)} rounds is less than "
-                         f"one batch of imitation.frames_per_batch={config.frames_per_batch}")  # fmt: skip
+        raise ValueError(
+            f"imitation.total_frames={config.total_frames} over {len(config.teacher)} rounds is less than "
+            f"one batch of imitation.frames_per_batch={config.frames_per_batch}"
+        )
     if config.batch_size < 1 or config.epochs < 1:
         raise ValueError(f"imitation.batch_size={config.batch_size} and imitation.epochs={config.epochs} must be >= 1")
 
 
-def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.PathLike, *, resume: bool | str = False,
-                    progress: bool = True, run_config: dict | None = None, memory_size: int = 1,
-                    stage: int = 0) -> dict:  # fmt: skip
+def train_imitation(
+    net,
+    make_env,
+    config: ImitationConfig,
+    directory: str | os.PathLike,
+    *,
+    resume: bool | str = False,
+    progress: bool = True,
+    run_config: dict | None = None,
+    memory_size: int = 1,
+    stage: int = 0,
+) -> dict:
     """Stage 0 of ``net`` (an ``SMTActorCritic``) on envs from ``make_env()``, which must carry the
     ``OracleSensor`` (``make_agent_env(..., oracle=True)``); see the module docstring. Returns a summary.
 
@@ -163,18 +183,27 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
     groups = imitation_groups(net)
     lrs = {"policy": config.lr, "critic": config.lr, "locator": config.location_lr}
     optimizer = torch.optim.Adam([{"params": groups[name], "lr": lr} for name, lr in lrs.items()], eps=config.eps)
-    max_norms = {"policy": config.max_grad_norm, "critic": config.max_grad_norm,
-                 "locator": config.location_max_grad_norm}  # fmt: skip
-    weights = {"loss_imitation": 1.0, "loss_critic": config.value_coef, "loss_location": config.location_coef,
-               "loss_drr": config.drr_coef}  # fmt: skip
+    max_norms = {
+        "policy": config.max_grad_norm,
+        "critic": config.max_grad_norm,
+        "locator": config.location_max_grad_norm,
+    }
+    weights = {
+        "loss_imitation": 1.0,
+        "loss_critic": config.value_coef,
+        "loss_location": config.location_coef,
+        "loss_drr": config.drr_coef,
+    }
     rounds = len(config.teacher)
     per_round = -(-config.total_frames // rounds // config.frames_per_batch) * config.frames_per_batch
     frames, done_rounds = 0, 0
     if claim_run_directory(directory, resume):
         state = load_checkpoint(directory / "last.pt", "ppo")
         if (state.get("variant"), state.get("stage")) != (net.spec.name, stage):
-            raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage')} {state.get('variant')!r} run; "
-                             f"this is stage {stage} of {net.spec.name!r}: choose another out_dir")  # fmt: skip
+            raise ValueError(
+                f"{directory / 'last.pt'} is a stage-{state.get('stage')} {state.get('variant')!r} run; "
+                f"this is stage {stage} of {net.spec.name!r}: choose another out_dir"
+            )
         check_resumed_config(state.get("config"), run_config or dataclasses.asdict(config), directory / "last.pt")
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
@@ -182,21 +211,28 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
         trim_logs(directory / "logs", frames)  # what was logged after the checkpoint is logged again
         torch.manual_seed(config.seed + done_rounds)
         if done_rounds < rounds:
-            warnings.warn(f"{directory / 'last.pt'}: stage {stage} resumes at round {done_rounds + 1} of {rounds} with "
-                          "the frames of the earlier rounds gone (they are not checkpointed)", stacklevel=2)  # fmt: skip
+            warnings.warn(
+                f"{directory / 'last.pt'}: stage {stage} resumes at round {done_rounds + 1} of {rounds} with "
+                "the frames of the earlier rounds gone (they are not checkpointed)",
+                stacklevel=2,
+            )
     if done_rounds >= rounds:
         return {"frames": frames, "rounds": done_rounds}
 
     logger = make_logger(config.logger, directory, "logs")
-    buffer = ReplayBuffer(storage=LazyTensorStorage(per_round * rounds, device=device),
-                          sampler=SamplerWithoutReplacement(), batch_size=config.batch_size)  # fmt: skip
+    buffer = ReplayBuffer(
+        storage=LazyTensorStorage(per_round * rounds, device=device),
+        sampler=SamplerWithoutReplacement(),
+        batch_size=config.batch_size,
+    )
     gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=None)
     env = make_env()
     env.set_seed(config.seed + done_rounds)
     mix = TeacherMix()
     devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
-    bar = tqdm(total=per_round * rounds, initial=frames, unit="frame", desc=f"stage {stage} imitation",
-               disable=not progress)  # fmt: skip
+    bar = tqdm(
+        total=per_round * rounds, initial=frames, unit="frame", desc=f"stage {stage} imitation", disable=not progress
+    )
     summary: dict = {}
     parts = network_parts(net)
     started = time.perf_counter()
@@ -204,8 +240,14 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
     try:
         for k in range(done_rounds, rounds):
             mix.probability = config.teacher[k]
-            collector = Collector(env, mixed_policy(modules, mix), frames_per_batch=config.frames_per_batch,
-                                  total_frames=per_round, auto_register_policy_transforms=False, **devices)  # fmt: skip
+            collector = Collector(
+                env,
+                mixed_policy(modules, mix),
+                frames_per_batch=config.frames_per_batch,
+                total_frames=per_round,
+                auto_register_policy_transforms=False,
+                **devices,
+            )
             record = {"train/teacher_probability": mix.probability}
             successes, ended, rewards, t_collect = [], 0, [], time.perf_counter()
             for batch in collector:
@@ -232,8 +274,10 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
                     losses = imitation_losses(net, modules, sample.to(device))
                     total = sum(weights[name] * v for name, v in losses.items() if name in weights)
                     if not torch.isfinite(total):
-                        raise FloatingPointError(f"the imitation loss is not finite in round {k + 1}; "
-                                                 f"{directory / 'last.pt'} holds the last good weights")  # fmt: skip
+                        raise FloatingPointError(
+                            f"the imitation loss is not finite in round {k + 1}; "
+                            f"{directory / 'last.pt'} holds the last good weights"
+                        )
                     gradients.add(update_step(total, optimizer, groups, max_norms, parts))
                     for name, value in losses.items():
                         sums[name] = sums.get(name, 0.0) + value.item()
@@ -245,11 +289,23 @@ def train_imitation(net, make_env, config: ImitationConfig, directory: str | os.
             for name, value in record.items():
                 if logger is not None:
                     logger.log_scalar(name, value, step=frames)
-            save_checkpoint(directory / "last.pt", {
-                "model": net.state_dict(), "optimizer": optimizer.state_dict(), "frames": frames, "rounds": k + 1,
-                "variant": net.spec.name, "stage": stage, "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
-            bar.set_postfix_str(f"round {k + 1}, accuracy {record['train/accuracy']:.3f}, training episodes' "
-                                f"success {record.get('train/success', float('nan')):.3f}")  # fmt: skip
+            save_checkpoint(
+                directory / "last.pt",
+                {
+                    "model": net.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "frames": frames,
+                    "rounds": k + 1,
+                    "variant": net.spec.name,
+                    "stage": stage,
+                    "config": run_config or dataclasses.asdict(config),
+                },
+                "ppo",
+            )
+            bar.set_postfix_str(
+                f"round {k + 1}, accuracy {record['train/accuracy']:.3f}, training episodes' "
+                f"success {record.get('train/success', float('nan')):.3f}"
+            )
             summary = record
     finally:
         detached.remove()

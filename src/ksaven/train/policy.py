@@ -41,11 +41,28 @@ from ksaven.modules.seq2seq import RecurrentStepOutput, Seq2SeqActorCritic
 from ksaven.modules.variants import VARIANTS
 
 #: What ``SMTActorCritic.forward`` reads, in its argument order; the optional inputs follow when the variant has them.
-INPUT_KEYS = (keys.RGB, keys.DEPTH, keys.SPECTROGRAM, keys.SILENT, keys.POSE, keys.AUDIO_BELIEF, keys.PREV_ACTION,
-              keys.LOCATION_BELIEF, keys.PREV_POSE, keys.IS_INIT)  # fmt: skip
+INPUT_KEYS = (
+    keys.RGB,
+    keys.DEPTH,
+    keys.SPECTROGRAM,
+    keys.SILENT,
+    keys.POSE,
+    keys.AUDIO_BELIEF,
+    keys.PREV_ACTION,
+    keys.LOCATION_BELIEF,
+    keys.PREV_POSE,
+    keys.IS_INIT,
+)
 #: What ``Seq2SeqActorCritic.forward`` reads, in its argument order (then the category for AudioObjectGoal).
-SEQ2SEQ_INPUT_KEYS = (keys.RGB, keys.DEPTH, keys.SPECTROGRAM, keys.POSE, keys.PREV_ACTION, keys.RECURRENT_STATE,
-                      keys.IS_INIT)  # fmt: skip
+SEQ2SEQ_INPUT_KEYS = (
+    keys.RGB,
+    keys.DEPTH,
+    keys.SPECTROGRAM,
+    keys.POSE,
+    keys.PREV_ACTION,
+    keys.RECURRENT_STATE,
+    keys.IS_INIT,
+)
 
 Network = SMTActorCritic | Seq2SeqActorCritic
 
@@ -128,8 +145,9 @@ def make_actor_critic(net: Network, memory_size: int = 1) -> ActorCritic:
             raise ValueError(f"variant {net.spec.name!r} has no scene memory; memory_size must be 1")
         in_keys += [keys.MEMORY, keys.MEMORY_MASK]
         out_keys += [(keys.NEXT, keys.MEMORY), (keys.NEXT, keys.MEMORY_MASK)]
-    core = TensorDictModule(_Core(net, _actor_memory_outputs if stage2 else _actor_outputs, stage2), in_keys=in_keys,
-                            out_keys=out_keys)  # fmt: skip
+    core = TensorDictModule(
+        _Core(net, _actor_memory_outputs if stage2 else _actor_outputs, stage2), in_keys=in_keys, out_keys=out_keys
+    )
     critic = TensorDictModule(_Core(net, _critic_outputs, stage2), in_keys=in_keys, out_keys=[keys.STATE_VALUE])
     carry_pose = TensorDictModule(_copy, in_keys=[keys.POSE], out_keys=[(keys.NEXT, keys.PREV_POSE)])
     actor = ProbabilisticActor(
@@ -163,10 +181,22 @@ def policy_primers(num_envs: int, recurrent_size: int = 0, memory: tuple[int, in
     return Compose(InitTracker(keys.IS_INIT), primer)
 
 
-def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_layers: int = 1, decoder_layers: int = 1,
-                  vision_kind: str = "cnn", audio_kind: str = "cnn", location_width: int = 16,
-                  hidden: int = 128, ears: str = "mid-side", view: str = "resize",
-                  knowledge_graph: str = "paper", locator_checkpoint: str = "") -> Network:  # fmt: skip
+def build_network(
+    name: str,
+    *,
+    d_model: int = 256,
+    heads: int = 8,
+    encoder_layers: int = 1,
+    decoder_layers: int = 1,
+    vision_kind: str = "cnn",
+    audio_kind: str = "cnn",
+    location_width: int = 16,
+    hidden: int = 128,
+    ears: str = "mid-side",
+    view: str = "resize",
+    knowledge_graph: str = "paper",
+    locator_checkpoint: str = "",
+) -> Network:
     """The network of variant ``name``: an ``SMTActorCritic`` with the GENs it has (built over
     ``knowledge_graph``, see :func:`ksaven.kg.triples.load_graph`, and the shipped node embeddings), or a
     ``Seq2SeqActorCritic`` of ``hidden`` units for the AudioGoal baselines. The graph's adjacency is a buffer of
@@ -179,17 +209,31 @@ def build_network(name: str, *, d_model: int = 256, heads: int = 8, encoder_laye
 
     spec = variant(name)
     if spec.policy == "gru":
-        return Seq2SeqActorCritic(spec, hidden=hidden, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears,
-                                  view=view)  # fmt: skip
+        return Seq2SeqActorCritic(
+            spec, hidden=hidden, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears, view=view
+        )
     if spec.policy != "smt":
-        raise ValueError(f"variant {name!r} has no network to train; the trainable variants are "
-                         f"{[n for n, v in VARIANTS.items() if v.policy in ('smt', 'gru')]}")  # fmt: skip
+        raise ValueError(
+            f"variant {name!r} has no network to train; the trainable variants are "
+            f"{[n for n, v in VARIANTS.items() if v.policy in ('smt', 'gru')]}"
+        )
     graph, embeddings = load_graph(knowledge_graph), load_node_embeddings()
     gen_v = GraphEncoderNetwork.from_graph(graph, embeddings, scored="all") if spec.gen_v else None
     gen_b = GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects") if spec.gen_b else None
-    net = SMTActorCritic(spec, gen_v, gen_b, d_model=d_model, heads=heads, encoder_layers=encoder_layers,
-                         decoder_layers=decoder_layers, vision_kind=vision_kind, audio_kind=audio_kind,
-                         location_width=location_width, ears=ears, view=view)  # fmt: skip
+    net = SMTActorCritic(
+        spec,
+        gen_v,
+        gen_b,
+        d_model=d_model,
+        heads=heads,
+        encoder_layers=encoder_layers,
+        decoder_layers=decoder_layers,
+        vision_kind=vision_kind,
+        audio_kind=audio_kind,
+        location_width=location_width,
+        ears=ears,
+        view=view,
+    )
     if locator_checkpoint:
         load_locator(net, locator_checkpoint)
     return net
@@ -201,14 +245,18 @@ def load_locator(net: SMTActorCritic, checkpoint: str | os.PathLike) -> None:
     from ksaven.checkpoints import load_checkpoint
 
     if not Path(checkpoint).exists():
-        raise FileNotFoundError(f"model.locator_checkpoint={checkpoint} does not exist; make it with `ksaven pretrain "
-                                f"locator` (recipes/pretrain_locator.py), or set model.locator_checkpoint='' to "
-                                f"train the predictor with the agent")  # fmt: skip
+        raise FileNotFoundError(
+            f"model.locator_checkpoint={checkpoint} does not exist; make it with `ksaven pretrain "
+            f"locator` (recipes/pretrain_locator.py), or set model.locator_checkpoint='' to "
+            f"train the predictor with the agent"
+        )
     data = load_checkpoint(checkpoint, "location_predictor")
     cfg = data["model_config"]
     want = {"width": net.locator.width, "ears": net.locator.ears.ears}
     if {k: cfg.get(k) for k in want} != want:
-        raise ValueError(f"model.locator_checkpoint={checkpoint} holds a predictor of {cfg}; this agent's has {want} "
-                         f"(model.location_width, model.ears): pretrain one with those settings")  # fmt: skip
+        raise ValueError(
+            f"model.locator_checkpoint={checkpoint} holds a predictor of {cfg}; this agent's has {want} "
+            f"(model.location_width, model.ears): pretrain one with those settings"
+        )
     net.locator.load_state_dict(data["model"])
     net.locator.requires_grad_(False)

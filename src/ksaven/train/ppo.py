@@ -112,8 +112,10 @@ def training_device(name: str) -> torch.device:
         raise ValueError(f"ppo.device={name!r}; expected cpu, cuda or cuda:<index>")
     if device.type == "cuda":
         if not torch.cuda.is_available():
-            raise ValueError(f"ppo.device={name} but torch sees no CUDA device here (torch.cuda.is_available() is "
-                             "False); train with ppo.device=cpu")  # fmt: skip
+            raise ValueError(
+                f"ppo.device={name} but torch sees no CUDA device here (torch.cuda.is_available() is "
+                "False); train with ppo.device=cpu"
+            )
         if device.index is None:
             device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
         torch.cuda.set_device(device)
@@ -140,8 +142,11 @@ def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
     else:
         out["loss_location"] = location.sum() * 0.0
     if net.spec.drr_head:
-        out["loss_drr"] = (torch.nn.functional.mse_loss(drr[heard], batch[keys.DRR].reshape(-1, 1)[heard]) if heard.any()
-                           else drr.sum() * 0.0)  # fmt: skip
+        out["loss_drr"] = (
+            torch.nn.functional.mse_loss(drr[heard], batch[keys.DRR].reshape(-1, 1)[heard])
+            if heard.any()
+            else drr.sum() * 0.0
+        )
     return out
 
 
@@ -175,8 +180,9 @@ class SharedNetworkPPOLoss(ClipPPOLoss):
         return out
 
 
-def update_step(total: torch.Tensor, optimizer, groups: dict, max_norms: dict[str, float], parts: dict | None = None,
-                ctx=None) -> dict[str, float]:  # fmt: skip
+def update_step(
+    total: torch.Tensor, optimizer, groups: dict, max_norms: dict[str, float], parts: dict | None = None, ctx=None
+) -> dict[str, float]:
     """One optimiser step on the loss ``total``: backward, the gradients averaged over ranks (under torchrun),
     each of ``groups`` clipped to its own ``max_norms`` (:func:`ksaven.train.parameters.clip_groups`), then the
     step. Returns the gradient norms: ``grad/<group>`` and ``grad/<group>_clipped`` for each group, and
@@ -219,9 +225,19 @@ def rollout_record(batch) -> dict[str, float]:
     return record
 
 
-def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *, resume: bool | str = False,
-              progress: bool = True, run_config: dict | None = None, memory_size: int = 1,
-              stage: int = 1, evaluation: Callable[[torch.nn.Module], dict[str, float]] | None = None) -> dict:  # fmt: skip
+def train_ppo(
+    net,
+    make_env,
+    config: PPOConfig,
+    directory: str | os.PathLike,
+    *,
+    resume: bool | str = False,
+    progress: bool = True,
+    run_config: dict | None = None,
+    memory_size: int = 1,
+    stage: int = 1,
+    evaluation: Callable[[torch.nn.Module], dict[str, float]] | None = None,
+) -> dict:
     """Train ``net`` (``SMTActorCritic`` or ``Seq2SeqActorCritic``) on envs from ``make_env()`` (see
     :func:`ksaven.train.env.make_agent_env`); ``memory_size`` > 1 is stage 2's scene memory (the env must
     prime it). Parameters with ``requires_grad=False`` (stage 2's frozen parts) are not optimised.
@@ -242,12 +258,20 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         directory.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed + ctx.rank)
     modules = make_actor_critic(net, memory_size)
-    loss_module = SharedNetworkPPOLoss(net, modules.actor, modules.value_readout, clip_epsilon=config.clip_epsilon,
-                                       entropy_coeff=config.entropy_coef, critic_coeff=config.value_coef)  # fmt: skip
+    loss_module = SharedNetworkPPOLoss(
+        net,
+        modules.actor,
+        modules.value_readout,
+        clip_epsilon=config.clip_epsilon,
+        entropy_coeff=config.entropy_coef,
+        critic_coeff=config.value_coef,
+    )
     gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=None)  # values: collected_values
     groups = parameter_groups(net)
-    optimizer = torch.optim.Adam([{"params": groups["policy"], "lr": config.lr},
-                                  {"params": groups["locator"], "lr": config.location_lr}], eps=config.eps)  # fmt: skip
+    optimizer = torch.optim.Adam(
+        [{"params": groups["policy"], "lr": config.lr}, {"params": groups["locator"], "lr": config.location_lr}],
+        eps=config.eps,
+    )
     max_norms = {"policy": config.max_grad_norm, "locator": config.location_max_grad_norm}
     parts = network_parts(net)
     movement = Movement(parts)
@@ -257,8 +281,10 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     if resuming:
         state = load_checkpoint(directory / "last.pt", "ppo")
         if (state.get("variant"), state.get("stage", 1)) != (net.spec.name, stage):
-            raise ValueError(f"{directory / 'last.pt'} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run; "
-                             f"this is stage {stage} of {net.spec.name!r}: choose another out_dir")  # fmt: skip
+            raise ValueError(
+                f"{directory / 'last.pt'} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run; "
+                f"this is stage {stage} of {net.spec.name!r}: choose another out_dir"
+            )
         check_resumed_config(state.get("config"), run_config or dataclasses.asdict(config), directory / "last.pt")
         net.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
@@ -275,8 +301,12 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
     batches = -(-remaining // per_update)
     # the env steps on the CPU; on a GPU the collector moves its outputs to the policy and stores rollouts there
     devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
-    common = dict(frames_per_batch=config.frames_per_batch, total_frames=batches * config.frames_per_batch,
-                  auto_register_policy_transforms=False, **devices)  # fmt: skip
+    common = dict(
+        frames_per_batch=config.frames_per_batch,
+        total_frames=batches * config.frames_per_batch,
+        auto_register_policy_transforms=False,
+        **devices,
+    )
 
     def limit_starts() -> float | None:  # the curriculum's cap on the episodes that start from now on
         cap = start_distance_limit(config.curriculum, frames, config.total_frames)
@@ -297,8 +327,15 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
         cap = limit_starts()  # before the collector's first reset
         collector = Collector(env, modules.policy, **common)
     else:  # each worker process builds its own env from make_env and runs the policy on one thread
-        collector = MultiSyncCollector([make_env] * workers, modules.policy, cat_results=0, use_buffers=True,
-                                       num_threads=torch.get_num_threads(), num_sub_threads=1, **common)  # fmt: skip
+        collector = MultiSyncCollector(
+            [make_env] * workers,
+            modules.policy,
+            cat_results=0,
+            use_buffers=True,
+            num_threads=torch.get_num_threads(),
+            num_sub_threads=1,
+            **common,
+        )
 
         def cap_starts(cap: float | None) -> None:
             if config.curriculum:
@@ -324,18 +361,30 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
             restore_collection(collector, ranks[ctx.rank])
             cap = limit_starts()  # this config's curriculum, whatever the snapshot's was
         if why and ctx.main:
-            warnings.warn(f"{directory / 'last.pt'} {why}: weights, optimiser and frame count resume, episodes "
-                          "start afresh", stacklevel=2)  # fmt: skip
+            warnings.warn(
+                f"{directory / 'last.pt'} {why}: weights, optimiser and frame count resume, episodes start afresh",
+                stacklevel=2,
+            )
 
     def checkpoint():
         distributed.check_in_sync(net, ctx)
         states = distributed.gather(collection_state(collector), ctx)
         if ctx.main:
-            save_checkpoint(directory / "last.pt", {
-                "model": net.state_dict(), "optimizer": optimizer.state_dict(), "frames": frames, "updates": updates,
-                "variant": net.spec.name, "stage": stage, "world_size": ctx.world_size,
-                "collection": states[0] if len(states) == 1 else {"ranks": states},
-                "config": run_config or dataclasses.asdict(config)}, "ppo")  # fmt: skip
+            save_checkpoint(
+                directory / "last.pt",
+                {
+                    "model": net.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "frames": frames,
+                    "updates": updates,
+                    "variant": net.spec.name,
+                    "stage": stage,
+                    "world_size": ctx.world_size,
+                    "collection": states[0] if len(states) == 1 else {"ranks": states},
+                    "config": run_config or dataclasses.asdict(config),
+                },
+                "ppo",
+            )
 
     bar = tqdm(total=config.total_frames, initial=frames, unit="frame", desc="ppo", disable=not (progress and ctx.main))
     started, start_frames, summary, last_eval, eval_s = time.perf_counter(), frames, {}, updates, 0.0
@@ -361,8 +410,10 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                     total = sum(weights.get(k, 1.0) * v for k, v in losses.items() if k.startswith("loss_"))
                     bad = [k for k, v in losses.items() if k.startswith("loss_") and not torch.isfinite(v)]
                     if distributed.any_rank(bool(bad), ctx):
-                        raise LossNotFinite(f"{', '.join(bad) or 'a loss on another rank'} not finite at update "
-                                            f"{updates}; {directory / 'last.pt'} holds the last good weights")  # fmt: skip
+                        raise LossNotFinite(
+                            f"{', '.join(bad) or 'a loss on another rank'} not finite at update "
+                            f"{updates}; {directory / 'last.pt'} holds the last good weights"
+                        )
                     gradients.add(update_step(total, optimizer, groups, max_norms, parts, ctx))
                     for name, value in losses.items():
                         if value.ndim == 0:
@@ -395,8 +446,10 @@ def train_ppo(net, make_env, config: PPOConfig, directory: str | os.PathLike, *,
                 checkpoint()
             if stopping:
                 stop.requested = stop.requested or "SIGTERM on another rank"
-                bar.write(f"{stop.requested}: stopped after update {updates} ({frames} frames); "
-                          f"{directory / 'last.pt'} holds the run, --resume continues it")  # fmt: skip
+                bar.write(
+                    f"{stop.requested}: stopped after update {updates} ({frames} frames); "
+                    f"{directory / 'last.pt'} holds the run, --resume continues it"
+                )
                 break
             collect_from = time.perf_counter()
         else:
@@ -435,8 +488,12 @@ def collection_state(collector) -> dict:
     """
     if not hasattr(collector, "_carrier"):  # a MultiSyncCollector
         return {"workers": collector.num_workers}
-    state = {"env": to_checkpoint_data(_base_env(collector.env).snapshot()), "carrier": collector._carrier.to_dict(),
-             "torch_rng": torch.get_rng_state(), "score_caches": [t.cache_state() for t in _score_caches(collector.env)]}  # fmt: skip
+    state = {
+        "env": to_checkpoint_data(_base_env(collector.env).snapshot()),
+        "carrier": collector._carrier.to_dict(),
+        "torch_rng": torch.get_rng_state(),
+        "score_caches": [t.cache_state() for t in _score_caches(collector.env)],
+    }
     if torch.cuda.is_available() and torch.cuda.is_initialized():  # a policy on a GPU samples from its generator
         state["cuda_rng"] = torch.cuda.get_rng_state()
     return state
@@ -463,8 +520,10 @@ def restore_collection(collector, state: dict) -> None:
     saved = TensorDict(state["carrier"], batch_size=carrier.batch_size, device=carrier.device)
     missing = set(carrier.keys(True, True)) - set(saved.keys(True, True))  # (it also holds the last step's outputs)
     if missing:
-        raise ValueError(f"the checkpoint's collector state lacks {sorted(map(str, missing))}, which this run's env "
-                         "and policy carry; resume with the config that wrote it")  # fmt: skip
+        raise ValueError(
+            f"the checkpoint's collector state lacks {sorted(map(str, missing))}, which this run's env "
+            "and policy carry; resume with the config that wrote it"
+        )
     carrier.update(saved)
     caches = _score_caches(collector.env)
     for transform, cache in zip(caches, state.get("score_caches", [])):
@@ -477,8 +536,9 @@ def restore_collection(collector, state: dict) -> None:
 def check_workers(workers) -> int:
     """``ppo.collector_workers`` as a positive int, or a ValueError naming it."""
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"ppo.collector_workers={workers!r}; expected a whole number >= 1 (1: collect in the "
-                         "training process)")  # fmt: skip
+        raise ValueError(
+            f"ppo.collector_workers={workers!r}; expected a whole number >= 1 (1: collect in the training process)"
+        )
     return workers
 
 

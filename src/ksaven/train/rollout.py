@@ -42,7 +42,9 @@ def memory_window(memory: torch.Tensor, next_memory: torch.Tensor) -> torch.Tens
         [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
     """
     if memory.shape != next_memory.shape or memory.ndim != 4:
-        raise ValueError(f"memory {list(memory.shape)} and next memory {list(next_memory.shape)} must both be [N, T, S, E]")
+        raise ValueError(
+            f"memory {list(memory.shape)} and next memory {list(next_memory.shape)} must both be [N, T, S, E]"
+        )
     return torch.cat([memory[:, 0], next_memory[:, :, -1]], dim=1)
 
 

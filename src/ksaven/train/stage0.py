@@ -35,8 +35,9 @@ class Stage0Config:
     imitation: ImitationConfig = dataclasses.field(default_factory=ImitationConfig)
 
 
-def run_stage0(config: Stage0Config, *, resume: bool | str = False, progress: bool = True,
-               overwrite: bool = False) -> dict:
+def run_stage0(
+    config: Stage0Config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False
+) -> dict:
     """Train stage 0 of ``config.variant`` (see the module docstring); returns the training summary."""
     from ksaven.modules.variants import variant
     from ksaven.sensors.sounds import family_assignment
@@ -54,9 +55,25 @@ def run_stage0(config: Stage0Config, *, resume: bool | str = False, progress: bo
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     world = World(config.world_seed, config.num_houses)
-    make_env = functools.partial(make_agent_env, config.num_envs, audio_checkpoint=audio, vision_checkpoint=vision,
-                                 world=world, seed=config.imitation.seed, max_steps=config.max_steps,
-                                 families=config.families, view=config.model.view, oracle=True)  # fmt: skip
+    make_env = functools.partial(
+        make_agent_env,
+        config.num_envs,
+        audio_checkpoint=audio,
+        vision_checkpoint=vision,
+        world=world,
+        seed=config.imitation.seed,
+        max_steps=config.max_steps,
+        families=config.families,
+        view=config.model.view,
+        oracle=True,
+    )
     resume = start_run(config, resume, overwrite)
-    return train_imitation(net, make_env, config.imitation, config.out_dir, resume=resume, progress=progress,
-                           run_config=config_dict(config))  # fmt: skip
+    return train_imitation(
+        net,
+        make_env,
+        config.imitation,
+        config.out_dir,
+        resume=resume,
+        progress=progress,
+        run_config=config_dict(config),
+    )

@@ -53,8 +53,11 @@ SMALL_CURRICULUM = [[0.25, 6.0], [0.5, 10.0]]
 
 def small_ppo(total_frames: int, curriculum=None, **overrides) -> PPOConfig:
     """The small config's PPO settings (:data:`SMALL_PPO`) for a run of ``total_frames``."""
-    return PPOConfig(total_frames=total_frames, **{**SMALL_PPO, **overrides},
-                     curriculum=[list(stage) for stage in (curriculum or [])])  # fmt: skip
+    return PPOConfig(
+        total_frames=total_frames,
+        **{**SMALL_PPO, **overrides},
+        curriculum=[list(stage) for stage in (curriculum or [])],
+    )
 
 
 @dataclasses.dataclass
@@ -79,13 +82,17 @@ def _checkpoint(path: str, option: str, recipe: str) -> str:
     from ksaven.checkpoints import load_checkpoint
 
     if not Path(path).exists():
-        raise FileNotFoundError(f"{option}={path} does not exist; train it with `python recipes/{recipe}.py` "
-                                f"or point {option}=... at a checkpoint")  # fmt: skip
+        raise FileNotFoundError(
+            f"{option}={path} does not exist; train it with `python recipes/{recipe}.py` "
+            f"or point {option}=... at a checkpoint"
+        )
     kind = recipe.removeprefix("pretrain_") + "_classifier"
     found = load_checkpoint(path).get("kind")
     if found != kind:
-        raise ValueError(f"{option}={path} holds a {found!r} checkpoint, not the {kind!r} of "
-                         f"`python recipes/{recipe}.py`: are the audio and vision checkpoints swapped?")  # fmt: skip
+        raise ValueError(
+            f"{option}={path} holds a {found!r} checkpoint, not the {kind!r} of "
+            f"`python recipes/{recipe}.py`: are the audio and vision checkpoints swapped?"
+        )
     return path
 
 
@@ -98,8 +105,17 @@ def periodic_evaluation(config, world, audio: str, vision: str | None, memory_si
     if not config.ppo.eval_every:
         return None
     episodes = build_episode_set(world, "val", num_episodes=config.ppo.eval_episodes, seed=config.ppo.seed)
-    return PeriodicEvaluation(episodes, world, audio, vision, memory_size=memory_size, num_envs=config.num_envs,
-                              max_steps=config.max_steps, seed=config.ppo.seed, families=config.families)  # fmt: skip
+    return PeriodicEvaluation(
+        episodes,
+        world,
+        audio,
+        vision,
+        memory_size=memory_size,
+        num_envs=config.num_envs,
+        max_steps=config.max_steps,
+        seed=config.ppo.seed,
+        families=config.families,
+    )
 
 
 def load_stage0(net, config: Stage1Config) -> None:
@@ -108,21 +124,28 @@ def load_stage0(net, config: Stage1Config) -> None:
 
     path = config.init_checkpoint
     if not Path(path).exists():
-        raise FileNotFoundError(f"init_checkpoint={path} does not exist; run `python recipes/stage0.py "
-                                f"variant={config.variant}` first, or init_checkpoint='' to start afresh")  # fmt: skip
+        raise FileNotFoundError(
+            f"init_checkpoint={path} does not exist; run `python recipes/stage0.py "
+            f"variant={config.variant}` first, or init_checkpoint='' to start afresh"
+        )
     state = load_checkpoint(path, "ppo")
     if (state.get("variant"), state.get("stage")) != (config.variant, 0):
-        raise ValueError(f"init_checkpoint={path} is a stage-{state.get('stage', 1)} {state.get('variant')!r} "
-                         f"checkpoint; stage 1 of {config.variant!r} starts from a stage-0 run of the same variant")  # fmt: skip
+        raise ValueError(
+            f"init_checkpoint={path} is a stage-{state.get('stage', 1)} {state.get('variant')!r} "
+            f"checkpoint; stage 1 of {config.variant!r} starts from a stage-0 run of the same variant"
+        )
     trained_with = state.get("config", {}).get("model")
     if trained_with is not None and trained_with != config_dict(config.model):
-        raise ValueError(f"init_checkpoint={path} was trained with model={trained_with}; stage 1 has "
-                         f"model={config_dict(config.model)}: use the stage-0 run's model settings")  # fmt: skip
+        raise ValueError(
+            f"init_checkpoint={path} was trained with model={trained_with}; stage 1 has "
+            f"model={config_dict(config.model)}: use the stage-0 run's model settings"
+        )
     net.load_state_dict(state["model"])
 
 
-def run_stage1(config: Stage1Config, *, resume: bool | str = False, progress: bool = True,
-               overwrite: bool = False) -> dict:
+def run_stage1(
+    config: Stage1Config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False
+) -> dict:
     """Train stage 1 of ``config.variant`` (see the module docstring); returns the training summary."""
     from ksaven.modules.variants import variant
     from ksaven.sensors.sounds import family_assignment
@@ -140,10 +163,26 @@ def run_stage1(config: Stage1Config, *, resume: bool | str = False, progress: bo
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
     world = World(config.world_seed, config.num_houses)
     slots = worker_num_envs(config.num_envs, config.ppo.collector_workers, config.ppo.frames_per_batch)
-    make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
-                                 world=world, seed=config.ppo.seed, max_steps=config.max_steps,
-                                 recurrent_size=config.model.hidden if spec.policy == "gru" else 0,
-                                 families=config.families, view=config.model.view)  # fmt: skip
+    make_env = functools.partial(
+        make_agent_env,
+        slots,
+        audio_checkpoint=audio,
+        vision_checkpoint=vision,
+        world=world,
+        seed=config.ppo.seed,
+        max_steps=config.max_steps,
+        recurrent_size=config.model.hidden if spec.policy == "gru" else 0,
+        families=config.families,
+        view=config.model.view,
+    )
     resume = start_run(config, resume, overwrite)
-    return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
-                     run_config=config_dict(config), evaluation=periodic_evaluation(config, world, audio, vision))  # fmt: skip
+    return train_ppo(
+        net,
+        make_env,
+        config.ppo,
+        config.out_dir,
+        resume=resume,
+        progress=progress,
+        run_config=config_dict(config),
+        evaluation=periodic_evaluation(config, world, audio, vision),
+    )

@@ -58,7 +58,8 @@ class Stage2Config:
     trainer: str = "ppo"
     #: the imitation trainer's settings (read only with trainer=imitation; 4 epochs, as it was measured)
     imitation: ImitationConfig = dataclasses.field(
-        default_factory=lambda: ImitationConfig(total_frames=16_000, teacher=[0.5, 0.0], epochs=4))
+        default_factory=lambda: ImitationConfig(total_frames=16_000, teacher=[0.5, 0.0], epochs=4)
+    )
 
 
 def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:
@@ -71,8 +72,9 @@ def freeze_for_stage2(net, freeze: str = "entry") -> list[str]:
     return [name for name, p in net.named_parameters() if not p.requires_grad]
 
 
-def run_stage2(config: Stage2Config, *, resume: bool | str = False, progress: bool = True,
-               overwrite: bool = False) -> dict:
+def run_stage2(
+    config: Stage2Config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False
+) -> dict:
     """Train stage 2 of ``config.variant`` from ``config.stage1_checkpoint``; returns the training summary."""
     from ksaven.modules.variants import variant
     from ksaven.train.env import frozen_copy, make_agent_env, worker_num_envs
@@ -87,22 +89,30 @@ def run_stage2(config: Stage2Config, *, resume: bool | str = False, progress: bo
     if config.memory_size < 2:
         raise ValueError(f"memory_size={config.memory_size}; stage 2 needs a memory of at least 2 entries (paper: 150)")
     if not Path(config.stage1_checkpoint).exists():
-        raise FileNotFoundError(f"stage1_checkpoint={config.stage1_checkpoint} does not exist; run "
-                                f"`python recipes/stage1.py variant={config.variant}` first or point stage1_checkpoint=... at one")  # fmt: skip
+        raise FileNotFoundError(
+            f"stage1_checkpoint={config.stage1_checkpoint} does not exist; run "
+            f"`python recipes/stage1.py variant={config.variant}` first or point stage1_checkpoint=... at one"
+        )
     state = load_checkpoint(config.stage1_checkpoint, "ppo")
     if state.get("variant") != config.variant or state.get("stage", 1) not in (0, 1):
-        raise ValueError(f"{config.stage1_checkpoint} is a stage-{state.get('stage', 1)} {state.get('variant')!r} "
-                         f"checkpoint; stage 2 of {config.variant!r} starts from its own stage 1 (or stage 0)")  # fmt: skip
+        raise ValueError(
+            f"{config.stage1_checkpoint} is a stage-{state.get('stage', 1)} {state.get('variant')!r} "
+            f"checkpoint; stage 2 of {config.variant!r} starts from its own stage 1 (or stage 0)"
+        )
     trained_with = state.get("config", {}).get("families", "default")
     if trained_with != config.families:
-        raise ValueError(f"{config.stage1_checkpoint} was trained with families={trained_with}; stage 2 has "
-                         f"families={config.families}: use the stage-1 run's sounds")  # fmt: skip
+        raise ValueError(
+            f"{config.stage1_checkpoint} was trained with families={trained_with}; stage 2 has "
+            f"families={config.families}: use the stage-1 run's sounds"
+        )
     net = build_network(config.variant, **config_dict(config.model))
     try:
         net.load_state_dict(state["model"])
     except RuntimeError as exc:
-        raise ValueError(f"{config.stage1_checkpoint} does not fit model={config_dict(config.model)}: use the "
-                         f"stage-1 run's model settings ({exc})") from exc  # fmt: skip
+        raise ValueError(
+            f"{config.stage1_checkpoint} does not fit model={config_dict(config.model)}: use the "
+            f"stage-1 run's model settings ({exc})"
+        ) from exc
     freeze_for_stage2(net, config.freeze)
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
@@ -110,18 +120,49 @@ def run_stage2(config: Stage2Config, *, resume: bool | str = False, progress: bo
     imitation = config.trainer == "imitation"
     if imitation:
         check_imitation(config.imitation, config.num_envs)
-    slots = config.num_envs if imitation else worker_num_envs(config.num_envs, config.ppo.collector_workers,
-                                                              config.ppo.frames_per_batch)  # fmt: skip
-    make_env = functools.partial(make_agent_env, slots, audio_checkpoint=audio, vision_checkpoint=vision,
-                                 world=world, seed=(config.imitation if imitation else config.ppo).seed,
-                                 max_steps=config.max_steps, memory=(config.memory_size, spec.entry_dim),
-                                 gen_v=frozen_copy(net.entry.gen_v), families=config.families, view=config.model.view,
-                                 oracle=imitation)  # the imitation's teacher  # fmt: skip
+    slots = (
+        config.num_envs
+        if imitation
+        else worker_num_envs(config.num_envs, config.ppo.collector_workers, config.ppo.frames_per_batch)
+    )
+    make_env = functools.partial(
+        make_agent_env,
+        slots,
+        audio_checkpoint=audio,
+        vision_checkpoint=vision,
+        world=world,
+        seed=(config.imitation if imitation else config.ppo).seed,
+        max_steps=config.max_steps,
+        memory=(config.memory_size, spec.entry_dim),
+        gen_v=frozen_copy(net.entry.gen_v),
+        families=config.families,
+        view=config.model.view,
+        oracle=imitation,
+    )  # the imitation's teacher
     if imitation:
         resume = start_run(config, resume, overwrite)
-        return train_imitation(net, make_env, config.imitation, config.out_dir, resume=resume, progress=progress,
-                               run_config=config_dict(config), memory_size=config.memory_size, stage=2)  # fmt: skip
+        return train_imitation(
+            net,
+            make_env,
+            config.imitation,
+            config.out_dir,
+            resume=resume,
+            progress=progress,
+            run_config=config_dict(config),
+            memory_size=config.memory_size,
+            stage=2,
+        )
     evaluation = periodic_evaluation(config, world, audio, vision, config.memory_size)
     resume = start_run(config, resume, overwrite)
-    return train_ppo(net, make_env, config.ppo, config.out_dir, resume=resume, progress=progress,
-                     run_config=config_dict(config), memory_size=config.memory_size, stage=2, evaluation=evaluation)  # fmt: skip
+    return train_ppo(
+        net,
+        make_env,
+        config.ppo,
+        config.out_dir,
+        resume=resume,
+        progress=progress,
+        run_config=config_dict(config),
+        memory_size=config.memory_size,
+        stage=2,
+        evaluation=evaluation,
+    )

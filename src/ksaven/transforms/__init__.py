@@ -7,4 +7,12 @@ from ksaven.transforms.graph_embedding import GraphEmbedding
 from ksaven.transforms.mute import MuteAudio
 from ksaven.transforms.spectrogram import BinauralSpectrogram
 
-__all__ = ["AreaResize", "BinauralSpectrogram", "CentreCrop", "ClassifierScores", "GraphEmbedding", "MuteAudio", "ScoreBelief"]
+__all__ = [
+    "AreaResize",
+    "BinauralSpectrogram",
+    "CentreCrop",
+    "ClassifierScores",
+    "GraphEmbedding",
+    "MuteAudio",
+    "ScoreBelief",
+]

@@ -80,5 +80,7 @@ class ScoreBelief(Transform):
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         source = observation_spec[self.in_keys[0]]
-        observation_spec[self.out_keys[0]] = Bounded(0.0, 1.0, shape=source.shape, dtype=torch.float32, device=source.device)
+        observation_spec[self.out_keys[0]] = Bounded(
+            0.0, 1.0, shape=source.shape, dtype=torch.float32, device=source.device
+        )
         return observation_spec

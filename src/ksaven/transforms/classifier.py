@@ -81,7 +81,9 @@ class ClassifierScores(Transform):
         self.channels = int(cfg.get("channels", cfg["in_channels"]))
         self.sigmoid = cfg.get("output") == "sigmoid"
         mean, std = cfg.get("mean"), cfg.get("std")
-        self.register_buffer("mean", torch.tensor(mean if mean is not None else 0.0).reshape(-1, 1, 1), persistent=False)
+        self.register_buffer(
+            "mean", torch.tensor(mean if mean is not None else 0.0).reshape(-1, 1, 1), persistent=False
+        )
         self.register_buffer("std", torch.tensor(std if std is not None else 1.0).reshape(-1, 1, 1), persistent=False)
         self.cache_size = int(cache_size)
         self._cache: OrderedDict[bytes, torch.Tensor] = OrderedDict()
@@ -129,7 +131,10 @@ class ClassifierScores(Transform):
         network computed in a batch differ from the same inputs' in another batch by float rounding, so a run
         that resumes exactly restores its cache with :meth:`load_cache_state`."""
         if not self._cache:
-            return {"digests": torch.zeros(0, 16, dtype=torch.uint8), "scores": torch.zeros(0, self.net.fc.out_features)}
+            return {
+                "digests": torch.zeros(0, 16, dtype=torch.uint8),
+                "scores": torch.zeros(0, self.net.fc.out_features),
+            }
         digests = torch.frombuffer(bytearray(b"".join(self._cache)), dtype=torch.uint8).reshape(-1, 16)
         return {"digests": digests, "scores": torch.stack(list(self._cache.values()))}
 

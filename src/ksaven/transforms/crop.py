@@ -69,8 +69,10 @@ class CentreCrop(ObservationTransform):
 
     def _shrink_spec(self, spec: TensorSpec, key: NestedKey) -> TensorSpec:
         if len(spec.shape) < 2 or min(spec.shape[-2:]) < self.size:
-            raise ValueError(f"{key!r} has spec shape {list(spec.shape)}: cannot shrink it to {self.size} x "
-                             f"{self.size}; pass a smaller size or the keys of images")  # fmt: skip
+            raise ValueError(
+                f"{key!r} has spec shape {list(spec.shape)}: cannot shrink it to {self.size} x "
+                f"{self.size}; pass a smaller size or the keys of images"
+            )
         if isinstance(spec, Bounded):
             low, high = (self._shrink(x) for x in (spec.space.low, spec.space.high))
             return Bounded(low=low, high=high, shape=low.shape, dtype=spec.dtype, device=spec.device)

@@ -153,8 +153,15 @@ def stft_pair(audio: torch.Tensor, window: torch.Tensor, hop_length: int = 160) 
     """
     n_fft = window.shape[-1]
     batch = audio.shape[:-1]
-    stft = torch.stft(audio.reshape(-1, audio.shape[-1]), n_fft, hop_length, window=window, center=True,
-                      pad_mode="constant", return_complex=True)  # fmt: skip
+    stft = torch.stft(
+        audio.reshape(-1, audio.shape[-1]),
+        n_fft,
+        hop_length,
+        window=window,
+        center=True,
+        pad_mode="constant",
+        return_complex=True,
+    )
     return stft.reshape(*batch, *stft.shape[-2:]).transpose(-1, -2)
 
 
@@ -396,7 +403,9 @@ def binaural_spectrogram(
     return spectrogram.reshape(*batch, *shape), silent
 
 
-def belief_update(previous: torch.Tensor, scores: torch.Tensor, silent: torch.Tensor, delta: float = 0.5) -> torch.Tensor:
+def belief_update(
+    previous: torch.Tensor, scores: torch.Tensor, silent: torch.Tensor, delta: float = 0.5
+) -> torch.Tensor:
     """The paper's running belief: ``c_t = (1 - δ) ĉ_t + δ c_{t-1}``, and ``c_t = c_{t-1}`` while silent.
 
     Args:

@@ -152,9 +152,7 @@ class BinauralSpectrogram(Transform):
         observation_spec[self.out_keys[0]] = Unbounded(
             shape=(*batch, *self.shape), dtype=torch.float32, device=source.device
         )
-        observation_spec[self.out_keys[1]] = Categorical(
-            2, shape=(*batch, 1), dtype=torch.bool, device=source.device
-        )
+        observation_spec[self.out_keys[1]] = Categorical(2, shape=(*batch, 1), dtype=torch.bool, device=source.device)
         return observation_spec
 
     def __repr__(self) -> str:

@@ -82,7 +82,9 @@ SAMPLING, PLAYING = 0, 1  # what an episode's generator is for: drawing the epis
 
 def episode_rng(seed: int, split: str, episode_id: int, purpose: int) -> np.random.Generator:
     """A generator that depends only on (seed, split, episode id, purpose)."""
-    return np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(split.encode()), int(episode_id), purpose]))
+    return np.random.default_rng(
+        np.random.SeedSequence([int(seed), zlib.crc32(split.encode()), int(episode_id), purpose])
+    )
 
 
 class EpisodeSampler:
@@ -106,11 +108,20 @@ class EpisodeSampler:
         (3, True, True)
     """
 
-    def __init__(self, world: World, split: str = "train", object_split: str = "default", seed: int = 0, houses=None,
-                 max_geodesic: float | None = None):  # fmt: skip
+    def __init__(
+        self,
+        world: World,
+        split: str = "train",
+        object_split: str = "default",
+        seed: int = 0,
+        houses=None,
+        max_geodesic: float | None = None,
+    ):
         if max_geodesic is not None and not max_geodesic > MIN_GEODESIC:
-            raise ValueError(f"max_geodesic={max_geodesic} m leaves no valid start: episodes start more than "
-                             f"{MIN_GEODESIC} m from the goal; give a larger limit, or None for none")  # fmt: skip
+            raise ValueError(
+                f"max_geodesic={max_geodesic} m leaves no valid start: episodes start more than "
+                f"{MIN_GEODESIC} m from the goal; give a larger limit, or None for none"
+            )
         self.max_geodesic = None if max_geodesic is None else float(max_geodesic)
         self.world = world
         self.split = ontology.episode_split(split)
@@ -127,8 +138,14 @@ class EpisodeSampler:
     def limited(self, max_geodesic: float | None) -> EpisodeSampler:
         """This sampler with starts capped at ``max_geodesic`` metres (None: no cap), sharing what it has
         computed of the houses' goals and distances."""
-        out = EpisodeSampler(self.world, self.split.name, self.object_split.name, seed=self.seed, houses=self.houses,
-                             max_geodesic=max_geodesic)  # fmt: skip
+        out = EpisodeSampler(
+            self.world,
+            self.split.name,
+            self.object_split.name,
+            seed=self.seed,
+            houses=self.houses,
+            max_geodesic=max_geodesic,
+        )
         out._goals, out._fields = self._goals, self._fields
         return out
 
@@ -346,7 +363,9 @@ def build_episode_set(
         raise ValueError(f"num_episodes must be at least 1, got {num_episodes}")
     sampler = EpisodeSampler(world, split, object_split=object_split, seed=seed)
     episodes = sampler.episodes(num_episodes, progress=progress)
-    return EpisodeSet(split=sampler.split.name, episodes=episodes, object_split=object_split, seed=seed, world=world.describe())
+    return EpisodeSet(
+        split=sampler.split.name, episodes=episodes, object_split=object_split, seed=seed, world=world.describe()
+    )
 
 
 def load_or_build_episode_set(

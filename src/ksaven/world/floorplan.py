@@ -27,18 +27,38 @@ HALLWAY = "hallway"
 
 #: Public-band rooms besides the living room, dining room and kitchen, with their relative frequencies.
 _PUBLIC_EXTRAS = {
-    "familyroom/lounge": 0.3, "office": 0.2, "rec/game": 0.12, "lounge": 0.12, "meetingroom/conferenceroom": 0.08,
-    "other room": 0.1, "junk": 0.08,
-}  # fmt: skip
+    "familyroom/lounge": 0.3,
+    "office": 0.2,
+    "rec/game": 0.12,
+    "lounge": 0.12,
+    "meetingroom/conferenceroom": 0.08,
+    "other room": 0.1,
+    "junk": 0.08,
+}
 
 #: Width ranges (cells, inclusive) of each region along its band.
 _WIDTHS = {
-    "entryway/foyer/lobby": (2, 3), "living room": (4, 6), "dining room": (3, 4), "kitchen": (3, 4),
-    "familyroom/lounge": (3, 5), "rec/game": (3, 5), "lounge": (3, 4), "office": (3, 4),
-    "meetingroom/conferenceroom": (3, 5), "other room": (2, 4), "junk": (2, 3), "bedroom": (3, 4),
-    "bathroom": (2, 3), "toilet": (1, 2), "closet": (1, 2), "laundryroom/mudroom": (2, 3),
-    "utilityroom/toolroom": (2, 3), "stairs": (2, 2), "workout/gym/exercise": (3, 4), "spa/sauna": (2, 3),
-}  # fmt: skip
+    "entryway/foyer/lobby": (2, 3),
+    "living room": (4, 6),
+    "dining room": (3, 4),
+    "kitchen": (3, 4),
+    "familyroom/lounge": (3, 5),
+    "rec/game": (3, 5),
+    "lounge": (3, 4),
+    "office": (3, 4),
+    "meetingroom/conferenceroom": (3, 5),
+    "other room": (2, 4),
+    "junk": (2, 3),
+    "bedroom": (3, 4),
+    "bathroom": (2, 3),
+    "toilet": (1, 2),
+    "closet": (1, 2),
+    "laundryroom/mudroom": (2, 3),
+    "utilityroom/toolroom": (2, 3),
+    "stairs": (2, 2),
+    "workout/gym/exercise": (3, 4),
+    "spa/sauna": (2, 3),
+}
 
 #: Footprint area bounds (cells, before outdoor attachments) by size class.
 SIZE_AREAS = {"small": (50, 95), "medium": (85, 170), "large": (160, 285)}
@@ -62,13 +82,22 @@ _OPEN_PAIRS = {
 _DOOR_PAIRS = {
     frozenset(p)
     for p in (
-        ("living room", "dining room"), ("dining room", "kitchen"), ("entryway/foyer/lobby", "living room"),
-        ("kitchen", "laundryroom/mudroom"), ("kitchen", "utilityroom/toolroom"), ("bathroom", "spa/sauna"),
-        ("living room", "porch/terrace/deck"), ("entryway/foyer/lobby", "porch/terrace/deck"),
-        ("dining room", "porch/terrace/deck"), ("living room", "balcony"), ("bedroom", "balcony"),
-        ("kitchen", "outdoor"), ("living room", "outdoor"), ("dining room", "outdoor"),
+        ("living room", "dining room"),
+        ("dining room", "kitchen"),
+        ("entryway/foyer/lobby", "living room"),
+        ("kitchen", "laundryroom/mudroom"),
+        ("kitchen", "utilityroom/toolroom"),
+        ("bathroom", "spa/sauna"),
+        ("living room", "porch/terrace/deck"),
+        ("entryway/foyer/lobby", "porch/terrace/deck"),
+        ("dining room", "porch/terrace/deck"),
+        ("living room", "balcony"),
+        ("bedroom", "balcony"),
+        ("kitchen", "outdoor"),
+        ("living room", "outdoor"),
+        ("dining room", "outdoor"),
     )
-}  # fmt: skip
+}
 #: When a room is still unreachable, which reachable neighbour it opens onto first (lower is preferred).
 _JOIN_RANK = {HALLWAY: 0, "living room": 1, "entryway/foyer/lobby": 2, "bedroom": 3, "kitchen": 4}
 
@@ -169,11 +198,15 @@ def _private_band(rng: np.random.Generator, size: str, depth: int) -> list[_Colu
             bed.back_depth = 1 if bed.back == "closet" and depth < 5 else 2
         cols.append(bed)
     optional = {
-        "toilet": 0.35 if not large else 0.5, "closet": 0.3 if not large else 0.4,
-        "laundryroom/mudroom": 0.2 if not large else 0.3, "office": 0.25 if not large else 0.3,
-        "stairs": 0.15 if not large else 0.4, "workout/gym/exercise": 0.05 if not large else 0.3,
-        "spa/sauna": 0.03 if not large else 0.25, "utilityroom/toolroom": 0.05 if not large else 0.2,
-    }  # fmt: skip
+        "toilet": 0.35 if not large else 0.5,
+        "closet": 0.3 if not large else 0.4,
+        "laundryroom/mudroom": 0.2 if not large else 0.3,
+        "office": 0.25 if not large else 0.3,
+        "stairs": 0.15 if not large else 0.4,
+        "workout/gym/exercise": 0.05 if not large else 0.3,
+        "spa/sauna": 0.03 if not large else 0.25,
+        "utilityroom/toolroom": 0.05 if not large else 0.2,
+    }
     extras = [_Column("bathroom", _width(rng, "bathroom")) for _ in range(1 if not large else int(rng.integers(1, 3)))]
     extras += [_Column(region, _width(rng, region)) for region, p in optional.items() if _maybe(rng, p)]
     for col in extras:
@@ -195,10 +228,14 @@ def _lay_band(cols: list[_Column], x0: int, y0: int, depth: int, back_is_high: b
             out.append((Room(col.front, x, y0, x + col.width, y0 + depth), None))
         elif back_is_high:
             split = y0 + depth - col.back_depth
-            out.append((Room(col.front, x, y0, x + col.width, split), Room(col.back, x, split, x + col.width, y0 + depth)))
+            out.append(
+                (Room(col.front, x, y0, x + col.width, split), Room(col.back, x, split, x + col.width, y0 + depth))
+            )
         else:
             split = y0 + col.back_depth
-            out.append((Room(col.front, x, split, x + col.width, y0 + depth), Room(col.back, x, y0, x + col.width, split)))
+            out.append(
+                (Room(col.front, x, split, x + col.width, y0 + depth), Room(col.back, x, y0, x + col.width, split))
+            )
         x += col.width
     return out
 

@@ -39,15 +39,29 @@ from ksaven.world.navigation import NavGraph
 
 #: Each region's fixtures: present in every room of that region (all are in the region's table row).
 FIXTURES = {
-    "bathroom": ("toilet", "sink"), "toilet": ("toilet",), "kitchen": ("counter", "sink"), "bedroom": ("bed",),
-    "living room": ("sofa",), "dining room": ("table",), "closet": ("clothes",),
-    "workout/gym/exercise": ("gym_equipment",), "office": ("table",),
-}  # fmt: skip
+    "bathroom": ("toilet", "sink"),
+    "toilet": ("toilet",),
+    "kitchen": ("counter", "sink"),
+    "bedroom": ("bed",),
+    "living room": ("sofa",),
+    "dining room": ("table",),
+    "closet": ("clothes",),
+    "workout/gym/exercise": ("gym_equipment",),
+    "office": ("table",),
+}
 #: Objects present in few rooms even of the regions they belong to.
 RARE = {"fireplace": 0.3}
 ROW_TOP, ROW_BOTTOM = 0.9, 0.5  # presence of the first and the last object of a region's row
 #: Extra instances per 12 m^2 of room (Poisson mean) beyond the first.
-EXTRA_PER_12M2 = {"chair": 0.3, "picture": 0.2, "cushion": 0.3, "plant": 0.1, "cabinet": 0.2, "stool": 0.4, "towel": 0.2}
+EXTRA_PER_12M2 = {
+    "chair": 0.3,
+    "picture": 0.2,
+    "cushion": 0.3,
+    "plant": 0.1,
+    "cabinet": 0.2,
+    "stool": 0.4,
+    "towel": 0.2,
+}
 DOOR_CLEARANCE = 0.6  # metres kept free in front of a door, on both sides
 
 
@@ -272,7 +286,7 @@ def furnish(plan: FloorPlan, rng: np.random.Generator, against_prior_share: floa
             if rng.random() < p:
                 extra = EXTRA_PER_12M2.get(obj, 0.0) * room.area / 12.0
                 wanted += [(obj, room_index, False)] * (1 + int(rng.poisson(extra)))
-    for i, (obj, room_index, _) in enumerate(wanted):
+    for i, (obj, _room, _) in enumerate(wanted):
         if rng.random() < against_prior_share:
             odd = [j for j, r in enumerate(plan.rooms) if obj not in presence_probabilities(r.region)]
             if odd:

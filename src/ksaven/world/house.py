@@ -153,7 +153,10 @@ class HouseWorld:
                 f"{FORMAT_VERSION}; rebuild it with `ksaven houses build --force`"
             )
         try:
-            rooms = [Room(ontology.check_region(r), int(x0), int(y0), int(x1), int(y1)) for r, x0, y0, x1, y1 in data["rooms"]]
+            rooms = [
+                Room(ontology.check_region(r), int(x0), int(y0), int(x1), int(y1))
+                for r, x0, y0, x1, y1 in data["rooms"]
+            ]
             objects = [
                 SceneObject(ontology.check_object(c), int(room), tuple(float(v) for v in box), bool(odd))
                 for c, room, box, odd in data["objects"]

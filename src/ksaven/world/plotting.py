@@ -44,8 +44,17 @@ def draw_room_names(ax, house: HouseWorld, fontsize: float = 6.5) -> None:
 
     halo = [patheffects.withStroke(linewidth=2.2, foreground="white")]  # legible on dark and light cells
     for room in house.rooms:
-        ax.text((room.x0 + room.x1) / 2, room.y1 - 0.25, room.region, ha="center", va="top", fontsize=fontsize,
-                color="black", zorder=4, path_effects=halo)  # fmt: skip
+        ax.text(
+            (room.x0 + room.x1) / 2,
+            room.y1 - 0.25,
+            room.region,
+            ha="center",
+            va="top",
+            fontsize=fontsize,
+            color="black",
+            zorder=4,
+            path_effects=halo,
+        )
 
 
 def node_image(house: HouseWorld, values: np.ndarray) -> np.ndarray:
@@ -58,11 +67,28 @@ def node_image(house: HouseWorld, values: np.ndarray) -> np.ndarray:
 
 #: Short labels drawn on objects in top-down maps.
 GLYPHS = {
-    "chair": "ch", "table": "tbl", "picture": "pic", "cabinet": "cab", "cushion": "cu", "sofa": "sofa",
-    "bed": "bed", "chest_of_drawers": "dr", "plant": "pl", "sink": "sk", "toilet": "wc", "stool": "st",
-    "towel": "tw", "tv_monitor": "tv", "shower": "sh", "bathtub": "tub", "counter": "ctr", "fireplace": "fp",
-    "gym_equipment": "gym", "seating": "se", "clothes": "cl",
-}  # fmt: skip
+    "chair": "ch",
+    "table": "tbl",
+    "picture": "pic",
+    "cabinet": "cab",
+    "cushion": "cu",
+    "sofa": "sofa",
+    "bed": "bed",
+    "chest_of_drawers": "dr",
+    "plant": "pl",
+    "sink": "sk",
+    "toilet": "wc",
+    "stool": "st",
+    "towel": "tw",
+    "tv_monitor": "tv",
+    "shower": "sh",
+    "bathtub": "tub",
+    "counter": "ctr",
+    "fireplace": "fp",
+    "gym_equipment": "gym",
+    "seating": "se",
+    "clothes": "cl",
+}
 
 
 def region_color(region: str) -> tuple[float, float, float]:
@@ -75,21 +101,43 @@ def region_color(region: str) -> tuple[float, float, float]:
     return colorsys.hsv_to_rgb((i * 0.6180339887) % 1.0, 0.28 + 0.12 * (i % 3), 0.97 - 0.05 * (i % 2))
 
 
-def draw_top_down(ax, house: HouseWorld, *, objects: bool = True, names: bool = True, highlight: int | None = None) -> None:
+def draw_top_down(
+    ax, house: HouseWorld, *, objects: bool = True, names: bool = True, highlight: int | None = None
+) -> None:
     """Rooms coloured by region type, walls (doors are the gaps), and objects as labelled footprints."""
     from matplotlib.patches import Rectangle
 
     for room in house.rooms:
-        ax.add_patch(Rectangle((room.x0, room.y0), room.x1 - room.x0, room.y1 - room.y0,
-                               color=region_color(room.region), zorder=0))  # fmt: skip
+        ax.add_patch(
+            Rectangle(
+                (room.x0, room.y0), room.x1 - room.x0, room.y1 - room.y0, color=region_color(room.region), zorder=0
+            )
+        )
     if objects:
         for i, obj in enumerate(house.objects):
             x0, y0, _, x1, y1, _ = obj.box
             goal = i == highlight
-            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="crimson" if goal else "0.35",
-                                   edgecolor="black" if goal else "none", alpha=0.9, zorder=2))  # fmt: skip
-            ax.text((x0 + x1) / 2, (y0 + y1) / 2, GLYPHS[obj.category], ha="center", va="center", fontsize=4.5,
-                    color="white", zorder=2.5)  # fmt: skip
+            ax.add_patch(
+                Rectangle(
+                    (x0, y0),
+                    x1 - x0,
+                    y1 - y0,
+                    facecolor="crimson" if goal else "0.35",
+                    edgecolor="black" if goal else "none",
+                    alpha=0.9,
+                    zorder=2,
+                )
+            )
+            ax.text(
+                (x0 + x1) / 2,
+                (y0 + y1) / 2,
+                GLYPHS[obj.category],
+                ha="center",
+                va="center",
+                fontsize=4.5,
+                color="white",
+                zorder=2.5,
+            )
     draw_walls(ax, house)
     if names:
         draw_room_names(ax, house)
@@ -119,16 +167,26 @@ def plot_top_down(
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from pathlib import Path
+
+    import matplotlib.pyplot as plt
 
     height, width = house.room_map.shape
     fig, ax = plt.subplots(figsize=(width * 0.5 + 1.0, height * 0.5 + 1.0), constrained_layout=True)
     draw_top_down(ax, house, highlight=goal)
     if goal is not None:
         vps = house.nav.positions[house.viewpoints(goal)]
-        ax.scatter(vps[:, 0], vps[:, 1], s=30, marker="o", facecolors="none", edgecolors="crimson", lw=1.2,
-                   label="viewpoints", zorder=5)  # fmt: skip
+        ax.scatter(
+            vps[:, 0],
+            vps[:, 1],
+            s=30,
+            marker="o",
+            facecolors="none",
+            edgecolors="crimson",
+            lw=1.2,
+            label="viewpoints",
+            zorder=5,
+        )
     if oracle_path is not None:
         draw_path(ax, house, oracle_path, "seagreen", "oracle", width=2.4, style="--")
     if agent_path is not None:

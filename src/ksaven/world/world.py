@@ -105,9 +105,7 @@ class World:
         return int(index)
 
     def _generate(self, index: int) -> HouseWorld:
-        return generate_house(
-            (self.seed, index), self.house_id(index), against_prior_share=self.against_prior_share
-        )
+        return generate_house((self.seed, index), self.house_id(index), against_prior_share=self.against_prior_share)
 
     def house(self, index: int) -> HouseWorld:
         """House ``index``: from memory, else from its file, else generated (and written)."""
@@ -145,8 +143,11 @@ class World:
             return None
         expected = (self.house_id(index), (self.seed, index))
         if (house.house_id, tuple(house.seed)) != expected:  # another house's file put in its place
-            warnings.warn(f"rebuilding {path}: it holds {house.house_id} of seed {list(house.seed)}, not "
-                          f"{expected[0]} of seed {list(expected[1])}", stacklevel=3)  # fmt: skip
+            warnings.warn(
+                f"rebuilding {path}: it holds {house.house_id} of seed {list(house.seed)}, not "
+                f"{expected[0]} of seed {list(expected[1])}",
+                stacklevel=3,
+            )
             return None
         return house
 

@@ -44,6 +44,8 @@ from typing import TypeVar
 from omegaconf import OmegaConf
 from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
+from ksaven.run_directory import claim_run_directory, follows_checkpoint, rerun_command
+
 T = TypeVar("T")
 
 
@@ -397,6 +399,17 @@ def write_run_config(config) -> Path | None:
     return dump_config(config, Path(config.out_dir) / "config.yaml")
 
 
+def start_run(config, resume: bool | str = False, overwrite: bool = False) -> bool:
+    """Claim ``config.out_dir`` (:func:`ksaven.run_directory.claim_run_directory`) and write its ``config.yaml``;
+    returns whether to resume. In a ``torchrun``, only the main process checks and writes; the others follow the
+    checkpoint."""
+    if os.environ.get("RANK", "0") != "0":
+        return follows_checkpoint(config.out_dir, resume)
+    resuming = claim_run_directory(config.out_dir, resume, overwrite)
+    write_run_config(config)
+    return resuming
+
+
 def run_recipe(run, config, args, show=None) -> int:
     """Print the config as YAML (``--print-config``) or ``run(config, resume=..., progress=...)`` and ``show`` its
     result."""
@@ -413,8 +426,6 @@ def run_recipe(run, config, args, show=None) -> int:
     try:
         result = run(config, **kwargs)
     except KeyboardInterrupt:
-        from ksaven.run_directory import rerun_command
-
         print(
             f"interrupted; `{rerun_command('--resume', drop=('--overwrite',))}` continues from the last checkpoint",
             file=sys.stderr,
@@ -423,8 +434,6 @@ def run_recipe(run, config, args, show=None) -> int:
     if show is not None:
         show(result)
     if isinstance(result, dict) and result.get("interrupted"):
-        from ksaven.run_directory import rerun_command
-
         print(
             f"stopped by {result['interrupted']}; `{rerun_command('--resume', drop=('--overwrite',))}` continues it",
             file=sys.stderr,

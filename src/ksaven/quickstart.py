@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from ksaven import ontology
+from ksaven.progress import StepTimer
 
 #: The variants the quickstart trains, in table order.
 VARIANTS = ("savi", "ksaven")
@@ -145,7 +146,6 @@ def _trained_frames(path: Path) -> int:
 
 def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     """Run the quickstart (see the module docstring); returns ``{"table": ..., "out_dir": ..., "seconds": ...}``."""
-    from ksaven.experiments import StepTimer
     from ksaven.pretrain import pretrain_unless_done
     from ksaven.train.ppo import print_summary
     from ksaven.train.stage0 import run_stage0

@@ -148,18 +148,6 @@ def _after(line: str, last_step: float) -> bool:
         return False
 
 
-def start_run(config, resume: bool | str = False, overwrite: bool = False) -> bool:
-    """Claim ``config.out_dir`` (:func:`claim_run_directory`) and write its ``config.yaml``; returns whether to
-    resume. In a ``torchrun``, only the main process checks and writes; the others follow the checkpoint."""
-    from ksaven.config import write_run_config
-
-    if os.environ.get("RANK", "0") != "0":
-        return follows_checkpoint(config.out_dir, resume)
-    resuming = claim_run_directory(config.out_dir, resume, overwrite)
-    write_run_config(config)
-    return resuming
-
-
 #: Settings a resumed run may change: how long it runs, how often it checkpoints, evaluates and logs, where its
 #: processes run; anything else would make the checkpoint's config a false record of what trained it.
 RESUMABLE_CHANGES = (

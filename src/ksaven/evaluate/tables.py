@@ -104,10 +104,8 @@ def _aligned(runs: list, names: list[str], what: str) -> list[list] | None:
 
 def _seeds(results) -> list[list]:
     """A list of results, or a list of per-seed lists, as a list of per-seed lists."""
-    from ksaven.evaluate.evaluator import EpisodeResult
-
     results = list(results)
-    if results and isinstance(results[0], EpisodeResult):
+    if results and not isinstance(results[0], list | tuple):  # episodes, not seeds
         return [results]
     return [list(r) for r in results]
 

@@ -26,7 +26,7 @@ def run_pretraining(config, *, resume: bool | str = False, progress: bool = True
         raise TypeError(
             f"no pretraining for a {type(config).__name__}; expected one of {[t.__name__ for t in trainers]}"
         )
-    from ksaven.run_directory import start_run
+    from ksaven.config import start_run
 
     resume = start_run(config, resume, overwrite)
     report = trainers[type(config)](config, resume=resume, progress=progress)

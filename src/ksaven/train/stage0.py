@@ -14,8 +14,7 @@ import functools
 import torch
 
 from ksaven import ontology
-from ksaven.config import config_dict
-from ksaven.run_directory import start_run
+from ksaven.config import config_dict, start_run
 from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint
 

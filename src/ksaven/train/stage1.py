@@ -15,8 +15,7 @@ from pathlib import Path
 import torch
 
 from ksaven import ontology
-from ksaven.config import config_dict
-from ksaven.run_directory import start_run
+from ksaven.config import config_dict, start_run
 from ksaven.train.ppo import PPOConfig, train_ppo
 
 

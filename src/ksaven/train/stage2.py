@@ -25,8 +25,7 @@ from pathlib import Path
 
 from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
-from ksaven.config import config_dict
-from ksaven.run_directory import start_run
+from ksaven.config import config_dict, start_run
 from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint, periodic_evaluation

@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ksaven.plots import pyplot, save_figure
+
 #: (panel title, [(log group/name, line label)]) of the learning-curve figure.
 PANELS = (
     ("reward per step", [("train/reward", "train")]),
@@ -96,10 +98,7 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
     are smoothed over ``smooth`` updates. With ``continued``, a stage-2 run is drawn from its stage-1
     checkpoint's frame count (:func:`start_frames`), so it carries on from its stage 1's curve. The phases of
     a start-distance curriculum (:func:`curriculum_phases`) are shaded and labelled. Returns ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     runs = [Path(r) for r in runs]
     missing = [str(r) for r in runs if not (r / "logs" / "scalars").is_dir()]
@@ -145,10 +144,7 @@ def learning_curves(runs, out: str | os.PathLike, *, labels=None, smooth: int = 
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=110)
 
 
 #: Geodesic-distance bin edges (metres) of the success-by-difficulty figure; episodes start over 4 m away.
@@ -161,10 +157,7 @@ def success_by_distance(
     """Success rate by the episodes' geodesic distance to the goal, one panel per split and one line per agent,
     with 95% bootstrap intervals, into the PNG ``out``. ``table`` is ``{agent: {split: [EpisodeResult]}}``
     (e.g. read back from ``ksaven evaluate``'s JSONL with :func:`read_evaluation`). Returns ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     from ksaven import ontology
     from ksaven.evaluate.stats import mean_interval
@@ -202,10 +195,7 @@ def success_by_distance(
     axes[0][0].set_ylabel("success rate (%)")
     axes[0][-1].legend(fontsize=7)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=110)
 
 
 def read_evaluation(directory: str | os.PathLike) -> dict[str, dict[str, list]]:
@@ -445,10 +435,7 @@ def trajectories(
 
     Returns ``out``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     panels = select_trajectories(table, world, episodes, split=split, episode_ids=episode_ids, agents=agents)
     columns = max(1, min(columns, len(panels)))
@@ -478,7 +465,4 @@ def trajectories(
         frameon=False,
     )
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=110)

@@ -28,6 +28,7 @@ from scipy.sparse.csgraph import connected_components, shortest_path
 from ksaven import ontology
 from ksaven.kg.embeddings import NodeEmbeddings, load_node_embeddings
 from ksaven.kg.graph import AT_LOCATION, LOCATED_NEAR, KnowledgeGraph, relation_of
+from ksaven.plots import pyplot, save_figure
 
 OBJECT_COLOR = "tab:orange"
 REGION_COLOR = "tab:blue"
@@ -212,15 +213,6 @@ def force_layout(weights: np.ndarray, iterations: int = 500) -> np.ndarray:
 # --------------------------------------------------------------------------------------------------
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _place_labels(sizes: np.ndarray, anchors: np.ndarray, marker: float, bounds: np.ndarray) -> np.ndarray:
     """float [N, 2]: label centres (display pixels) whose boxes overlap no other label and no marker.
 
@@ -336,14 +328,6 @@ def _draw_vertices(ax, vertices, coords: np.ndarray) -> None:
     ax.legend(loc="best", fontsize=10, framealpha=0.9)
 
 
-def _save(figure, path: str | Path, dpi: int) -> Path:
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(out, dpi=dpi, bbox_inches="tight")
-    _pyplot().close(figure)
-    return out
-
-
 def plot_points(vertices, coords: np.ndarray, path: str | Path, title: str, dpi: int = DPI) -> Path:
     """Write a labelled scatter of 2-D vertex coordinates to a PNG and return its path.
 
@@ -357,13 +341,13 @@ def plot_points(vertices, coords: np.ndarray, path: str | Path, title: str, dpi:
         >>> out.suffix
         '.png'
     """
-    plt = _pyplot()
+    plt = pyplot()
     figure, ax = plt.subplots(figsize=FIGURE_SIZE, dpi=dpi)
     _draw_vertices(ax, vertices, np.asarray(coords, dtype=np.float64))
     ax.set_title(title, fontsize=12)
     ax.set_xticks([])
     ax.set_yticks([])
-    return _save(figure, path, dpi)
+    return save_figure(figure, path, dpi=dpi, bbox_inches="tight")
 
 
 def plot_embedding_isomap(embeddings: NodeEmbeddings, path: str | Path, n_neighbors: int = 6, dpi: int = DPI) -> Path:
@@ -437,7 +421,7 @@ def plot_graph(graph: KnowledgeGraph, path: str | Path, dpi: int = DPI) -> Path:
         >>> out.name, out.exists()
         ('g.png', True)
     """
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.collections import LineCollection
 
     coords = force_layout(graph.weights)
@@ -456,7 +440,7 @@ def plot_graph(graph: KnowledgeGraph, path: str | Path, dpi: int = DPI) -> Path:
     )
     ax.set_xticks([])
     ax.set_yticks([])
-    return _save(figure, path, dpi)
+    return save_figure(figure, path, dpi=dpi, bbox_inches="tight")
 
 
 def plot_all(

@@ -61,6 +61,7 @@ from tqdm.auto import tqdm
 from ksaven import ontology
 from ksaven.config import config_dict
 from ksaven.files import FileFormatError, check_digests, file_digest
+from ksaven.plots import pyplot, save_figure
 from ksaven.pretrain import metrics
 from ksaven.pretrain.loop import TrainConfig, fit, predict
 
@@ -402,10 +403,7 @@ def audio_report(
 
 def plot_confusion(confusion, path: str | os.PathLike, title: str = "audio classifier") -> Path:
     """A row-normalised confusion matrix as a PNG (rows: true object, columns: predicted)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     counts = np.asarray(confusion, dtype=np.float64)
     shares = counts / np.maximum(counts.sum(1, keepdims=True), 1)
@@ -419,10 +417,7 @@ def plot_confusion(confusion, path: str | os.PathLike, title: str = "audio class
     fig.colorbar(image, ax=ax, fraction=0.046, label="share of the true object's samples")
     fig.tight_layout()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def _markdown(report: dict, seconds: float) -> str:

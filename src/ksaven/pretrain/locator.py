@@ -29,6 +29,7 @@ from torch.utils.data import Dataset
 from ksaven.config import config_dict
 from ksaven.files import FileFormatError
 from ksaven.modules.location import LocationPredictor
+from ksaven.plots import pyplot, save_figure
 from ksaven.pretrain.audio import AudioDataConfig, SpectrogramSet, generate_audio_data
 from ksaven.pretrain.loop import TrainConfig, fit, predict
 
@@ -113,10 +114,7 @@ def locator_metrics(output: torch.Tensor, target: torch.Tensor) -> dict[str, flo
 
 def plot_locator(outputs: dict[str, tuple[torch.Tensor, torch.Tensor]], path: str | os.PathLike) -> Path:
     """Predicted against true offset, ahead and left, for each set (one panel per set and coordinate)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(len(outputs), 2, figsize=(8, 3.6 * len(outputs)), squeeze=False)
     for row, (name, (out, target)) in enumerate(outputs.items()):
@@ -129,10 +127,7 @@ def plot_locator(outputs: dict[str, tuple[torch.Tensor, torch.Tensor]], path: st
             ax.set_ylabel("predicted (m)")
             ax.set_title(f"{name}: {label}")
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def _markdown(report: dict) -> str:

@@ -38,6 +38,7 @@ from torch.utils.data import Dataset
 
 from ksaven import ontology
 from ksaven.config import config_dict
+from ksaven.plots import pyplot, save_figure
 from ksaven.pretrain import metrics
 from ksaven.pretrain.loop import TrainConfig, fit, predict
 from ksaven.pretrain.vision_dataset import VisionDataset
@@ -241,10 +242,7 @@ def plot_hamming(report: dict, path: str | os.PathLike) -> Path:
     """A PNG: per-class Hamming loss beside the all-negative baseline, objects and regions; then, per region the
     test views show, true minus false positives (above 0 exactly when the region beats always-negative), each
     labelled with the training houses that show it."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(3, 1, figsize=(11, 10.5))
     for ax, names, title in ((axes[0], ontology.OBJECTS, "objects"), (axes[1], ontology.REGIONS, "regions")):
@@ -278,10 +276,7 @@ def plot_hamming(report: dict, path: str | os.PathLike) -> Path:
     )
     fig.tight_layout()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def _markdown(report: dict, seconds: float, protocol: str) -> str:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ksaven.plots import pyplot, save_figure
 from ksaven.sensors.acoustics import AcousticModel, drr
 from ksaven.world.house import HouseWorld
 from ksaven.world.plotting import draw_room_names, draw_walls, node_image
@@ -28,10 +29,7 @@ def sound_fields(house: HouseWorld, obj: int, heading: int = 0, model: AcousticM
 
 def plot_sound_maps(house: HouseWorld, obj: int, path: str | Path, heading: int = 0, dpi: int = 110) -> Path:
     """Write a PNG with two panels, received level (dB) and DRR over the grid, for object ``obj`` sounding."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     level, ratio = sound_fields(house, obj, heading)
     height, width = house.room_map.shape
@@ -51,7 +49,4 @@ def plot_sound_maps(house: HouseWorld, obj: int, path: str | Path, heading: int 
         ax.set_yticks([])
         fig.colorbar(image, ax=ax, shrink=0.8)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=dpi)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ksaven.plots import pyplot, save_figure
 from ksaven.world.house import HouseWorld
 from ksaven.world.navigation import open_boundaries
 
@@ -164,12 +165,9 @@ def plot_top_down(
 ):
     """Write a top-down map PNG of ``house``; optionally an agent path, the oracle's path (node ids), the
     goal object (its viewpoints marked) and the start node. Returns the path written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     from pathlib import Path
 
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     height, width = house.room_map.shape
     fig, ax = plt.subplots(figsize=(width * 0.5 + 1.0, height * 0.5 + 1.0), constrained_layout=True)
@@ -198,7 +196,4 @@ def plot_top_down(
         ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False)
     ax.set_title(title or f"{house.house_id} ({house.nav.num_nodes} nodes, {len(house.objects)} objects)", fontsize=9)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=dpi)

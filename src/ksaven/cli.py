@@ -124,6 +124,7 @@ def cmd_quickstart(args) -> int:
         sh_hs_episodes=args.sh_hs_episodes,
         variants=tuple(args.variant or VARIANTS),
         stage0_frames=args.stage0_frames,
+        stage0_epochs=args.stage0_epochs,
         stage1_frames=args.stage1_frames,
         stage2_frames=args.stage2_frames,
         eval_envs=args.num_envs,
@@ -378,8 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "quickstart",
         help="the whole pipeline at a small scale: world, classifiers, savi and ksaven "
-        "trained in two stages, evaluation on the four splits "
-        "(about 20 min on 2 cores)",
+        "trained by imitation of the oracle, evaluation on the four splits",
     )
     p.add_argument("--cache", default=None, help=f"cache root (default ${CACHE_ENV}, else ~/.cache/ksaven)")
     p.add_argument(
@@ -408,6 +408,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=q.stage0_frames,
         help=f"stage-0 frames per agent, the oracle imitated ({q.stage0_frames}; 0: no stage 0)",
+    )
+    p.add_argument(
+        "--stage0-epochs",
+        type=int,
+        default=q.stage0_epochs,
+        help=f"passes over the collected frames after each stage-0 round ({q.stage0_epochs}; 4 runs faster, learns less)",
     )
     p.add_argument(
         "--stage1-frames", type=int, default=q.stage1_frames, help=f"stage-1 frames per agent ({q.stage1_frames})"

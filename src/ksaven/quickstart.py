@@ -49,6 +49,9 @@ class QuickstartConfig:
     #: reward, and PPO after it lost what it had learned (docs/learning.md), so the quickstart's agents are
     #: stage 0's and the PPO stages are options (0: skipped)
     stage0_frames: int = 32_000
+    #: stage 0's passes over its frames after each round (``ImitationConfig.epochs``): 8 learn more than 4 at
+    #: these frames and take longer (docs/learning.md)
+    stage0_epochs: int = 8
     stage1_frames: int = 0
     stage2_frames: int = 0
     #: stage 2's scene memory (the paper: 150; the small config: 16): at this scale 16 entries cost SAVi much of
@@ -108,7 +111,7 @@ def step_configs(config: QuickstartConfig) -> dict:
                 out_dir=str(stage0.parent),
                 variant=variant,
                 num_envs=config.num_envs,
-                imitation=ImitationConfig(total_frames=config.stage0_frames, frames_per_batch=config.frames_per_batch),
+                imitation=ImitationConfig(total_frames=config.stage0_frames, epochs=config.stage0_epochs, frames_per_batch=config.frames_per_batch),
                 **checkpoints,
                 **world,
             )

@@ -111,7 +111,11 @@ def step_configs(config: QuickstartConfig) -> dict:
                 out_dir=str(stage0.parent),
                 variant=variant,
                 num_envs=config.num_envs,
-                imitation=ImitationConfig(total_frames=config.stage0_frames, epochs=config.stage0_epochs, frames_per_batch=config.frames_per_batch),
+                imitation=ImitationConfig(
+                    total_frames=config.stage0_frames,
+                    epochs=config.stage0_epochs,
+                    frames_per_batch=config.frames_per_batch,
+                ),
                 **checkpoints,
                 **world,
             )

@@ -401,7 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--sh-hs-episodes",
         type=int,
         default=q.sh_hs_episodes,
-        help=f"episodes of SH/HS, the split of the README's check ({q.sh_hs_episodes})",
+        help=f"episodes of SH/HS, the split of the learning check ({q.sh_hs_episodes})",
     )
     p.add_argument(
         "--stage0-frames",

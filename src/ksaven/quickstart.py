@@ -11,9 +11,9 @@ builds: the recipes' small configs with the quickstart's world and frame budgets
 complete is skipped (a pretraining's ``report.md``, a training run's frame count in ``last.pt``); an
 interrupted one resumes (pretraining and PPO from ``last.pt``, evaluation from its per-episode JSONL).
 
-The default scale (:class:`QuickstartConfig`) runs in about 20 minutes on 2 CPU cores. At that scale the agents
-train on tens of thousands of frames, where the paper trains on 300 M: the table says how far that gets (the
-README shows what it reached).
+At the default scale (:class:`QuickstartConfig`) the agents train on tens of thousands of frames, where the
+paper trains on 300 M: the table says how far that gets (docs/results.md has what it reached, and how long it
+took).
 """
 
 from __future__ import annotations
@@ -38,8 +38,8 @@ class QuickstartConfig:
     world_seed: int = 0  # the world's
     num_houses: int = 12  # 10 seen, 2 unseen
     num_episodes: int = 100  # per test split, but SH/HS
-    #: SH/HS, the split of the README's check: at 100 episodes the 95% interval of an SR near 10% spans about
-    #: 12 points, wider than what 70k frames of training add; at 1000 it spans about 4
+    #: SH/HS, the split of the learning check: at 100 episodes the 95% interval of an SR near 10% is about 12
+    #: points wide (binomial arithmetic), too wide to tell trained agents apart; at 1000, about 4
     sh_hs_episodes: int = 1000
     variants: tuple[str, ...] = VARIANTS
     audio_spectrograms: int = 4000  # the audio classifier's training set (val, test, unheard: a quarter each)

@@ -26,7 +26,7 @@ model:
   knowledge_graph: paper  # or a triples file (.csv / .jsonl) from `ksaven kg build`, or your own
   locator_checkpoint: ''  # '' = trained with the agent; a `ksaven pretrain locator` best.pt: loaded, frozen
 ppo:
-  total_frames: 48000   # 16k did not win back what the switch to a 16-entry memory costs (README)
+  total_frames: 48000   # 16k did not win back what the switch to a 16-entry memory costs (docs/training.md)
   frames_per_batch: 1600
   epochs: 2             # SAVi's PPO: stage 2 fine-tunes (stage 1's 4 x 4 at 5e-4 undid what stage 1 learned)
   minibatches: 2

@@ -2,7 +2,7 @@
 
 Trained with an agent, the predictor sees only the sounding frames of its episodes (a few thousand at a
 laptop's budget) and learns those episodes rather than the sound; the spectrograms it needs cost far less
-to generate than to collect (the audio classifier's generator makes tens of thousands a minute). This
+to generate than to collect (no policy, no views, batched acoustics: the audio classifier's generator). This
 module trains the same network on ``data.train`` of them, against what each receiver hears the object from
 (``targets.npy`` of ``ksaven.pretrain.audio``'s shards: the object's centre in the receiver's frame, metres
 ahead and left, and the DRR), with the agents' losses (MSE of the offset, MSE of the DRR), Adam and early

@@ -416,7 +416,6 @@ def plot_confusion(confusion, path: str | os.PathLike, title: str = "audio class
     ax.set_title(title)
     fig.colorbar(image, ax=ax, fraction=0.046, label="share of the true object's samples")
     fig.tight_layout()
-    path = Path(path)
     return save_figure(fig, path, dpi=110)
 
 

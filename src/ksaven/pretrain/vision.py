@@ -275,7 +275,6 @@ def plot_hamming(report: dict, path: str | os.PathLike) -> Path:
         "always-negative (green); in brackets, the training houses that show each"
     )
     fig.tight_layout()
-    path = Path(path)
     return save_figure(fig, path, dpi=110)
 
 

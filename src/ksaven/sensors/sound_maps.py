@@ -48,5 +48,4 @@ def plot_sound_maps(house: HouseWorld, obj: int, path: str | Path, heading: int 
         ax.set_xticks([])
         ax.set_yticks([])
         fig.colorbar(image, ax=ax, shrink=0.8)
-    path = Path(path)
     return save_figure(fig, path, dpi=dpi)

@@ -165,8 +165,6 @@ def plot_top_down(
 ):
     """Write a top-down map PNG of ``house``; optionally an agent path, the oracle's path (node ids), the
     goal object (its viewpoints marked) and the start node. Returns the path written."""
-    from pathlib import Path
-
     plt = pyplot()
 
     height, width = house.room_map.shape
@@ -195,5 +193,4 @@ def plot_top_down(
     if any(v is not None for v in (agent_path, oracle_path, goal, start)):
         ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False)
     ax.set_title(title or f"{house.house_id} ({house.nav.num_nodes} nodes, {len(house.objects)} objects)", fontsize=9)
-    path = Path(path)
     return save_figure(fig, path, dpi=dpi)

@@ -56,6 +56,19 @@ RECURRENT_STATE = "recurrent_state"  # float32 [H]: the seq2seq baselines' GRU s
 MEMORY = "memory"  # float16 [S, E]: the SMT's scene memory in stage 2, oldest entry first
 MEMORY_MASK = "memory_mask"  # bool [S]: which memory slots hold an entry of this episode
 
+# --- inside the policy: what one part of the step writes for the next (dropped from the policy's output) ---
+VISION_FEATURES = "vision_features"  # float32 [128]: f_e^v(rgb-d)
+GEN_V_FEATURES = "gen_v_features"  # float32 [64]: GEN^v's output, as the memory entry takes it
+AUDIO_FEATURES = "audio_features"  # float32 [64]: f_e^b(spectrogram)
+POSE_FEATURES = "pose_features"  # float32 [2]: the pose's (x, y)
+ACTION_FEATURES = "action_features"  # float32 [16]: the previous action's embedding
+CATEGORY_FEATURES = "category_features"  # float32 [21]: the goal category as the entry takes it
+MEMORY_ENTRY = "memory_entry"  # float32 [E]: e_t, this step's memory entry (or the GRU's input)
+MEMORY_SLOTS = "memory_slots"  # float32 [S, E]: what the SMT attends over this step
+MEMORY_SLOTS_MASK = "memory_slots_mask"  # bool [S]
+BELIEF_QUERY = "belief_query"  # float32 [Q]: the SMT decoder's query
+STATE_FEATURES = "state_features"  # float32 [D]: the SMT's (or the GRU's) output, which both heads read
+
 # --- privileged ground truth (auxiliary losses, metrics, reference agents) ---
 GOAL_REL = "goal_rel"  # float32 [2]: goal object centre in the agent frame (forward, left), metres
 SOUND_ON = "sound_on"  # bool [1]: the goal is sounding during this observation

@@ -29,7 +29,6 @@ from ksaven.checkpoints import load_checkpoint
 from ksaven.evaluate.agents import counter_uniform
 from ksaven.evaluate.evaluator import evaluate
 from ksaven.evaluate.tables import summarize
-from ksaven.modules.seq2seq import Seq2SeqActorCritic
 from ksaven.train.env import agent_transforms
 from ksaven.train.policy import Network, build_network, make_actor_critic
 from ksaven.world.episodes import MAX_STEPS, EpisodeSet
@@ -103,7 +102,7 @@ class TrainedAgent(TensorDictModuleBase):
 
     def transform(self, num_envs: int):
         """The env transforms this agent reads through, for a batch of ``num_envs``."""
-        recurrent = self.net.hidden_size if isinstance(self.net, Seq2SeqActorCritic) else 0
+        recurrent = self.net.recurrent_size
         memory = (self.memory_size, self.net.spec.entry_dim) if self.memory_size > 1 else None
         return agent_transforms(
             num_envs,

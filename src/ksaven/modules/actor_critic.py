@@ -7,10 +7,11 @@ One step (``SMTActorCritic.forward``), for a variant with an SMT policy (``ksave
    step), δ = 0.5 or the predicted DRR (``ksaven.modules.location``);
 3. the memory entry e_t and the belief query are assembled (``ksaven.modules.entries``);
 4. the Scene Memory Transformer attends from the query over the memory — in stage 1 the memory is e_t alone
-   (S = 1); in stage 2 the previous S entries are passed in with their mask, e_t is pushed in as the newest
-   (the oldest leaves; all are cleared at an episode's start) and the new memory is returned for the next
-   step, in the dtype it came in (float16 halves what a rollout stores; the step itself computes in float32
-   on exactly the stored values, so PPO's re-evaluation sees the same numbers);
+   (S = 1, :func:`single_slot`); in stage 2 (:func:`remember`) the previous S entries come with their mask,
+   e_t is pushed in as the newest (the oldest leaves; all are cleared at an episode's start) and the new
+   memory is returned for the next step, in the dtype it came in (float16 halves what a rollout stores; the
+   step itself computes in float32 on exactly the stored values, so PPO's re-evaluation sees the same
+   numbers);
 5. linear heads give 4 action logits and the value.
 
 The beliefs are returned detached: they are state carried from step to step (a TorchRL primer), never a path
@@ -38,7 +39,7 @@ from typing import NamedTuple
 import torch
 from torch import nn
 
-from ksaven.modules.encoders import NUM_ACTIONS, START_ACTION, init_heads
+from ksaven.modules.encoders import NUM_ACTIONS, init_heads, previous_action
 from ksaven.modules.entries import BeliefQueryEncoder, MemoryEntryEncoder
 from ksaven.modules.gen import GraphEncoderNetwork
 from ksaven.modules.location import LocationPredictor, location_belief
@@ -53,10 +54,8 @@ class StepOutput(NamedTuple):
     entry: torch.Tensor  # [..., E], the new memory entry
     location_hat: (
         torch.Tensor
-    )  # [..., 2], this step's predicted location (for the auxiliary loss; the belief uses it detached)
+    )  # [..., 2], this step's predicted location (the auxiliary loss's; detached in the belief)
     drr_hat: torch.Tensor  # [..., 1], this step's predicted DRR (likewise)
-    memory: torch.Tensor | None = None  # [..., S, E] the memory the next step reads (stage 2; float16, detached)
-    memory_mask: torch.Tensor | None = None  # [..., S]
 
 
 def push_entry(memory: torch.Tensor, mask: torch.Tensor, entry: torch.Tensor, first: torch.Tensor):
@@ -70,6 +69,38 @@ def push_entry(memory: torch.Tensor, mask: torch.Tensor, entry: torch.Tensor, fi
     return memory, mask
 
 
+def single_slot(entry: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Stage 1's memory: the entry [..., E] alone, as slots [..., 1, E] and their mask [..., 1]."""
+    return entry.unsqueeze(-2), torch.ones(*entry.shape[:-1], 1, dtype=torch.bool, device=entry.device)
+
+
+def remember(memory: torch.Tensor, mask: torch.Tensor, entry: torch.Tensor, first: torch.Tensor):
+    """Stage 2's memory: the slots this step attends over (:func:`push_entry`, in the entry's dtype) and the memory
+    the next step reads, detached and in the stored dtype of ``memory``."""
+    slots, mask = push_entry(memory, mask, entry, first)
+    return slots, mask, slots.detach().to(memory.dtype), mask
+
+
+class BeliefUpdate(nn.Module):
+    """The location belief l_t (:func:`ksaven.modules.location.location_belief`) from the predictor's estimates,
+    without gradient: it is state, and the predictor learns from its own losses only. ``delta``: the weight of a
+    new estimate, a number or :data:`ksaven.modules.variants.DELTA_FROM_DRR`."""
+
+    def __init__(self, delta: float | str):
+        super().__init__()
+        self.delta = delta
+
+    @torch.no_grad()
+    def forward(self, prev_location, location_hat, drr_hat, prev_pose, pose, silent, is_init) -> torch.Tensor:
+        delta = drr_hat.detach() if self.delta == DELTA_FROM_DRR else float(self.delta)
+        return location_belief(
+            prev_location, location_hat.detach(), prev_pose, pose, silent.bool(), delta, first=is_init.bool()
+        )
+
+    def extra_repr(self) -> str:
+        return f"delta={self.delta}"
+
+
 class SMTActorCritic(nn.Module):
     """Args:
     spec: an SMT variant (``savi``, ``ksaven-*``, ``ksaven``).
@@ -81,7 +112,13 @@ class SMTActorCritic(nn.Module):
         (``ksaven.modules.encoders.EarChannels``).
     view: how the vision encoder shrinks the 128 x 128 frames to 64 x 64, ``resize`` or ``crop``
         (``ksaven.modules.encoders.fit_view``).
+
+    Its parts are what the TorchRL policy composes (``ksaven.train.policy``); :meth:`forward` runs them on tensors
+    for stage 1, the reference the policy is tested against.
     """
+
+    #: what the network carries from step to step besides the previous action and pose (0: no recurrent state)
+    recurrent_size = 0
 
     def __init__(
         self,
@@ -108,12 +145,28 @@ class SMTActorCritic(nn.Module):
         )
         self.query = BeliefQueryEncoder(spec, gen_b)
         self.locator = LocationPredictor(width=location_width, ears=ears)
+        self.belief = BeliefUpdate(spec.delta)
         self.smt = SceneMemoryTransformer(
             spec.entry_dim, spec.query_dim, d_model, heads, encoder_layers, decoder_layers
         )
         self.actor = nn.Linear(d_model, NUM_ACTIONS)
         self.critic = nn.Linear(d_model, 1)
         init_heads(self.actor, self.critic)
+
+    def named_parts(self) -> dict[str, tuple[nn.Module, ...]]:
+        """The parts the training logs report on (``ksaven.train.parameters``); GENs the variant lacks are left out."""
+        entry = self.entry
+        parts = {
+            "vision_encoder": (entry.vision,),
+            "gen_v": (entry.gen_v,),
+            "audio_encoder": (entry.audio,),
+            "memory_entry": (entry.action,),  # the previous action's embedding
+            "gen_b": (self.query.gen_b,),
+            "smt": (self.smt,),
+            "heads": (self.actor, self.critic),
+            "locator": (self.locator,),
+        }
+        return {name: modules for name, modules in parts.items() if None not in modules}
 
     def forward(
         self,
@@ -129,35 +182,18 @@ class SMTActorCritic(nn.Module):
         is_init,
         vision_scores=None,
         category=None,
-        memory=None,
-        memory_mask=None,
-        vision_gen=None,
     ) -> StepOutput:
-        """One step for a batch of any shape (see the module docstring); returns a :class:`StepOutput`."""
-        is_init, silent = is_init.bool(), silent.bool()
+        """One stage-1 step for a batch of any shape (see the module docstring); returns a :class:`StepOutput`."""
         location_hat, drr_hat = self.locator.sounding(spectrogram, silent)  # with gradient: the auxiliary losses
-        with torch.no_grad():  # the belief is state: the predictor learns from its own losses only
-            delta = drr_hat.detach() if self.spec.delta == DELTA_FROM_DRR else float(self.spec.delta)
-            location = location_belief(
-                prev_location, location_hat.detach(), prev_pose, pose, silent, delta, first=is_init
-            )
-        prev_action = torch.where(is_init.squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())
+        location = self.belief(prev_location, location_hat, drr_hat, prev_pose, pose, silent, is_init)
         entry = self.entry(
             rgb=rgb,
             depth=depth,
             spectrogram=spectrogram,
             pose=pose,
-            prev_action=prev_action,
+            prev_action=previous_action(prev_action, is_init),
             vision_scores=vision_scores,
             category=category,
-            vision_gen=vision_gen,
         )
-        if memory is None:  # stage 1: the memory is the current entry
-            slots, mask = entry.unsqueeze(-2), torch.ones(*entry.shape[:-1], 1, dtype=torch.bool, device=entry.device)
-            kept = (None, None)
-        else:  # stage 2: the previous entries (as stored, float16) and this one
-            slots, mask = push_entry(memory, memory_mask, entry, is_init)
-            kept = (slots.detach().to(memory.dtype), mask)
-        query = self.query(audio_belief=audio_belief, location=location)
-        state = self.smt(slots, mask, query)
-        return StepOutput(self.actor(state), self.critic(state), location.detach(), entry, location_hat, drr_hat, *kept)
+        state = self.smt(*single_slot(entry), self.query(audio_belief=audio_belief, location=location))
+        return StepOutput(self.actor(state), self.critic(state), location, entry, location_hat, drr_hat)

@@ -233,3 +233,13 @@ class ActionEmbedding(nn.Embedding):
                 f"{action.min().item()}..{action.max().item()}"
             )
         return super().forward(action)
+
+    def previous(self, prev_action: torch.Tensor, is_init: torch.Tensor) -> torch.Tensor:
+        """The embedding of the action before this step: :data:`START_ACTION` where ``is_init`` [..., 1]."""
+        return self(previous_action(prev_action, is_init))
+
+
+def previous_action(prev_action: torch.Tensor, is_init: torch.Tensor) -> torch.Tensor:
+    """``prev_action`` [...], with :data:`START_ACTION` where ``is_init`` [..., 1]: at an episode's first step the
+    carried state still holds the action that ended the episode before."""
+    return torch.where(is_init.bool().squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())

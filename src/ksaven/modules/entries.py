@@ -45,6 +45,16 @@ def _check_gen(gen: GraphEncoderNetwork | None, wanted: bool, name: str, spec: V
         raise ValueError(f"{name} gives {gen.out_features} features; the memory layout expects {GEN_FEATURES}")
 
 
+def planar(pose: torch.Tensor) -> torch.Tensor:
+    """The part of ``pose`` [..., 4] an entry holds: (x, y) [..., 2]."""
+    return pose[..., :POSE_FEATURES].float()
+
+
+def concatenate(*features: torch.Tensor) -> torch.Tensor:
+    """The entry (or query) from its parts [..., F_i], in the order given."""
+    return torch.cat(features, dim=-1)
+
+
 class MemoryEntryEncoder(nn.Module):
     """The memory entry e_t of ``spec``. Args: ``gen_v`` (when the variant has GEN^v), ``vision_kind`` and
     ``audio_kind`` (``cnn`` or ``resnet``), ``ears`` (``mid-side`` or ``left-right``) and ``view`` (``resize``
@@ -69,27 +79,21 @@ class MemoryEntryEncoder(nn.Module):
         self.gen_v = gen_v
         self.out_features = spec.entry_dim
 
-    def forward(
-        self, *, rgb, depth, spectrogram, pose, prev_action, vision_scores=None, category=None, vision_gen=None
-    ) -> torch.Tensor:
-        """``vision_gen``, GEN^v's output computed in the env (``ksaven.transforms.GraphEmbedding``, stage 2),
-        replaces running GEN^v on ``vision_scores`` here."""
+    def forward(self, *, rgb, depth, spectrogram, pose, prev_action, vision_scores=None, category=None) -> torch.Tensor:
+        """The entry from tensors (the TorchRL policy composes the same parts, ``ksaven.train.policy``)."""
         parts = [self.vision(rgb, depth)]
         if self.gen_v is not None:
-            if vision_gen is not None:
-                parts.append(vision_gen.float())
-            elif vision_scores is None:
+            if vision_scores is None:
                 raise ValueError(
                     f"variant {self.spec.name!r} reads vision_scores (GEN^v); add ClassifierScores to the env"
                 )
-            else:
-                parts.append(self.gen_v(vision_scores)[1])
-        parts += [self.audio(spectrogram), pose[..., :POSE_FEATURES].float(), self.action(prev_action)]
+            parts.append(self.gen_v.pooled(vision_scores))
+        parts += [self.audio(spectrogram), planar(pose), self.action(prev_action)]
         if self.spec.category:
             if category is None:
                 raise ValueError(f"variant {self.spec.name!r} reads the goal category; add the CategorySensor")
             parts.append(category.float())
-        return torch.cat(parts, dim=-1)
+        return concatenate(*parts)
 
 
 class BeliefQueryEncoder(nn.Module):
@@ -102,7 +106,7 @@ class BeliefQueryEncoder(nn.Module):
         self.out_features = spec.query_dim
 
     def forward(self, *, audio_belief: torch.Tensor, location: torch.Tensor) -> torch.Tensor:
-        parts = [self.gen_b(audio_belief)[1]] if self.gen_b is not None else []
+        parts = [self.gen_b.pooled(audio_belief)] if self.gen_b is not None else []
         if self.spec.beliefs:
             parts += [audio_belief.float(), location.float()]
-        return torch.cat(parts, dim=-1)
+        return concatenate(*parts)

@@ -113,3 +113,7 @@ class GraphEncoderNetwork(nn.Module):
         for layer in self.layers:
             h = self.activation(layer(a @ h))
         return h, h.mean(dim=-2)
+
+    def pooled(self, scores: torch.Tensor) -> torch.Tensor:
+        """The graph's embedding [..., out_features], what the memory entry and the belief query take."""
+        return self(scores)[1]

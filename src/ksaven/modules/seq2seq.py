@@ -23,7 +23,7 @@ from typing import NamedTuple
 import torch
 from torch import nn
 
-from ksaven.modules.encoders import NUM_ACTIONS, START_ACTION, init_heads
+from ksaven.modules.encoders import NUM_ACTIONS, init_heads, previous_action
 from ksaven.modules.entries import MemoryEntryEncoder
 from ksaven.modules.variants import VariantSpec
 
@@ -34,8 +34,22 @@ class RecurrentStepOutput(NamedTuple):
     hidden: torch.Tensor  # [..., H], the next hidden state (detached)
 
 
+class EpisodeGRUCell(nn.GRUCell):
+    """A ``GRUCell`` over inputs [..., I] of any batch shape, whose state restarts from zeros where ``is_init``
+    [..., 1] (an episode's first step)."""
+
+    def forward(self, x: torch.Tensor, hidden: torch.Tensor, is_init: torch.Tensor) -> torch.Tensor:
+        hidden = torch.where(is_init.bool(), torch.zeros_like(hidden), hidden)
+        batch = x.shape[:-1]
+        h = super().forward(x.reshape(-1, x.shape[-1]), hidden.reshape(-1, self.hidden_size))
+        return h.reshape(*batch, self.hidden_size)
+
+
 class Seq2SeqActorCritic(nn.Module):
-    """Args: spec (``audiogoal`` or ``audioobjectgoal``), hidden (the GRU's size), vision_kind, audio_kind, ears."""
+    """Args: spec (``audiogoal`` or ``audioobjectgoal``), hidden (the GRU's size), vision_kind, audio_kind, ears.
+
+    Its parts are what the TorchRL policy composes (``ksaven.train.policy``); :meth:`forward` runs them on tensors,
+    the reference the policy is tested against."""
 
     def __init__(
         self,
@@ -50,22 +64,39 @@ class Seq2SeqActorCritic(nn.Module):
         super().__init__()
         if spec.policy != "gru":
             raise ValueError(f"variant {spec.name!r} is not a seq2seq baseline (its policy is {spec.policy!r})")
-        self.spec, self.hidden_size = spec, hidden
+        self.spec = spec
         self.entry = MemoryEntryEncoder(spec, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears, view=view)
-        self.gru = nn.GRUCell(spec.entry_dim, hidden)
+        self.gru = EpisodeGRUCell(spec.entry_dim, hidden)
         self.actor = nn.Linear(hidden, NUM_ACTIONS)
         self.critic = nn.Linear(hidden, 1)
         init_heads(self.actor, self.critic)
 
+    @property
+    def recurrent_size(self) -> int:
+        """The size of the state carried from step to step (``recurrent_state``)."""
+        return self.gru.hidden_size
+
+    def named_parts(self) -> dict[str, tuple[nn.Module, ...]]:
+        """The parts the training logs report on (``ksaven.train.parameters``)."""
+        entry = self.entry
+        return {
+            "vision_encoder": (entry.vision,),
+            "audio_encoder": (entry.audio,),
+            "memory_entry": (entry.action,),  # the previous action's embedding
+            "gru": (self.gru,),
+            "heads": (self.actor, self.critic),
+        }
+
     def forward(
         self, rgb, depth, spectrogram, pose, prev_action, hidden, is_init, category=None
     ) -> RecurrentStepOutput:
-        first = is_init.bool()
-        hidden = torch.where(first, torch.zeros_like(hidden), hidden)
-        prev_action = torch.where(first.squeeze(-1), torch.full_like(prev_action, START_ACTION), prev_action.long())
         x = self.entry(
-            rgb=rgb, depth=depth, spectrogram=spectrogram, pose=pose, prev_action=prev_action, category=category
+            rgb=rgb,
+            depth=depth,
+            spectrogram=spectrogram,
+            pose=pose,
+            prev_action=previous_action(prev_action, is_init),
+            category=category,
         )
-        batch = x.shape[:-1]
-        h = self.gru(x.reshape(-1, x.shape[-1]), hidden.reshape(-1, self.hidden_size)).reshape(*batch, self.hidden_size)
+        h = self.gru(x, hidden, is_init)
         return RecurrentStepOutput(self.actor(h), self.critic(h), h.detach())

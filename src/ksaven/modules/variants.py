@@ -62,8 +62,9 @@ class VariantSpec:
         return (GEN_FEATURES if self.gen_b else 0) + (ontology.NUM_OBJECTS + LOCATION_FEATURES if self.beliefs else 0)
 
     @property
-    def uses_location(self) -> bool:
-        return self.beliefs
+    def locator(self) -> bool:
+        """Whether the network has a location predictor (an SMT's; the seq2seq baselines have none)."""
+        return self.policy == "smt"
 
 
 VARIANTS: dict[str, VariantSpec] = {

@@ -33,33 +33,22 @@ from torch import nn
 GROUPS = ("policy", "locator")
 
 
-def _trainable(module: nn.Module | None) -> list[nn.Parameter]:
-    return [] if module is None else [p for p in module.parameters() if p.requires_grad]
+def _trainable(*modules: nn.Module | None) -> list[nn.Parameter]:
+    return [p for m in modules if m is not None for p in m.parameters() if p.requires_grad]
 
 
 def parameter_groups(net: nn.Module) -> dict[str, list[nn.Parameter]]:
     """``{"policy": [...], "locator": [...]}``: the trainable parameters of ``net``, the location predictor's
     (``net.locator``, absent from the seq2seq baselines: then an empty group) apart from the rest."""
-    locator = _trainable(getattr(net, "locator", None))
+    locator = _trainable(*net.named_parts().get("locator", ()))
     ids = {id(p) for p in locator}
     return {"policy": [p for p in net.parameters() if p.requires_grad and id(p) not in ids], "locator": locator}
 
 
 def network_parts(net: nn.Module) -> dict[str, list[nn.Parameter]]:
-    """The named parts of an ``SMTActorCritic`` or ``Seq2SeqActorCritic`` (trainable parameters only; a part
-    with none, e.g. stage 2's frozen encoders, is left out). ``memory_entry`` is the action embedding."""
-    entry = net.entry
-    parts = {
-        "vision_encoder": _trainable(entry.vision),
-        "gen_v": _trainable(entry.gen_v),
-        "audio_encoder": _trainable(entry.audio),
-        "memory_entry": _trainable(entry.action),
-        "gen_b": _trainable(getattr(getattr(net, "query", None), "gen_b", None)),
-        "smt": _trainable(getattr(net, "smt", None)),
-        "gru": _trainable(getattr(net, "gru", None)),
-        "heads": _trainable(net.actor) + _trainable(net.critic),
-        "locator": _trainable(getattr(net, "locator", None)),
-    }
+    """The named parts of a network (its ``named_parts()``: ``SMTActorCritic``, ``Seq2SeqActorCritic``), trainable
+    parameters only; a part with none, e.g. stage 2's frozen encoders, is left out."""
+    parts = {name: _trainable(*modules) for name, modules in net.named_parts().items()}
     return {name: params for name, params in parts.items() if params}
 
 

@@ -1,6 +1,13 @@
 """The actor-critic as TorchRL modules: a ``ProbabilisticActor`` and a critic sharing one network, and the
 primers that carry the policy's state (previous action, location belief, the pose it is expressed in).
 
+A network's step is a ``TensorDictSequential`` of keyed parts (:func:`network_step`): for an SMT variant the
+location predictor, the belief update, the memory entry's parts (f_e^v, GEN^v, f_e^b, pose, previous action),
+the memory, the query, the SMT and the heads, each reading and writing keys of ``ksaven.keys``. A variant is a
+different list of parts (SAVi has no GEN^v part; stage 2 reads ``vision_gen`` where stage 1 runs GEN^v and
+pushes the entry into a scene memory where stage 1 attends over the entry alone; the seq2seq baselines have a
+GRU where the SMT is), never a branch on which inputs exist.
+
 ``make_actor_critic(net)`` returns ``ActorCritic(policy, actor, critic, value_readout)``: the actor reads the
 observation and state keys, writes ``logits``, samples ``action`` with its ``action_log_prob`` (a categorical
 over the four actions), and writes the state of the next step under ``"next"`` (``prev_action`` = this
@@ -36,129 +43,206 @@ from torchrl.envs import Compose, InitTracker, TensorDictPrimer
 from torchrl.modules import ProbabilisticActor
 
 from ksaven import keys
-from ksaven.modules.actor_critic import SMTActorCritic
-from ksaven.modules.seq2seq import RecurrentStepOutput, Seq2SeqActorCritic
+from ksaven.modules.actor_critic import SMTActorCritic, remember, single_slot
+from ksaven.modules.entries import MemoryEntryEncoder, concatenate, planar
+from ksaven.modules.seq2seq import Seq2SeqActorCritic
 from ksaven.modules.variants import VARIANTS
-
-#: What ``SMTActorCritic.forward`` reads, in its argument order; the optional inputs follow when the variant has them.
-INPUT_KEYS = (
-    keys.RGB,
-    keys.DEPTH,
-    keys.SPECTROGRAM,
-    keys.SILENT,
-    keys.POSE,
-    keys.AUDIO_BELIEF,
-    keys.PREV_ACTION,
-    keys.LOCATION_BELIEF,
-    keys.PREV_POSE,
-    keys.IS_INIT,
-)
-#: What ``Seq2SeqActorCritic.forward`` reads, in its argument order (then the category for AudioObjectGoal).
-SEQ2SEQ_INPUT_KEYS = (
-    keys.RGB,
-    keys.DEPTH,
-    keys.SPECTROGRAM,
-    keys.POSE,
-    keys.PREV_ACTION,
-    keys.RECURRENT_STATE,
-    keys.IS_INIT,
-)
 
 Network = SMTActorCritic | Seq2SeqActorCritic
 
 
-class _Core(nn.Module):
-    """TensorDictModule passes its in_keys positionally: this fills the optional arguments the variant lacks
-    with None and picks the outputs a module writes."""
+class Method(nn.Module):
+    """A method of ``module`` as a module of its own, so a ``TensorDictModule`` over it holds ``module``'s
+    parameters (a bound method would hide them from the PPO loss and the optimiser)."""
 
-    def __init__(self, net: Network, outputs, memory: bool = False):
+    def __init__(self, module: nn.Module, name: str):
         super().__init__()
-        self.net, self.outputs = net, outputs  # outputs: the net's step output -> the tuple this module writes
-        self.memory = memory  # stage 2: the memory and its mask follow the optional inputs
+        self.module, self.name = module, name
 
-    def forward(self, *values):
-        if isinstance(self.net, Seq2SeqActorCritic):
-            base, rest = values[: len(SEQ2SEQ_INPUT_KEYS)], iter(values[len(SEQ2SEQ_INPUT_KEYS) :])
-            return self.outputs(self.net(*base, next(rest) if self.net.spec.category else None))
-        rest = iter(values[len(INPUT_KEYS) :])
-        gen_v = next(rest) if self.net.spec.gen_v else None  # vision_scores, or in stage 2 vision_gen
-        category = next(rest) if self.net.spec.category else None
-        memory = (next(rest), next(rest)) if self.memory else (None, None)
-        scores, embedding = (None, gen_v) if self.memory else (gen_v, None)
-        return self.outputs(self.net(*values[: len(INPUT_KEYS)], scores, category, *memory, vision_gen=embedding))
+    def forward(self, *args):
+        return getattr(self.module, self.name)(*args)
+
+    def extra_repr(self) -> str:
+        return self.name
 
 
-def _actor_outputs(out):
-    # the next state (the location belief of the SMT, or the GRU's hidden state), then the estimates the loss reads
-    if isinstance(out, RecurrentStepOutput):
-        return out.logits, out.hidden, out.value
-    return out.logits, out.location, out.value, out.location_hat, out.drr_hat
-
-
-def _actor_memory_outputs(out):
-    return out.logits, out.location, out.value, out.location_hat, out.drr_hat, out.memory, out.memory_mask
-
-
-def _critic_outputs(out):
-    return (out.value,)
+def _float(x: torch.Tensor) -> torch.Tensor:
+    return x.float()
 
 
 def _copy(x: torch.Tensor) -> torch.Tensor:
     return x.clone()
 
 
+def _detach(x: torch.Tensor) -> torch.Tensor:
+    return x.detach()
+
+
 def _identity(x: torch.Tensor) -> torch.Tensor:
     return x
+
+
+def entry_parts(entry: MemoryEntryEncoder, memory_size: int = 1) -> list[TensorDictModule]:
+    """The memory entry ``memory_entry`` from its parts, in the layout of ``MemoryEntryEncoder``: f_e^v, GEN^v
+    (run here on ``vision_scores``; in stage 2, frozen, it runs in the env and its ``vision_gen`` is read), f_e^b,
+    the pose, the previous action (and the category for AudioObjectGoal)."""
+    parts = [TensorDictModule(entry.vision, in_keys=[keys.RGB, keys.DEPTH], out_keys=[keys.VISION_FEATURES])]
+    features = [keys.VISION_FEATURES]
+    if entry.gen_v is not None:
+        parts.append(
+            TensorDictModule(_float, in_keys=[keys.VISION_GEN], out_keys=[keys.GEN_V_FEATURES])
+            if memory_size > 1
+            else TensorDictModule(
+                Method(entry.gen_v, "pooled"), in_keys=[keys.VISION_SCORES], out_keys=[keys.GEN_V_FEATURES]
+            )
+        )
+        features.append(keys.GEN_V_FEATURES)
+    parts += [
+        TensorDictModule(entry.audio, in_keys=[keys.SPECTROGRAM], out_keys=[keys.AUDIO_FEATURES]),
+        TensorDictModule(planar, in_keys=[keys.POSE], out_keys=[keys.POSE_FEATURES]),
+        TensorDictModule(
+            Method(entry.action, "previous"), in_keys=[keys.PREV_ACTION, keys.IS_INIT], out_keys=[keys.ACTION_FEATURES]
+        ),
+    ]
+    features += [keys.AUDIO_FEATURES, keys.POSE_FEATURES, keys.ACTION_FEATURES]
+    if entry.spec.category:
+        parts.append(TensorDictModule(_float, in_keys=[keys.CATEGORY], out_keys=[keys.CATEGORY_FEATURES]))
+        features.append(keys.CATEGORY_FEATURES)
+    return [*parts, TensorDictModule(concatenate, in_keys=features, out_keys=[keys.MEMORY_ENTRY])]
+
+
+def smt_parts(net: SMTActorCritic, memory_size: int = 1) -> list[TensorDictModule]:
+    """The SMT step (``ksaven.modules.actor_critic``) as keyed parts: hear, update the belief, the entry, the memory
+    (the entry alone in stage 1; the scene memory of ``memory_size`` entries in stage 2), the query, the SMT, the
+    heads. It writes ``logits``, ``value_estimate``, the predictor's estimates and the next step's state."""
+    if memory_size > 1:
+        memory = TensorDictModule(
+            remember,
+            in_keys=[keys.MEMORY, keys.MEMORY_MASK, keys.MEMORY_ENTRY, keys.IS_INIT],
+            out_keys=[
+                keys.MEMORY_SLOTS,
+                keys.MEMORY_SLOTS_MASK,
+                (keys.NEXT, keys.MEMORY),
+                (keys.NEXT, keys.MEMORY_MASK),
+            ],
+        )
+    else:
+        memory = TensorDictModule(
+            single_slot, in_keys=[keys.MEMORY_ENTRY], out_keys=[keys.MEMORY_SLOTS, keys.MEMORY_SLOTS_MASK]
+        )
+    return [
+        TensorDictModule(
+            Method(net.locator, "sounding"),
+            in_keys=[keys.SPECTROGRAM, keys.SILENT],
+            out_keys=[keys.LOCATION_ESTIMATE, keys.DRR_ESTIMATE],
+        ),
+        TensorDictModule(
+            net.belief,
+            in_keys=[
+                keys.LOCATION_BELIEF,
+                keys.LOCATION_ESTIMATE,
+                keys.DRR_ESTIMATE,
+                keys.PREV_POSE,
+                keys.POSE,
+                keys.SILENT,
+                keys.IS_INIT,
+            ],
+            out_keys=[(keys.NEXT, keys.LOCATION_BELIEF)],
+        ),
+        *entry_parts(net.entry, memory_size),
+        memory,
+        TensorDictModule(
+            net.query,
+            in_keys={"audio_belief": keys.AUDIO_BELIEF, "location": (keys.NEXT, keys.LOCATION_BELIEF)},
+            out_keys=[keys.BELIEF_QUERY],
+        ),
+        TensorDictModule(
+            net.smt,
+            in_keys=[keys.MEMORY_SLOTS, keys.MEMORY_SLOTS_MASK, keys.BELIEF_QUERY],
+            out_keys=[keys.STATE_FEATURES],
+        ),
+        *_heads(net),
+    ]
+
+
+def gru_parts(net: Seq2SeqActorCritic, memory_size: int = 1) -> list[TensorDictModule]:
+    """The seq2seq baselines' step as keyed parts: the entry, the GRU (its state restarted at an episode's
+    start), the heads. It writes ``logits``, ``value_estimate`` and the next ``recurrent_state``."""
+    if memory_size > 1:
+        raise ValueError(f"variant {net.spec.name!r} has no scene memory; memory_size must be 1")
+    return [
+        *entry_parts(net.entry),
+        TensorDictModule(
+            net.gru, in_keys=[keys.MEMORY_ENTRY, keys.RECURRENT_STATE, keys.IS_INIT], out_keys=[keys.STATE_FEATURES]
+        ),
+        TensorDictModule(_detach, in_keys=[keys.STATE_FEATURES], out_keys=[(keys.NEXT, keys.RECURRENT_STATE)]),
+        *_heads(net),
+    ]
+
+
+def _heads(net: Network) -> list[TensorDictModule]:
+    return [
+        TensorDictModule(net.actor, in_keys=[keys.STATE_FEATURES], out_keys=[keys.LOGITS]),
+        TensorDictModule(net.critic, in_keys=[keys.STATE_FEATURES], out_keys=[keys.VALUE_ESTIMATE]),
+    ]
+
+
+#: each policy kind's step (``VariantSpec.policy``)
+STEPS = {"smt": smt_parts, "gru": gru_parts}
+
+
+def network_step(net: Network, memory_size: int = 1) -> TensorDictSequential:
+    """``net``'s step as a ``TensorDictSequential`` of keyed parts (:data:`STEPS`), returning only what the
+    loss and the next step read: the parts' intermediate keys are dropped."""
+    parts = STEPS[net.spec.policy](net, memory_size)
+    written = [key for part in parts for key in part.out_keys]
+    return TensorDictSequential(*parts, selected_out_keys=[key for key in written if key not in _INTERMEDIATE])
+
+
+_INTERMEDIATE = {
+    keys.VISION_FEATURES,
+    keys.GEN_V_FEATURES,
+    keys.AUDIO_FEATURES,
+    keys.POSE_FEATURES,
+    keys.ACTION_FEATURES,
+    keys.CATEGORY_FEATURES,
+    keys.MEMORY_ENTRY,
+    keys.MEMORY_SLOTS,
+    keys.MEMORY_SLOTS_MASK,
+    keys.BELIEF_QUERY,
+    keys.STATE_FEATURES,
+}
 
 
 def input_keys(net: Network, memory_size: int = 1) -> list[str]:
     """The TensorDict keys ``net`` reads, for its variant (``vision_scores`` for GEN^v, ``category`` for
     AudioObjectGoal); in stage 2 (``memory_size`` > 1) GEN^v is frozen and runs in the env, so the network
     reads its output, ``vision_gen``, instead of the scores."""
-    base = SEQ2SEQ_INPUT_KEYS if isinstance(net, Seq2SeqActorCritic) else INPUT_KEYS
-    gen_v = [keys.VISION_GEN if memory_size > 1 else keys.VISION_SCORES] if net.spec.gen_v else []
-    return [*base, *gen_v, *([keys.CATEGORY] if net.spec.category else [])]
-
-
-def state_key(net: Network) -> str:
-    """The state the network writes for the next step (besides the previous action and pose)."""
-    return keys.RECURRENT_STATE if isinstance(net, Seq2SeqActorCritic) else keys.LOCATION_BELIEF
+    return list(network_step(net, memory_size).in_keys)
 
 
 class ActorCritic(NamedTuple):
     policy: TensorDictSequential  # what a collector runs: the actor, then the action copied into the next state
     actor: ProbabilisticActor  # what ClipPPOLoss re-evaluates; it also writes the value and location estimates
-    critic: TensorDictModule  # writes state_value from the observation (GAE)
+    critic: TensorDictSequential  # writes state_value from the observation (GAE)
     value_readout: TensorDictModule  # state_value from the actor's pass on the same tensordict (the PPO loss)
 
 
 def make_actor_critic(net: Network, memory_size: int = 1) -> ActorCritic:
     """TorchRL actor and critic over ``net`` (see the module docstring); ``memory_size`` > 1 (stage 2) makes the
     SMT read and write a scene memory of that many entries (``memory``, ``memory_mask``)."""
-    in_keys = input_keys(net, memory_size)
-    out_keys = [keys.LOGITS, (keys.NEXT, state_key(net)), keys.VALUE_ESTIMATE]
-    if not isinstance(net, Seq2SeqActorCritic):
-        out_keys += [keys.LOCATION_ESTIMATE, keys.DRR_ESTIMATE]
-    stage2 = memory_size > 1
-    if stage2:
-        if isinstance(net, Seq2SeqActorCritic):
-            raise ValueError(f"variant {net.spec.name!r} has no scene memory; memory_size must be 1")
-        in_keys += [keys.MEMORY, keys.MEMORY_MASK]
-        out_keys += [(keys.NEXT, keys.MEMORY), (keys.NEXT, keys.MEMORY_MASK)]
-    core = TensorDictModule(
-        _Core(net, _actor_memory_outputs if stage2 else _actor_outputs, stage2), in_keys=in_keys, out_keys=out_keys
-    )
-    critic = TensorDictModule(_Core(net, _critic_outputs, stage2), in_keys=in_keys, out_keys=[keys.STATE_VALUE])
+    step = network_step(net, memory_size)
     carry_pose = TensorDictModule(_copy, in_keys=[keys.POSE], out_keys=[(keys.NEXT, keys.PREV_POSE)])
     actor = ProbabilisticActor(
-        TensorDictSequential(core, carry_pose),
+        TensorDictSequential(step, carry_pose),
         in_keys=[keys.LOGITS],
         out_keys=[keys.ACTION],
         distribution_class=torch.distributions.Categorical,
         return_log_prob=True,
     )
-    carry_action = TensorDictModule(_copy, in_keys=[keys.ACTION], out_keys=[(keys.NEXT, keys.PREV_ACTION)])
     readout = TensorDictModule(_identity, in_keys=[keys.VALUE_ESTIMATE], out_keys=[keys.STATE_VALUE])
+    critic = TensorDictSequential(network_step(net, memory_size), readout, selected_out_keys=[keys.STATE_VALUE])
+    carry_action = TensorDictModule(_copy, in_keys=[keys.ACTION], out_keys=[(keys.NEXT, keys.PREV_ACTION)])
     return ActorCritic(TensorDictSequential(actor, carry_action), actor, critic, readout)
 
 

@@ -131,7 +131,7 @@ def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
     ``drr_estimate``): location and DRR MSE on the frames the predictor heard (sounding and not silent: it
     runs on no others, ``LocationPredictor.sounding``); none for the seq2seq baselines, which have no
     location predictor."""
-    if not hasattr(net, "locator"):
+    if not net.spec.locator:
         return {}
     location, drr = batch[keys.LOCATION_ESTIMATE], batch[keys.DRR_ESTIMATE]
     heard = (batch[keys.SOUND_ON].bool() & ~batch[keys.SILENT].bool()).reshape(-1)

@@ -4,7 +4,9 @@ family resemblance (and its shuffled control), and the loader of a user's WAV fo
 from __future__ import annotations
 
 import doctest
+import importlib
 import pickle
+import pkgutil
 
 import numpy as np
 import pytest
@@ -20,6 +22,7 @@ from ksaven.sensors.sounds import (
     family_assignment,
     load_clip_folder,
     read_wav,
+    sources,
 )
 
 SR = sounds.SAMPLE_RATE
@@ -175,7 +178,7 @@ def test_same_arguments_give_the_same_bits():
 
 
 def test_clips_are_read_only_cached_within_the_bound_and_survive_pickling(monkeypatch):
-    monkeypatch.setattr(sounds, "CACHE_CLIPS", 2)
+    monkeypatch.setattr(sources, "CACHE_CLIPS", 2)
     library = SoundLibrary()
     first = library.clip("bed", 0)
     with pytest.raises(ValueError):
@@ -285,8 +288,9 @@ def test_both_sources_are_sound_sources(tmp_path):
 
 
 def test_docstring_examples():
-    result = doctest.testmod(sounds, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
+    names = [sounds.__name__, *(f"{sounds.__name__}.{m.name}" for m in pkgutil.iter_modules(sounds.__path__))]
+    results = [doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS) for name in names]
+    assert sum(r.attempted for r in results) > 0 and sum(r.failed for r in results) == 0
 
 
 # --------------------------------------------------------------------------------------------------

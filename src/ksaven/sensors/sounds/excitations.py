@@ -14,13 +14,13 @@ from collections.abc import Callable
 import numpy as np
 from scipy import signal
 
-from ksaven.sensors.sounds.loops import SAMPLE_RATE
+from ksaven.sensors.sounds.loops import SAMPLE_RATE, _rms
 
 Excitation = Callable[[np.random.Generator, int, "float | np.ndarray"], np.ndarray]
 
 
 def _unit_rms(x: np.ndarray) -> np.ndarray:
-    rms = float(np.sqrt(np.mean(x * x)))
+    rms = _rms(x)
     return x / rms if rms > 0 else x
 
 

@@ -17,7 +17,7 @@ from scipy.io import wavfile
 
 from ksaven import ontology
 from ksaven.sensors.sounds.loops import CROSSFADE_SECONDS, SAMPLE_RATE, _level, _loop
-from ksaven.sensors.sounds.sources import _check_index, _LoopingSource
+from ksaven.sensors.sounds.sources import _check_index, _is_int, _LoopingSource
 
 
 def read_wav(path: str | Path, sample_rate: int = SAMPLE_RATE) -> np.ndarray:
@@ -92,7 +92,7 @@ class FolderSoundLibrary(_LoopingSource):
     """
 
     def __init__(self, files: Mapping[str, Sequence[str | Path]], sample_rate: int = SAMPLE_RATE):
-        if isinstance(sample_rate, bool) or not isinstance(sample_rate, (int, np.integer)) or sample_rate <= 0:
+        if not _is_int(sample_rate) or sample_rate <= 0:
             raise ValueError(f"bad sample_rate {sample_rate!r}; expected a positive integer (16000 by default)")
         self.files = {ontology.check_object(c): tuple(Path(p) for p in paths) for c, paths in files.items()}
         self.sample_rate = int(sample_rate)

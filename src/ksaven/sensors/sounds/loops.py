@@ -18,6 +18,11 @@ PEAK_LIMIT = 0.99  # peaks above this are soft-limited, so no sample leaves [-1,
 CROSSFADE_SECONDS = 0.25  # the tail crossfaded into the head to close the loop
 
 
+def _rms(x: np.ndarray) -> float:
+    """The root mean square of ``x`` (float64)."""
+    return float(np.sqrt(np.mean(x * x)))
+
+
 def _loop(x: np.ndarray, loop: int) -> np.ndarray:
     """float64 [loop]: the first ``loop`` samples of ``x`` with the rest of ``x`` (at most a crossfade)
     faded out over its head, equal power, so sample ``loop - 1`` runs smoothly on into sample 0."""
@@ -42,8 +47,7 @@ def _soft_limit(x: np.ndarray) -> np.ndarray:
 def _level(x: np.ndarray) -> np.ndarray:
     """float32: ``x`` scaled to RMS :data:`TARGET_RMS`; if its peaks would pass :data:`PEAK_LIMIT` they are
     soft-limited, the gain found (secant steps on log gain vs log RMS) so the limited clip has the target."""
-    rms = float(np.sqrt(np.mean(x * x)))
-    gain = TARGET_RMS / rms
+    gain = TARGET_RMS / _rms(x)
     if gain * float(np.abs(x).max()) <= PEAK_LIMIT:
         return (gain * x).astype(np.float32)
     log_target = math.log(TARGET_RMS)

@@ -28,9 +28,9 @@ from ksaven import ontology
 from ksaven.sensors.sounds.blocks import _Material, _seconds
 from ksaven.sensors.sounds.excitations import _EXCITATIONS, _slow_noise
 from ksaven.sensors.sounds.families import DEFAULT_FAMILY, FAMILIES, FAMILY_TRAITS, _family_sos, family_assignment
-from ksaven.sensors.sounds.loops import CROSSFADE_SECONDS, SAMPLE_RATE, _level, _loop
+from ksaven.sensors.sounds.loops import CROSSFADE_SECONDS, SAMPLE_RATE, _level, _loop, _rms
 from ksaven.sensors.sounds.signatures import _SIGNATURES
-from ksaven.sensors.sounds.sources import _check_index, _LoopingSource
+from ksaven.sensors.sounds.sources import _check_index, _is_int, _LoopingSource
 
 CLIP_SECONDS = (4, 5, 6)  # a clip's length is one of these, drawn per clip
 PREROLL_SECONDS = 0.1  # synthesised and dropped, so filters have settled when the clip starts
@@ -70,7 +70,7 @@ class SoundLibrary(_LoopingSource):
     sample_rate = SAMPLE_RATE
 
     def __init__(self, families: str = "default", seed: int = 0):
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        if not _is_int(seed) or seed < 0:
             raise ValueError(f"bad seed {seed!r}; expected a non-negative integer")
         self.families, self.seed = families, int(seed)
         self.family = family_assignment(families, self.seed)
@@ -160,7 +160,7 @@ class SoundLibrary(_LoopingSource):
         material = _Material(_EXCITATIONS[traits.excitation], hz=traits.hz / own.hz, ring=traits.ring / own.ring)
         x = _SIGNATURES[category](rng, preroll + loop + fade, loop, material)
         if traits.bed:
-            x = x + traits.bed * float(np.sqrt(np.mean(x * x))) * material.excite(rng, len(x), traits.bed_pitch)
+            x = x + traits.bed * _rms(x) * material.excite(rng, len(x), traits.bed_pitch)
         x = signal.sosfilt(_family_sos(traits.band_hz, traits.body), x)
         if traits.flutter_depth:
             x = x * (1.0 + traits.flutter_depth * _slow_noise(rng, len(x), traits.flutter_hz, np.tanh))

@@ -13,14 +13,19 @@ import numpy as np
 CACHE_CLIPS = 384  # clips kept per library: every train and val clip (at most 384 x 6 s x 64 kB/s = 147 MB)
 
 
+def _is_int(x) -> bool:
+    """Whether ``x`` is an integer (Python's or numpy's) and not a bool."""
+    return not isinstance(x, bool) and isinstance(x, (int, np.integer))
+
+
 def _check_index(index, count: int, what: str) -> int:
-    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < count:
+    if not _is_int(index) or not 0 <= index < count:
         raise ValueError(f"bad {what} {index!r}; expected an integer in 0..{count - 1}")
     return int(index)
 
 
 def _check_second(t) -> int:
-    if isinstance(t, bool) or not isinstance(t, (int, np.integer)):
+    if not _is_int(t):
         raise ValueError(f"bad second {t!r}; expected a whole number of seconds (an int)")
     return int(t)
 

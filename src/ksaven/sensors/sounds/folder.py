@@ -13,6 +13,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+import torch
+import torchaudio.functional
 from scipy.io import wavfile
 
 from ksaven import ontology
@@ -62,9 +64,6 @@ def read_wav(path: str | Path, sample_rate: int = SAMPLE_RATE) -> np.ndarray:
     if not np.any(x):
         raise ValueError(f"WAV file {path} is silent (all samples are zero); expected a sounding clip")
     if rate != sample_rate:
-        import torch
-        import torchaudio.functional
-
         x = torchaudio.functional.resample(torch.from_numpy(x), int(rate), int(sample_rate)).numpy()
     return x
 

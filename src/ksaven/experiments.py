@@ -55,7 +55,7 @@ from ksaven import ontology
 from ksaven.modules.variants import VARIANTS
 from ksaven.progress import StepTimer
 from ksaven.quickstart import QuickstartConfig as _Quickstart
-from ksaven.sensors.sounds import FAMILY_MODES
+from ksaven.sensors.sounds.families import FAMILY_MODES
 from ksaven.train.stage1 import SMALL_CURRICULUM, AgentModelConfig
 
 #: The variants a grid can train, in the paper's order (random has no network: it is a reference row).

@@ -80,7 +80,7 @@ class TrainedAgent(TensorDictModuleBase):
         families: str = "default",
         mute: bool = False,
     ):
-        from ksaven.sensors.sounds import family_assignment
+        from ksaven.sensors.sounds.families import family_assignment
 
         super().__init__()
         family_assignment(families)  # an unknown one is named here, not when the env is built

@@ -365,7 +365,7 @@ def audio_report(
 ) -> dict:
     """Accuracy overall and per class on ``test``, the confusion matrix of both sets, and the family mass
     of the ``unheard`` sounds (overall, and per unheard object)."""
-    from ksaven.sensors.sounds import family_assignment
+    from ksaven.sensors.sounds.families import family_assignment
 
     assignment = family_assignment(families)
     names = sorted(set(assignment.values()))

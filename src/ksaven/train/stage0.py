@@ -39,7 +39,7 @@ def run_stage0(
 ) -> dict:
     """Train stage 0 of ``config.variant`` (see the module docstring); returns the training summary."""
     from ksaven.modules.variants import variant
-    from ksaven.sensors.sounds import family_assignment
+    from ksaven.sensors.sounds.families import family_assignment
     from ksaven.train.env import make_agent_env
     from ksaven.train.policy import build_network
     from ksaven.world import World

@@ -4,7 +4,9 @@ label maps are consistent, rendering is deterministic, and bad input fails clear
 from __future__ import annotations
 
 import doctest
+import importlib
 import math
+import pkgutil
 
 import numpy as np
 import pytest
@@ -39,8 +41,13 @@ def scenes(houses):
 
 
 def test_docstring_examples():
-    result = doctest.testmod(scene_module, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
+    """The package's docstring and those of every module in it (doctest reads one module at a time)."""
+    names = [scene_module.__name__] + [
+        f"{scene_module.__name__}.{m.name}" for m in pkgutil.iter_modules(scene_module.__path__)
+    ]
+    results = {name: doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS) for name in names}
+    assert sum(r.attempted for r in results.values()) > 0
+    assert not [name for name, r in results.items() if r.failed], results
 
 
 def test_views_differ_across_headings(scenes):

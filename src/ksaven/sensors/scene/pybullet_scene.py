@@ -24,7 +24,7 @@ from ksaven import keys, ontology
 from ksaven.sensors.scene.builders import _BUILDERS, _orientation
 from ksaven.sensors.scene.dimensions import FAR
 from ksaven.sensors.scene.meshes import _Mesh
-from ksaven.sensors.scene.object_frame import _Part
+from ksaven.sensors.scene.object_frame import _ObjectFrame
 from ksaven.sensors.scene.rooms import _build_room
 from ksaven.sensors.scene.textures import _Atlas, _write_tga
 from ksaven.sensors.scene.visibility import _visible_rooms
@@ -138,7 +138,7 @@ class HouseScene:
             mesh = _Mesh()
             rng = _generator(house, 2, i)
             back, touching = _orientation(house, i)
-            _BUILDERS[obj.category](_Part(mesh, atlas, obj.box, back, rng, touching))
+            _BUILDERS[obj.category](_ObjectFrame(mesh, atlas, obj.box, back, rng, touching))
             meshes.append(mesh)
             body_room.append(obj.room)
             body_object.append(i)

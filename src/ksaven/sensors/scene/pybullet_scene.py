@@ -19,6 +19,7 @@ import zlib
 
 import numpy as np
 import pybullet as p
+from tqdm import tqdm
 
 from ksaven import keys, ontology
 from ksaven.sensors.scene.builders import _BUILDERS, _orientation
@@ -354,8 +355,6 @@ class HouseScene:
             >>> views["rgb"].shape[1:], views["regions"].dtype.name
             ((4, 3, 128, 128), 'int16')
         """
-        from tqdm import tqdm
-
         nodes = [self.check_node(k) for k in range(self.house.nav.num_nodes)]  # all checked before any render
         n, res = len(nodes), camera.RESOLUTION
         out = {

@@ -8,7 +8,8 @@ the episode rules and to the images.
 :func:`visible_headings` is the geometric test behind viewpoints: a sample point of an object's box is
 seen from a node at a heading when it lies inside the view frustum and the straight sight line to it
 crosses no wall (a cell boundary between rooms with no door, or the house's outside wall). Other objects
-do not occlude in this test; the renderer's label maps are the finer truth.
+do not occlude in this test; the renderer's label maps are the finer truth. :func:`steps_open` is the rule
+a grid sight line steps from cell to cell by, here and in the renderer's room culling.
 """
 
 from __future__ import annotations
@@ -57,12 +58,40 @@ def in_frustum(eyes: np.ndarray, points: np.ndarray) -> np.ndarray:
     return out
 
 
+def steps_open(open_x: np.ndarray, open_y: np.ndarray, from_x, from_y, to_x, to_y) -> np.ndarray:
+    """bool, broadcast over the indices: the step from cell ``(from_x, from_y)`` to ``(to_x, to_y)`` crosses
+    only open cell boundaries (``open_x``/``open_y`` as from ``navigation.open_boundaries``).
+
+    Both cells lie in the grid, at most one cell apart along each axis. A step across a cell corner is open
+    when either way round the corner is: along x then y, or along y then x. Every grid sight line applies
+    this rule: :func:`sight_lines_clear`'s, and the renderer's (``ksaven.sensors.scene.visibility``).
+    """
+    x_then_y = _across_x(open_x, from_y, from_x, to_x) & _across_y(open_y, to_x, from_y, to_y)
+    y_then_x = _across_y(open_y, from_x, from_y, to_y) & _across_x(open_x, to_y, from_x, to_x)
+    return x_then_y | y_then_x
+
+
+def _across_x(open_x: np.ndarray, row, xa, xb) -> np.ndarray:
+    """bool: cells ``(xa, row)`` and ``(xb, row)``, ``|xa - xb| <= 1``, are one cell or share an open boundary."""
+    if open_x.shape[1] == 0:  # a grid one cell wide has no boundary across x
+        return np.asarray(xa == xb)
+    # where xa == xb the boundary read is discarded; the clip keeps it inside the array on the last column
+    return (xa == xb) | open_x[row, np.minimum(np.minimum(xa, xb), open_x.shape[1] - 1)]
+
+
+def _across_y(open_y: np.ndarray, col, ya, yb) -> np.ndarray:
+    """bool: cells ``(col, ya)`` and ``(col, yb)``, ``|ya - yb| <= 1``, are one cell or share an open boundary."""
+    if open_y.shape[0] == 0:  # a grid one cell high has no boundary across y
+        return np.asarray(ya == yb)
+    return (ya == yb) | open_y[np.minimum(np.minimum(ya, yb), open_y.shape[0] - 1), col]
+
+
 def sight_lines_clear(starts: np.ndarray, ends: np.ndarray, open_x: np.ndarray, open_y: np.ndarray) -> np.ndarray:
     """bool [R]: the straight 2-D segment from ``starts[r]`` to ``ends[r]`` crosses no closed cell boundary.
 
     The segment is sampled every few centimetres; where consecutive samples fall in different cells the
-    boundary between them must be open (``open_x``/``open_y`` as from ``navigation.open_boundaries``). A
-    step across a cell corner is clear when either way round the corner is.
+    step between them must be open (:func:`steps_open`: a step across a cell corner is clear when either
+    way round the corner is).
     """
     length = np.linalg.norm(ends - starts, axis=1).max(initial=0.0)
     steps = max(2, int(math.ceil(length / _SIGHT_STEP)) + 1)
@@ -70,22 +99,9 @@ def sight_lines_clear(starts: np.ndarray, ends: np.ndarray, open_x: np.ndarray, 
     samples = starts[:, None, :] + (ends - starts)[:, None, :] * t[None, :, None]  # [R, S, 2]
     cells = np.floor(samples).astype(np.int64)
     height, width = open_y.shape[0] + 1, open_x.shape[1] + 1
-    # one padding column/row keeps indexing valid for grids one cell wide; it is never read as a boundary
-    open_x = np.pad(open_x, ((0, 0), (0, 1)), constant_values=True)
-    open_y = np.pad(open_y, ((0, 1), (0, 0)), constant_values=True)
     cx = np.clip(cells[..., 0], 0, width - 1)
     cy = np.clip(cells[..., 1], 0, height - 1)
-    ax, ay, bx, by = cx[:, :-1], cy[:, :-1], cx[:, 1:], cy[:, 1:]
-
-    def across_x(row, xa, xb):  # boundary between (xa, row) and (xb, row), |xa - xb| <= 1
-        return (xa == xb) | open_x[row, np.minimum(xa, xb)]
-
-    def across_y(col, ya, yb):
-        return (ya == yb) | open_y[np.minimum(ya, yb), col]
-
-    x_then_y = across_x(ay, ax, bx) & across_y(bx, ay, by)
-    y_then_x = across_y(ax, ay, by) & across_x(by, ax, bx)
-    return (x_then_y | y_then_x).all(axis=1)
+    return steps_open(open_x, open_y, cx[:, :-1], cy[:, :-1], cx[:, 1:], cy[:, 1:]).all(axis=1)
 
 
 def visible_headings(

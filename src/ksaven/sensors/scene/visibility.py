@@ -2,6 +2,11 @@
 
 Each view draws only those rooms (and their objects): the others are hidden, which keeps a large house's
 views as fast as a small one's.
+
+The walk visits every cell a line passes through, where :func:`ksaven.world.camera.sight_lines_clear`
+samples its segments every few centimetres: a room a line only clips at a corner may still fill pixels,
+so the culling must not skip it, while the viewpoints the world's test decides must stay as they are.
+Both walks take each step by the same rule, :func:`ksaven.world.camera.steps_open`.
 """
 
 from __future__ import annotations
@@ -22,8 +27,9 @@ def _visible_rooms(room_map, open_x, open_y, eye, heading: int, rays: int = _RAY
 
     Every pixel of a column lies on one vertical plane through the eye, so the rooms a column can show are
     those its level line crosses before the first wall; a few lines per column, and a margin past the
-    image edges, make the set safe. Lines are walked cell by cell (Amanatides-Woo); one through a cell
-    corner goes on if either way round the corner is open.
+    image edges, make the set safe. Lines are walked cell by cell (Amanatides-Woo), and each step obeys
+    :func:`~ksaven.world.camera.steps_open`'s rule: one through a cell corner goes on if either way round
+    the corner is open.
     """
     height, width = room_map.shape
     angle = HEADING_ANGLES[heading]
@@ -49,18 +55,11 @@ def _visible_rooms(room_map, open_x, open_y, eye, heading: int, rays: int = _RAY
     alive = np.ones(rays, dtype=bool)
     cx, cy = cx.astype(np.int64), cy.astype(np.int64)
     max_distance = FAR * math.hypot(1.0, 1.04 * tan_half) + 1.0  # farthest level distance a pixel can show
-    pad_x = np.pad(open_x, ((0, 0), (0, 1)))
-    pad_y = np.pad(open_y, ((0, 1), (0, 0)))
 
-    def crossing_x(x, y, sx):  # open boundary from cell (x, y) to (x + sx, y)
-        nx = x + sx
-        inside = (nx >= 0) & (nx < width)
-        return inside & pad_x[y, np.clip(np.minimum(x, nx), 0, width - 1)]
-
-    def crossing_y(x, y, sy):
-        ny = y + sy
-        inside = (ny >= 0) & (ny < height)
-        return inside & pad_y[np.clip(np.minimum(y, ny), 0, height - 1), x]
+    def open_step(x, y, to_x, to_y):  # the step stays in the grid and crosses only open boundaries
+        inside = (to_x >= 0) & (to_x < width) & (to_y >= 0) & (to_y < height)
+        to_x, to_y = np.clip(to_x, 0, width - 1), np.clip(to_y, 0, height - 1)
+        return inside & camera.steps_open(open_x, open_y, x, y, to_x, to_y)
 
     for _ in range(2 * (width + height) + 4):
         i = np.nonzero(alive)[0]
@@ -70,15 +69,13 @@ def _visible_rooms(room_map, open_x, open_y, eye, heading: int, rays: int = _RAY
         corner = np.abs(tx - ty) < 1e-9
         go_x = (tx < ty) & ~corner
         go_y = (ty < tx) & ~corner
-        ok = np.where(go_x, crossing_x(x, y, sx), crossing_y(x, y, sy))
-        if corner.any():  # through a grid corner: open if either way round is; both side cells are seen
+        # through a grid corner the step is diagonal: open if either way round is (camera.steps_open)
+        ok = open_step(x, y, x + sx * (go_x | corner), y + sy * (go_y | corner))
+        if corner.any():  # both cells beside the corner are seen where the step into them is open
             c = np.nonzero(corner)[0]
             xc, yc, sxc, syc = x[c], y[c], sx[c], sy[c]
-            first_x, first_y = crossing_x(xc, yc, sxc), crossing_y(xc, yc, syc)
-            via_x = first_x & crossing_y(np.clip(xc + sxc, 0, width - 1), yc, syc)
-            via_y = first_y & crossing_x(xc, np.clip(yc + syc, 0, height - 1), sxc)
-            ok[c] = via_x | via_y
-            for through, xx, yy in ((first_x, xc + sxc, yc), (first_y, xc, yc + syc)):
+            for xx, yy in ((xc + sxc, yc), (xc, yc + syc)):
+                through = open_step(xc, yc, xx, yy)
                 rooms = room_map[yy[through], xx[through]]
                 seen[rooms[rooms >= 0]] = True
         ok &= np.minimum(tx, ty) < max_distance

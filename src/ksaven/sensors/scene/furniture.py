@@ -1,4 +1,5 @@
-"""Builders of furniture and the like: one function per category, shaping its parts in the object's frame.
+"""Builders of furniture, decor and equipment (all but bathroom and kitchen fittings): one function per
+category, shaping its parts in the object's frame.
 
 A bed is a frame, a mattress, a duvet, pillows and a headboard; a chair four legs, a seat and a back; ...
 Colours and proportions vary per instance, drawn from the object's own generator.

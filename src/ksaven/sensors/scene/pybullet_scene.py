@@ -1,5 +1,8 @@
 """A house in its own pybullet client, and the agent's views of it: RGB, depth and per-pixel labels.
 
+:class:`HouseScene` builds every room and every object of a house as one body each and renders them with
+pybullet's TinyRenderer (a CPU rasteriser; DIRECT mode, no window, no GPU), one physics client per scene.
+
 The camera is :mod:`ksaven.world.camera`'s: at a node's centre, :data:`~ksaven.world.camera.CAMERA_HEIGHT`
 above the floor, looking level along the heading, square, 90 degrees both ways. Depth is the planar
 distance along the view axis, clipped at :data:`~ksaven.world.camera.DEPTH_MAX` and divided by it (as

@@ -11,7 +11,7 @@ import numpy as np
 
 from ksaven.sensors.scene.palettes import DARKS, FABRICS, FOLIAGE, PAINTS, PLASTICS
 
-TEXELS_PER_METRE = 60  # floor and wall textures; divisible by the tile counts below
+TEXELS_PER_METRE = 60  # floor and wall textures; divisible by the tile counts per metre that materials draw
 _ATLAS_WIDTH = 1024
 _SOLID = 4  # texels of a one-colour swatch
 

@@ -236,3 +236,72 @@ def test_the_policy_hears_the_spectrogram_standardised_and_sees_the_whole_view_r
         2, audio_checkpoint=audio, vision_checkpoint=vision, world=World(num_houses=6), view="crop"
     ).reset()
     assert torch.equal(cropped[keys.RGB], reference[keys.RGB][..., 32:96, 32:96])
+
+
+@pytest.mark.parametrize("name", ["savi", "ksaven", "ksaven-both-gens-drr-delta", "audioobjectgoal"])
+def test_the_keyed_policy_computes_the_networks_forward(name):
+    """The TensorDictSequential of parts (``network_step``) and the network's tensor ``forward`` agree."""
+    from tensordict import TensorDict
+
+    from ksaven.train.policy import build_network, network_step
+
+    torch.manual_seed(0)
+    net = build_network(name, d_model=16, heads=2, location_width=4, hidden=8).eval()
+    n = 5
+    inputs = {
+        keys.RGB: torch.randint(0, 256, (n, 3, 128, 128), dtype=torch.uint8),
+        keys.DEPTH: torch.rand(n, 1, 128, 128),
+        keys.SPECTROGRAM: torch.randn(n, 3, 65, 26),
+        keys.SILENT: torch.tensor([[True], [False], [False], [True], [False]]),
+        keys.POSE: torch.randn(n, 4),
+        keys.AUDIO_BELIEF: torch.softmax(torch.randn(n, 21), -1),
+        keys.PREV_ACTION: torch.randint(0, 4, (n,)),
+        keys.LOCATION_BELIEF: torch.randn(n, 2),
+        keys.PREV_POSE: torch.randn(n, 4),
+        keys.IS_INIT: torch.tensor([[True], [False], [True], [False], [False]]),
+        keys.VISION_SCORES: torch.rand(n, 45),
+        keys.CATEGORY: torch.eye(21)[torch.randint(0, 21, (n,))],
+        keys.RECURRENT_STATE: torch.randn(n, 8),
+    }
+    td = network_step(net)(TensorDict(inputs, [n]))
+    assert not {keys.MEMORY_ENTRY, keys.STATE_FEATURES, keys.VISION_FEATURES} & set(td.keys())  # intermediates
+    if net.spec.policy == "gru":
+        order = (keys.RGB, keys.DEPTH, keys.SPECTROGRAM, keys.POSE, keys.PREV_ACTION, keys.RECURRENT_STATE)
+        out = net(*(inputs[k] for k in order), inputs[keys.IS_INIT], inputs[keys.CATEGORY])
+        torch.testing.assert_close(td[keys.NEXT, keys.RECURRENT_STATE], out.hidden, rtol=0, atol=0)
+    else:
+        out = net(
+            *(inputs[k] for k in (keys.RGB, keys.DEPTH, keys.SPECTROGRAM, keys.SILENT, keys.POSE, keys.AUDIO_BELIEF)),
+            *(inputs[k] for k in (keys.PREV_ACTION, keys.LOCATION_BELIEF, keys.PREV_POSE, keys.IS_INIT)),
+            vision_scores=inputs[keys.VISION_SCORES],
+        )
+        torch.testing.assert_close(td[keys.NEXT, keys.LOCATION_BELIEF], out.location, rtol=0, atol=0)
+        torch.testing.assert_close(td[keys.LOCATION_ESTIMATE], out.location_hat, rtol=0, atol=0)
+        assert (keys.VISION_SCORES in network_step(net).in_keys) == net.spec.gen_v
+        assert keys.VISION_GEN in network_step(net, memory_size=4).in_keys or not net.spec.gen_v
+    torch.testing.assert_close(td[keys.LOGITS], out.logits, rtol=0, atol=0)
+    torch.testing.assert_close(td[keys.VALUE_ESTIMATE], out.value, rtol=0, atol=0)
+
+
+def test_the_policy_code_never_asks_the_network_what_it_has():
+    """Variants are compositions: the TorchRL policy and the update never branch on the network's type or
+    attributes (``isinstance``/``hasattr``/``getattr`` on ``net``)."""
+    import ast
+    from pathlib import Path
+
+    import ksaven
+
+    src = Path(ksaven.__file__).parent
+    found = []
+    files = ["train/policy.py", "train/ppo.py", "train/imitation.py", "train/parameters.py", "evaluate/trained.py"]
+    for path in (src / f for f in files):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Name)
+                and node.func.id in ("isinstance", "hasattr", "getattr")
+                and node.args
+                and "net" in ast.unparse(node.args[0])
+            ):
+                found.append(f"{path.name}:{node.lineno}: {ast.unparse(node)}")
+    assert not found, "compose the variant's parts instead: " + "; ".join(found)

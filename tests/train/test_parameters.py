@@ -12,7 +12,7 @@ from ksaven.sensors import default_sensors
 from ksaven.train.env import agent_transforms
 from ksaven.train.parameters import GROUPS, Movement, clip_groups, network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
-from ksaven.train.ppo import SharedNetworkPPOLoss, update_step
+from ksaven.train.update import SharedNetworkPPOLoss, update_step
 from ksaven.world import World
 from tests.train.test_policy import ksaven_net
 

@@ -178,10 +178,11 @@ def test_the_one_pass_loss_equals_clip_ppo_with_the_critic_and_a_separate_locato
     from torchrl.objectives import ClipPPOLoss
     from torchrl.objectives.value import GAE
 
-    from ksaven.train.ppo import SharedNetworkPPOLoss
+    from ksaven.train.update import SharedNetworkPPOLoss
 
     net = ksaven_net()
     modules = make_actor_critic(net)
+    env.set_seed(0)  # the same episodes whichever tests ran on this env before
     with torch.no_grad():
         td = env.rollout(6, modules.policy, break_when_any_done=False)
         GAE(gamma=0.99, lmbda=0.95, value_network=modules.critic, deactivate_vmap=True)(td)

@@ -322,7 +322,7 @@ def test_collector_workers_must_be_a_positive_whole_number(tmp_path, checkpoints
 def test_on_workers_calls_every_workers_env_and_names_a_failure(checkpoints):
     from torchrl.collectors import MultiSyncCollector
 
-    from ksaven.train.ppo import on_workers
+    from ksaven.train.collection import on_workers
 
     collector = MultiSyncCollector(
         [env_factory(checkpoints)] * 2, None, frames_per_batch=8, total_frames=8, cat_results=0, use_buffers=True

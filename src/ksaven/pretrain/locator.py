@@ -90,7 +90,7 @@ class JoinedLocator(LocationPredictor):
 
 
 def locator_loss(output: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    """The agents' auxiliary losses (``ksaven.train.ppo.auxiliary_losses``): MSE of the offset plus MSE of the DRR."""
+    """The agents' auxiliary losses (``ksaven.train.update.auxiliary_losses``): MSE of the offset plus MSE of the DRR."""
     return torch.nn.functional.mse_loss(output[..., :2], target[..., :2]) + torch.nn.functional.mse_loss(
         output[..., 2], target[..., 2]
     )

@@ -46,8 +46,9 @@ from ksaven.checkpoints import load_checkpoint, save_checkpoint
 from ksaven.run_directory import check_resumed_config, claim_run_directory, trim_logs
 from ksaven.train.parameters import network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
-from ksaven.train.ppo import GradientLog, auxiliary_losses, training_device, update_step
+from ksaven.train.ppo import training_device
 from ksaven.train.rollout import collected_values, compact_rollout
+from ksaven.train.update import GradientLog, auxiliary_losses, update_step
 
 
 @dataclasses.dataclass

@@ -16,7 +16,7 @@ followed by the copy of the action into the next step's state, what a collector 
 ``SMTActorCritic``. The network computes its value and the location predictor's estimates in the same pass
 as its logits, so the actor writes them too (``value_estimate``, ``location_estimate``, ``drr_estimate``)
 and ``value_readout`` copies the value into ``state_value``: ``ClipPPOLoss(actor, value_readout)`` (see
-``ksaven.train.ppo``) runs the network once per minibatch, not once for the actor and again for the critic.
+``ksaven.train.update``) runs the network once per minibatch, not once for the actor and again for the critic.
 ``policy_primers(num_envs)`` gives the ``TensorDictPrimer`` (zeros at a reset) and ``InitTracker`` to append to
 the env, so the state keys exist from the first reset and the policy knows an episode's first step.
 

@@ -53,17 +53,26 @@ from collections.abc import Callable
 from pathlib import Path
 
 import torch
-from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
 
 from ksaven import keys
-from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
+from ksaven.checkpoints import load_checkpoint, save_checkpoint
+from ksaven.pretrain.loop import make_logger
 from ksaven.run_directory import check_resumed_config, claim_run_directory, follows_checkpoint, trim_logs
 from ksaven.train import distributed
+from ksaven.train.collection import (
+    check_workers,
+    collection_state,
+    limit_starts,
+    make_collector,
+    restore_collection,
+)
 from ksaven.train.curriculum import check_curriculum, start_distance_limit
-from ksaven.train.parameters import Movement, clip_groups, grad_norm, network_parts, parameter_groups
+from ksaven.train.parameters import Movement, network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
 from ksaven.train.rollout import collected_values, compact_rollout, minibatch
+from ksaven.train.update import GradientLog, LossNotFinite, SharedNetworkPPOLoss, update_step
 
 
 @dataclasses.dataclass
@@ -122,98 +131,6 @@ def training_device(name: str) -> torch.device:
     return device
 
 
-class LossNotFinite(RuntimeError):
-    """A loss became NaN or infinite; the last good checkpoint is kept."""
-
-
-def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
-    """The location predictor's losses on ``batch`` (holding the actor pass's ``location_estimate`` and
-    ``drr_estimate``): location and DRR MSE on the frames the predictor heard (sounding and not silent: it
-    runs on no others, ``LocationPredictor.sounding``); none for the seq2seq baselines, which have no
-    location predictor."""
-    if not net.spec.locator:
-        return {}
-    location, drr = batch[keys.LOCATION_ESTIMATE], batch[keys.DRR_ESTIMATE]
-    heard = (batch[keys.SOUND_ON].bool() & ~batch[keys.SILENT].bool()).reshape(-1)
-    location, drr = location.reshape(-1, 2), drr.reshape(-1, 1)
-    out = {}
-    if heard.any():
-        out["loss_location"] = torch.nn.functional.mse_loss(location[heard], batch[keys.GOAL_REL].reshape(-1, 2)[heard])
-    else:
-        out["loss_location"] = location.sum() * 0.0
-    if net.spec.drr_head:
-        out["loss_drr"] = (
-            torch.nn.functional.mse_loss(drr[heard], batch[keys.DRR].reshape(-1, 1)[heard])
-            if heard.any()
-            else drr.sum() * 0.0
-        )
-    return out
-
-
-class SharedNetworkPPOLoss(ClipPPOLoss):
-    """``ClipPPOLoss`` for an actor and critic that are one network, plus the location predictor's losses, with
-    the network run once per minibatch.
-
-    ``ClipPPOLoss`` evaluates the actor and then the critic on the same (shallow-copied) tensordict. The actor
-    here also writes the value and the location estimates of its pass, so the critic given to this loss is
-    ``ActorCritic.value_readout``, which reads that value, and the auxiliary losses are computed from the same
-    pass; the usual two forward passes (and a third for the locator) become one. Subclassed rather than
-    written anew so TorchRL's clipped objective, entropy bonus, critic loss and diagnostics are used as they
-    are; a test checks its losses and gradients equal those of the plain ``ClipPPOLoss`` with the critic.
-    """
-
-    def __init__(self, net, actor, value_readout, **kwargs):
-        super().__init__(actor, value_readout, **kwargs)
-        self._net = [net]  # in a list: the network's parameters are the actor's; no second registration
-        self._auxiliary: dict[str, torch.Tensor] = {}
-
-    def _log_weight(self, tensordict, adv_shape):
-        out = super()._log_weight(tensordict, adv_shape)  # runs the actor: its estimates are now in tensordict
-        self._auxiliary = auxiliary_losses(self._net[0], tensordict)
-        return out
-
-    def forward(self, tensordict):
-        out = super().forward(tensordict)
-        for name, value in self._auxiliary.items():
-            out.set(name, value)
-        self._auxiliary = {}
-        return out
-
-
-def update_step(
-    total: torch.Tensor, optimizer, groups: dict, max_norms: dict[str, float], parts: dict | None = None, ctx=None
-) -> dict[str, float]:
-    """One optimiser step on the loss ``total``: backward, the gradients averaged over ranks (under torchrun),
-    each of ``groups`` clipped to its own ``max_norms`` (:func:`ksaven.train.parameters.clip_groups`), then the
-    step. Returns the gradient norms: ``grad/<group>`` and ``grad/<group>_clipped`` for each group, and
-    ``grad/part_<part>`` (before clipping) for each of ``parts``."""
-    optimizer.zero_grad(set_to_none=True)
-    total.backward()
-    if ctx is not None:
-        distributed.average_gradients([p for params in groups.values() for p in params], ctx)
-    out = {f"grad/part_{name}": grad_norm(params) for name, params in (parts or {}).items()}
-    for name, (before, after) in clip_groups(groups, max_norms).items():
-        out[f"grad/{name}"], out[f"grad/{name}_clipped"] = before, after
-    optimizer.step()
-    return out
-
-
-class GradientLog:
-    """The mean over an update's minibatches of what :func:`update_step` returns."""
-
-    def __init__(self):
-        self._sums: dict[str, float] = {}
-        self._count = 0
-
-    def add(self, norms: dict[str, float]) -> None:
-        for name, value in norms.items():
-            self._sums[name] = self._sums.get(name, 0.0) + value
-        self._count += 1
-
-    def means(self) -> dict[str, float]:
-        return {name: total / max(self._count, 1) for name, total in self._sums.items()}
-
-
 def rollout_record(batch) -> dict[str, float]:
     """The training scalars read from a collected batch: mean reward, and the success and SPL of the episodes
     that ended in it."""
@@ -243,321 +160,256 @@ def train_ppo(
     prime it). Parameters with ``requires_grad=False`` (stage 2's frozen parts) are not optimised.
     ``evaluation(net)`` (e.g. :class:`ksaven.evaluate.trained.PeriodicEvaluation`) runs every
     ``config.eval_every`` updates and at the end; its scalars are logged. Returns a summary."""
-    from torchrl.collectors import Collector, MultiSyncCollector
-    from torchrl.objectives.value import GAE
+    run = PPORun(net, config, directory, run_config=run_config, memory_size=memory_size, stage=stage)
+    state = run.resume(resume)
+    if run.frames >= config.total_frames:
+        return {"frames": run.frames, "updates": run.updates}
+    run.setup_collector(make_env)
+    if resume and state is not None:
+        run.restore_collection(state.get("collection"))
+    return run.train(progress, evaluation)
 
-    from ksaven.pretrain.loop import make_logger
 
-    directory = Path(directory)
-    check_curriculum(config.curriculum)
-    workers = check_workers(config.collector_workers)
-    device = training_device(config.device)
-    ctx = distributed.setup(device.type)
-    net.to(device)
-    if ctx.main:
-        directory.mkdir(parents=True, exist_ok=True)
-    torch.manual_seed(config.seed + ctx.rank)
-    modules = make_actor_critic(net, memory_size)
-    loss_module = SharedNetworkPPOLoss(
-        net,
-        modules.actor,
-        modules.value_readout,
-        clip_epsilon=config.clip_epsilon,
-        entropy_coeff=config.entropy_coef,
-        critic_coeff=config.value_coef,
-    )
-    gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=None)  # values: collected_values
-    groups = parameter_groups(net)
-    optimizer = torch.optim.Adam(
-        [{"params": groups["policy"], "lr": config.lr}, {"params": groups["locator"], "lr": config.location_lr}],
-        eps=config.eps,
-    )
-    max_norms = {"policy": config.max_grad_norm, "locator": config.location_max_grad_norm}
-    parts = network_parts(net)
-    movement = Movement(parts)
-    frames, updates, state = 0, 0, None
-    # the main process checks the folder; the other ranks follow the checkpoint it found
-    resuming = claim_run_directory(directory, resume) if ctx.main else follows_checkpoint(directory, resume)
-    if resuming:
-        state = load_checkpoint(directory / "last.pt", "ppo")
-        if (state.get("variant"), state.get("stage", 1)) != (net.spec.name, stage):
-            raise ValueError(
-                f"{directory / 'last.pt'} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run; "
-                f"this is stage {stage} of {net.spec.name!r}: choose another out_dir"
-            )
-        check_resumed_config(state.get("config"), run_config or dataclasses.asdict(config), directory / "last.pt")
-        net.load_state_dict(state["model"])
-        optimizer.load_state_dict(state["optimizer"])
-        frames, updates = state["frames"], state["updates"]
-        if ctx.main:
-            trim_logs(directory / "logs", frames)  # what was logged after the checkpoint is logged again
-    distributed.broadcast_parameters(net, ctx)  # every rank starts from rank 0's weights
-    logger = make_logger(config.logger, directory, "logs") if ctx.main else None
+class PPORun:
+    r"""A PPO run in named steps: set up (device, seed, actor-critic, loss, optimiser), :meth:`resume`,
+    :meth:`setup_collector`, :meth:`restore_collection`, then :meth:`train`, whose loop collects a batch,
+    :meth:`update`\ s on it, logs and checkpoints (:meth:`checkpoint`)."""
 
-    remaining = config.total_frames - frames
-    if remaining <= 0:
-        return {"frames": frames, "updates": updates}
-    per_update = config.frames_per_batch * ctx.world_size  # frames an update trains on, all ranks together
-    batches = -(-remaining // per_update)
-    # the env steps on the CPU; on a GPU the collector moves its outputs to the policy and stores rollouts there
-    devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
-    common = dict(
-        frames_per_batch=config.frames_per_batch,
-        total_frames=batches * config.frames_per_batch,
-        auto_register_policy_transforms=False,
-        **devices,
-    )
+    def __init__(self, net, config: PPOConfig, directory, *, run_config=None, memory_size: int = 1, stage: int = 1):
+        self.net, self.config, self.directory, self.stage = net, config, Path(directory), stage
+        self.run_config = run_config or dataclasses.asdict(config)
+        # device and ranks
+        check_curriculum(config.curriculum)
+        self.workers = check_workers(config.collector_workers)
+        self.device = training_device(config.device)
+        self.ctx = distributed.setup(self.device.type)
+        net.to(self.device)
+        if self.ctx.main:
+            self.directory.mkdir(parents=True, exist_ok=True)
+        torch.manual_seed(config.seed + self.ctx.rank)
+        # the algorithm: the actor-critic, PPO's loss with the locator's, GAE, one Adam over two clipped groups
+        self.modules = make_actor_critic(net, memory_size)
+        self.loss = SharedNetworkPPOLoss(
+            net,
+            self.modules.actor,
+            self.modules.value_readout,
+            clip_epsilon=config.clip_epsilon,
+            entropy_coeff=config.entropy_coef,
+            critic_coeff=config.value_coef,
+        )
+        self.gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=None)  # values: collected_values
+        self.groups = parameter_groups(net)
+        self.optimizer = torch.optim.Adam(
+            [
+                {"params": self.groups["policy"], "lr": config.lr},
+                {"params": self.groups["locator"], "lr": config.location_lr},
+            ],
+            eps=config.eps,
+        )
+        self.max_norms = {"policy": config.max_grad_norm, "locator": config.location_max_grad_norm}
+        self.weights = {"loss_location": config.location_coef, "loss_drr": config.drr_coef}
+        self.parts = network_parts(net)
+        self.frames = self.updates = 0
+        self.per_update = config.frames_per_batch * self.ctx.world_size  # frames an update trains on, all ranks
+        self.collector = None
+        self.cap: float | None = None
 
-    def limit_starts() -> float | None:  # the curriculum's cap on the episodes that start from now on
-        cap = start_distance_limit(config.curriculum, frames, config.total_frames)
-        cap_starts(cap)  # the branch below defines how the cap reaches the envs
-        return cap
+    def resume(self, resume: bool | str) -> dict | None:
+        """Claim the run folder; when resuming, load weights, optimiser and counters from ``last.pt`` and return
+        its state (the main process checks the folder; the other ranks follow the checkpoint it found). Every
+        rank then starts from rank 0's weights, and the logger opens (trimmed to the checkpoint's frames)."""
+        directory, state = self.directory, None
+        if claim_run_directory(directory, resume) if self.ctx.main else follows_checkpoint(directory, resume):
+            state = load_checkpoint(directory / "last.pt", "ppo")
+            net = self.net
+            if (state.get("variant"), state.get("stage", 1)) != (net.spec.name, self.stage):
+                raise ValueError(
+                    f"{directory / 'last.pt'} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run; "
+                    f"this is stage {self.stage} of {net.spec.name!r}: choose another out_dir"
+                )
+            check_resumed_config(state.get("config"), self.run_config, directory / "last.pt")
+            net.load_state_dict(state["model"])
+            self.optimizer.load_state_dict(state["optimizer"])
+            self.frames, self.updates = state["frames"], state["updates"]
+            if self.ctx.main:
+                trim_logs(directory / "logs", self.frames)  # what was logged after the checkpoint is logged again
+        distributed.broadcast_parameters(self.net, self.ctx)
+        self.logger = make_logger(self.config.logger, directory, "logs") if self.ctx.main else None
+        return state
 
-    if workers == 1:
-        env = make_env()
-        if ctx.enabled:
-            env.set_seed(config.seed + ctx.rank)  # each rank its own episode stream
-
-        def cap_starts(cap: float | None) -> None:
-            base = _base_env(env)
-            # a restored env may be capped even when this run has no curriculum
-            if config.curriculum or getattr(base, "max_start_distance", None) is not None:
-                base.limit_start_distance(cap)
-
-        cap = limit_starts()  # before the collector's first reset
-        collector = Collector(env, modules.policy, **common)
-    else:  # each worker process builds its own env from make_env and runs the policy on one thread
-        collector = MultiSyncCollector(
-            [make_env] * workers,
-            modules.policy,
-            cat_results=0,
-            use_buffers=True,
-            num_threads=torch.get_num_threads(),
-            num_sub_threads=1,
-            **common,
+    def setup_collector(self, make_env) -> None:
+        """The collector of the frames left to train, its first episodes under the curriculum's cap."""
+        config, device = self.config, self.device
+        batches = -(-(config.total_frames - self.frames) // self.per_update)
+        # the env steps on the CPU; on a GPU the collector moves its outputs to the policy and stores rollouts there
+        devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
+        self.cap = start_distance_limit(config.curriculum, self.frames, config.total_frames)
+        self.collector = make_collector(
+            make_env,
+            self.modules.policy,
+            workers=self.workers,
+            seed=config.seed,
+            rank=self.ctx.rank,
+            seeded=self.ctx.enabled,
+            cap=self.cap,
+            curriculum=bool(config.curriculum),
+            frames_per_batch=config.frames_per_batch,
+            total_frames=batches * config.frames_per_batch,
+            auto_register_policy_transforms=False,
+            **devices,
         )
 
-        def cap_starts(cap: float | None) -> None:
-            if config.curriculum:
-                on_workers(collector, "env.base_env.limit_start_distance", cap)
-
-        cap = limit_starts()
-        # each worker its own episode stream (TorchRL chains the seeds from worker to worker); this resets the
-        # envs, so the first episodes are drawn under the cap
-        collector.set_seed(config.seed + ctx.rank)
-
-    collection = (state or {}).get("collection") if resume else None
-    if collection is not None:
+    def restore_collection(self, collection: dict | None) -> None:
+        """Continue the checkpoint's episodes in progress where they can be (one collector process, the same
+        ranks); otherwise warn that they start afresh."""
+        if collection is None:
+            return
         ranks = collection.get("ranks", [collection])
         unsaved = "ppo.collector_workers > 1, whose episodes in progress are not saved"
-        if len(ranks) != ctx.world_size:
-            why = f"was written by {len(ranks)} ranks, this run has {ctx.world_size}"
-        elif workers > 1:
+        if len(ranks) != self.ctx.world_size:
+            why = f"was written by {len(ranks)} ranks, this run has {self.ctx.world_size}"
+        elif self.workers > 1:
             why = f"is resumed with {unsaved}"
-        elif "env" not in ranks[ctx.rank]:
+        elif "env" not in ranks[self.ctx.rank]:
             why = f"was written with {unsaved}"
         else:
             why = None
-            restore_collection(collector, ranks[ctx.rank])
-            cap = limit_starts()  # this config's curriculum, whatever the snapshot's was
-        if why and ctx.main:
+            restore_collection(self.collector, ranks[self.ctx.rank])
+            self._limit_starts()  # this config's curriculum, whatever the snapshot's was
+        if why and self.ctx.main:
             warnings.warn(
-                f"{directory / 'last.pt'} {why}: weights, optimiser and frame count resume, episodes start afresh",
-                stacklevel=2,
+                f"{self.directory / 'last.pt'} {why}: weights, optimiser and frame count resume, episodes start afresh",
+                stacklevel=3,
             )
 
-    def checkpoint():
-        distributed.check_in_sync(net, ctx)
-        states = distributed.gather(collection_state(collector), ctx)
-        if ctx.main:
+    def _limit_starts(self) -> None:
+        self.cap = start_distance_limit(self.config.curriculum, self.frames, self.config.total_frames)
+        limit_starts(self.collector, self.cap, bool(self.config.curriculum))
+
+    def advantages(self, batch) -> None:
+        """GAE's advantages and value targets of a collected ``batch``, in place."""
+        with torch.no_grad():
+            self.gae(collected_values(batch, self.modules.critic))
+
+    def update(self, frames_kept, window, steps: int) -> dict[str, float]:
+        """``epochs`` passes of shuffled minibatches of a rollout's frames (:func:`compact_rollout` of a batch
+        with its advantages, of ``steps`` steps) through the loss, each an optimiser step; returns the scalars
+        to log (losses, gradient norms, how far each part moved)."""
+        config, record = self.config, {}
+        size = max(1, len(frames_kept) // config.minibatches)
+        movement, gradients = Movement(self.parts), GradientLog()
+        movement.start()
+        for _ in range(config.epochs):
+            for index in torch.randperm(len(frames_kept)).split(size):
+                losses = dict(self.loss(minibatch(frames_kept, window, index, steps)))
+                total = sum(self.weights.get(k, 1.0) * v for k, v in losses.items() if k.startswith("loss_"))
+                bad = [k for k, v in losses.items() if k.startswith("loss_") and not torch.isfinite(v)]
+                if distributed.any_rank(bool(bad), self.ctx):
+                    raise LossNotFinite(
+                        f"{', '.join(bad) or 'a loss on another rank'} not finite at update "
+                        f"{self.updates}; {self.directory / 'last.pt'} holds the last good weights"
+                    )
+                gradients.add(update_step(total, self.optimizer, self.groups, self.max_norms, self.parts, self.ctx))
+                for name, value in losses.items():
+                    if value.ndim == 0:
+                        record[f"train/{name}"] = value.item()
+        record.update(gradients.means())
+        for name, (step, relative) in movement.measure().items():
+            record[f"move/{name}"], record[f"move/{name}_relative"] = step, relative
+        return record
+
+    def checkpoint(self) -> None:
+        """``last.pt``: weights, optimiser, counters, the collection state of every rank and the config."""
+        distributed.check_in_sync(self.net, self.ctx)
+        states = distributed.gather(collection_state(self.collector), self.ctx)
+        if self.ctx.main:
             save_checkpoint(
-                directory / "last.pt",
+                self.directory / "last.pt",
                 {
-                    "model": net.state_dict(),
-                    "optimizer": optimizer.state_dict(),
-                    "frames": frames,
-                    "updates": updates,
-                    "variant": net.spec.name,
-                    "stage": stage,
-                    "world_size": ctx.world_size,
+                    "model": self.net.state_dict(),
+                    "optimizer": self.optimizer.state_dict(),
+                    "frames": self.frames,
+                    "updates": self.updates,
+                    "variant": self.net.spec.name,
+                    "stage": self.stage,
+                    "world_size": self.ctx.world_size,
                     "collection": states[0] if len(states) == 1 else {"ranks": states},
-                    "config": run_config or dataclasses.asdict(config),
+                    "config": self.run_config,
                 },
                 "ppo",
             )
 
-    bar = tqdm(total=config.total_frames, initial=frames, unit="frame", desc="ppo", disable=not (progress and ctx.main))
-    started, start_frames, summary, last_eval, eval_s = time.perf_counter(), frames, {}, updates, 0.0
-    stop = _StopRequest()
-    weights = {"loss_location": config.location_coef, "loss_drr": config.drr_coef}
-    try:
-        collect_from = time.perf_counter()
-        for batch in collector:
-            t0 = time.perf_counter()
-            with torch.no_grad():
-                gae(collected_values(batch, modules.critic))
-            t_gae = time.perf_counter()
-            record = rollout_record(batch)
-            steps = batch.shape[-1]
-            frames_kept, window = compact_rollout(batch)  # what the epochs read: no "next", one memory entry a step
-            del batch
-            size = max(1, len(frames_kept) // config.minibatches)
-            movement.start()
-            gradients = GradientLog()
-            for _ in range(config.epochs):
-                for index in torch.randperm(len(frames_kept)).split(size):
-                    losses = dict(loss_module(minibatch(frames_kept, window, index, steps)))
-                    total = sum(weights.get(k, 1.0) * v for k, v in losses.items() if k.startswith("loss_"))
-                    bad = [k for k, v in losses.items() if k.startswith("loss_") and not torch.isfinite(v)]
-                    if distributed.any_rank(bool(bad), ctx):
-                        raise LossNotFinite(
-                            f"{', '.join(bad) or 'a loss on another rank'} not finite at update "
-                            f"{updates}; {directory / 'last.pt'} holds the last good weights"
-                        )
-                    gradients.add(update_step(total, optimizer, groups, max_norms, parts, ctx))
-                    for name, value in losses.items():
-                        if value.ndim == 0:
-                            record[f"train/{name}"] = value.item()
-            record.update(gradients.means())
-            for name, (step, relative) in movement.measure().items():
-                record[f"move/{name}"], record[f"move/{name}_relative"] = step, relative
-            frames += per_update
-            updates += 1
-            collector.update_policy_weights_()
-            if cap is not None:
-                record["train/max_start_distance"] = cap  # the cap on the episodes this batch started
-            cap = limit_starts()
-            record["time/collect_s"] = t0 - collect_from  # env, transforms and policy inference
-            record["time/gae_s"] = t_gae - t0
-            record["time/update_s"] = time.perf_counter() - t_gae  # the PPO epochs
-            training_s = time.perf_counter() - started - eval_s
-            record["time/frames_per_s"] = (frames - start_frames) / max(training_s, 1e-9)  # evaluations left out
-            if ctx.main and evaluation is not None and config.eval_every and updates % config.eval_every == 0:
-                record.update(_evaluate(evaluation, net, bar))
-                eval_s += record["time/eval_s"]
-                last_eval = updates
-            if logger is not None:
-                for name, value in record.items():
-                    logger.log_scalar(name, value, step=frames)
-            summary = record
-            bar.update(per_update)
-            stopping = distributed.any_rank(stop.requested is not None, ctx)  # the ranks stop together
-            if updates % config.checkpoint_every == 0 or stopping:
-                checkpoint()
-            if stopping:
-                stop.requested = stop.requested or "SIGTERM on another rank"
-                bar.write(
-                    f"{stop.requested}: stopped after update {updates} ({frames} frames); "
-                    f"{directory / 'last.pt'} holds the run, --resume continues it"
-                )
-                break
+    def train(self, progress: bool = True, evaluation=None) -> dict:
+        """Collect, update, log and checkpoint until ``total_frames`` (or SIGTERM); returns a summary."""
+        config, ctx = self.config, self.ctx
+        bar = tqdm(
+            total=config.total_frames,
+            initial=self.frames,
+            unit="frame",
+            desc="ppo",
+            disable=not (progress and ctx.main),
+        )
+        started, start_frames, summary, last_eval, eval_s = time.perf_counter(), self.frames, {}, self.updates, 0.0
+        stop = _StopRequest()
+        try:
             collect_from = time.perf_counter()
-        else:
-            checkpoint()  # at the end (while the collector still holds its state)
-    finally:
-        stop.restore()
-        collector.shutdown()
-        bar.close()
-    if stop.requested:
-        return {"frames": frames, "updates": updates, "interrupted": stop.requested, **summary}
-    if ctx.main and evaluation is not None and last_eval != updates:
-        final = _evaluate(evaluation, net, None)
-        if logger is not None:
-            for name, value in final.items():
-                logger.log_scalar(name, value, step=frames)
-        summary.update(final)
-    return {"frames": frames, "updates": updates, **summary}
+            for batch in self.collector:
+                t0 = time.perf_counter()
+                cap = self.cap  # the cap on the episodes this batch started
+                self.advantages(batch)
+                t_gae = time.perf_counter()
+                record, steps = rollout_record(batch), batch.shape[-1]
+                frames_kept, window = compact_rollout(batch)  # what the epochs read: no "next", one memory entry a step
+                del batch
+                record.update(self.update(frames_kept, window, steps))
+                del frames_kept, window
+                self.frames += self.per_update
+                self.updates += 1
+                self.collector.update_policy_weights_()
+                if cap is not None:
+                    record["train/max_start_distance"] = cap
+                self._limit_starts()
+                record["time/collect_s"] = t0 - collect_from  # env, transforms and policy inference
+                record["time/gae_s"] = t_gae - t0
+                record["time/update_s"] = time.perf_counter() - t_gae  # the PPO epochs
+                training_s = time.perf_counter() - started - eval_s
+                record["time/frames_per_s"] = (self.frames - start_frames) / max(training_s, 1e-9)  # no evaluations
+                if ctx.main and evaluation is not None and config.eval_every and self.updates % config.eval_every == 0:
+                    record.update(_evaluate(evaluation, self.net, bar))
+                    eval_s += record["time/eval_s"]
+                    last_eval = self.updates
+                self._log(record)
+                summary = record
+                bar.update(self.per_update)
+                stopping = distributed.any_rank(stop.requested is not None, ctx)  # the ranks stop together
+                if self.updates % config.checkpoint_every == 0 or stopping:
+                    self.checkpoint()
+                if stopping:
+                    stop.requested = stop.requested or "SIGTERM on another rank"
+                    bar.write(
+                        f"{stop.requested}: stopped after update {self.updates} ({self.frames} frames); "
+                        f"{self.directory / 'last.pt'} holds the run, --resume continues it"
+                    )
+                    break
+                collect_from = time.perf_counter()
+            else:
+                self.checkpoint()  # at the end (while the collector still holds its state)
+        finally:
+            stop.restore()
+            self.collector.shutdown()
+            bar.close()
+        if stop.requested:
+            return {"frames": self.frames, "updates": self.updates, "interrupted": stop.requested, **summary}
+        if ctx.main and evaluation is not None and last_eval != self.updates:
+            final = _evaluate(evaluation, self.net, None)
+            self._log(final)
+            summary.update(final)
+        return {"frames": self.frames, "updates": self.updates, **summary}
 
-
-def _base_env(env):
-    """The env under ``env``'s transforms (the one with ``snapshot``/``restore`` and ``limit_start_distance``)."""
-    return getattr(env, "base_env", env)
-
-
-def collection_state(collector) -> dict:
-    """What resuming needs to collect exactly as the uninterrupted run would have: the env's snapshot (episodes,
-    positions, generators), the collector's carried tensordict (the last observation and the policy's state:
-    beliefs, memory), the classifiers' score caches, and torch's RNG (actions are sampled from it, minibatches
-    shuffled by it).
-
-    The carried tensordict is the collector's ``_carrier``: TorchRL 0.14 keeps the state between batches
-    there and has no public way to set it (``Collector.state_dict`` holds the transforms' parameters and the
-    counters, not the episode in progress); a test resumes a run and compares it with the uninterrupted one.
-    With several collector workers (``ppo.collector_workers``) the envs live in other processes and only the
-    worker count is kept: a resumed run restarts their episodes.
-    """
-    if not hasattr(collector, "_carrier"):  # a MultiSyncCollector
-        return {"workers": collector.num_workers}
-    state = {
-        "env": to_checkpoint_data(_base_env(collector.env).snapshot()),
-        "carrier": collector._carrier.to_dict(),
-        "torch_rng": torch.get_rng_state(),
-        "score_caches": [t.cache_state() for t in _score_caches(collector.env)],
-    }
-    if torch.cuda.is_available() and torch.cuda.is_initialized():  # a policy on a GPU samples from its generator
-        state["cuda_rng"] = torch.cuda.get_rng_state()
-    return state
-
-
-def _score_caches(env) -> list:
-    """The ``ClassifierScores`` transforms of ``env``'s pipeline, in order (their caches are collection state)."""
-    from torchrl.envs.transforms import Compose
-
-    from ksaven.transforms import ClassifierScores
-
-    transform = getattr(env, "transform", None)
-    parts = list(transform) if isinstance(transform, Compose) else [transform]
-    return [t for t in parts if isinstance(t, ClassifierScores)]
-
-
-def restore_collection(collector, state: dict) -> None:
-    """Put ``collector`` (just built over a fresh env of the same configuration) back where
-    :func:`collection_state` found its predecessor."""
-    from tensordict import TensorDict
-
-    _base_env(collector.env).restore(from_checkpoint_data(state["env"]))
-    carrier = collector._carrier
-    saved = TensorDict(state["carrier"], batch_size=carrier.batch_size, device=carrier.device)
-    missing = set(carrier.keys(True, True)) - set(saved.keys(True, True))  # (it also holds the last step's outputs)
-    if missing:
-        raise ValueError(
-            f"the checkpoint's collector state lacks {sorted(map(str, missing))}, which this run's env "
-            "and policy carry; resume with the config that wrote it"
-        )
-    carrier.update(saved)
-    caches = _score_caches(collector.env)
-    for transform, cache in zip(caches, state.get("score_caches", [])):
-        transform.load_cache_state(cache)
-    torch.set_rng_state(state["torch_rng"])
-    if "cuda_rng" in state and torch.cuda.is_available():
-        torch.cuda.set_rng_state(state["cuda_rng"])
-
-
-def check_workers(workers) -> int:
-    """``ppo.collector_workers`` as a positive int, or a ValueError naming it."""
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(
-            f"ppo.collector_workers={workers!r}; expected a whole number >= 1 (1: collect in the training process)"
-        )
-    return workers
-
-
-def on_workers(collector, path: str, *args) -> list:
-    """Call ``path`` (e.g. ``"env.base_env.limit_start_distance"``, resolved on each worker's inner
-    ``Collector``) with ``args`` in every worker process of a ``MultiSyncCollector``, between batches; returns
-    their results in worker order. TorchRL 0.14 sends such calls itself (its ``"cascade_execute"`` message,
-    answered by every worker's loop) but offers no public method that reaches all workers, so this sends it."""
-    for pipe in collector.pipes:
-        pipe.send(((path, args, {}), "cascade_execute"))
-    results = []
-    for index, pipe in enumerate(collector.pipes):
-        result, message = collector._recv_and_check(pipe, worker_idx=index)
-        if message != "cascade_execute":
-            raise RuntimeError(f"collector worker {index} answered {message!r} to {path}")
-        if isinstance(result, Exception):
-            raise RuntimeError(f"collector worker {index} failed in {path}: {result!r}") from result
-        results.append(result)
-    return results
+    def _log(self, record: dict[str, float]) -> None:
+        if self.logger is not None:
+            for name, value in record.items():
+                self.logger.log_scalar(name, value, step=self.frames)
 
 
 class _StopRequest:

@@ -52,11 +52,23 @@ import time
 from pathlib import Path
 
 from ksaven import ontology
+from ksaven.checkpoints import load_checkpoint
+from ksaven.config import config_dict, dump_config
+from ksaven.evaluate.recipe import evaluate_agents
+from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
+from ksaven.modules.encoders import EARS, ENCODERS, VIEWS
 from ksaven.modules.variants import VARIANTS
+from ksaven.pretrain import pretrain_unless_done
+from ksaven.pretrain.audio import AudioDataConfig, AudioModelConfig, AudioPretrainConfig
+from ksaven.pretrain.loop import TrainConfig
+from ksaven.pretrain.vision import VisionDataConfig, VisionModelConfig, VisionPretrainConfig
 from ksaven.progress import StepTimer
 from ksaven.quickstart import QuickstartConfig as _Quickstart
 from ksaven.sensors.sounds import FAMILY_MODES
-from ksaven.train.stage1 import SMALL_CURRICULUM, AgentModelConfig
+from ksaven.train.ppo import PPOConfig, training_device
+from ksaven.train.stage1 import SMALL_CURRICULUM, AgentModelConfig, Stage1Config, run_stage1
+from ksaven.train.stage2 import Stage2Config, run_stage2
+from ksaven.world import World
 
 #: The variants a grid can train, in the paper's order (random has no network: it is a reference row).
 TRAINABLE: tuple[str, ...] = tuple(name for name, spec in VARIANTS.items() if spec.policy != "random")
@@ -156,9 +168,6 @@ def _distinct(name: str, values) -> None:
 
 def check_config(config: ExperimentsConfig) -> None:
     """Every value of ``config``, before anything runs: a ValueError names the first bad one."""
-    from ksaven.modules.encoders import EARS, ENCODERS, VIEWS
-    from ksaven.train.ppo import training_device
-
     note = "; random is not trained: it (and the oracle) is a reference row of table1, evaluated once"
     _choices("variants", "variant", config.variants, TRAINABLE, note if "random" in config.variants else "")
     _choices("protocols", "protocol", config.protocols, PROTOCOLS)
@@ -243,13 +252,6 @@ def grid_configs(config: ExperimentsConfig) -> dict:
     """The recipe config of every step: ``("pretrain_audio", protocol, families)`` an ``AudioPretrainConfig``,
     ``("pretrain_vision", protocol)`` a ``VisionPretrainConfig`` (when a variant has GEN^v), ``(cell, stage)`` a
     ``Stage1Config`` or ``Stage2Config``."""
-    from ksaven.pretrain.audio import AudioDataConfig, AudioModelConfig, AudioPretrainConfig
-    from ksaven.pretrain.loop import TrainConfig
-    from ksaven.pretrain.vision import VisionDataConfig, VisionModelConfig, VisionPretrainConfig
-    from ksaven.train.ppo import PPOConfig
-    from ksaven.train.stage1 import Stage1Config
-    from ksaven.train.stage2 import Stage2Config
-
     root = Path(config.out_dir)
     classifiers = root / "classifiers"
     world = dict(world_seed=config.world_seed, num_houses=config.num_houses)
@@ -364,8 +366,6 @@ def _flat(data: dict, prefix: str = "") -> dict:
 
 def _check_same_run(step, path: Path, state: dict) -> None:
     """Refuse to continue (or reuse) ``path`` when it was trained with another config than ``step``."""
-    from ksaven.config import config_dict
-
     have, want = _flat(state.get("config") or {}), _flat(config_dict(step))
     differ = {k: (have[k], v) for k, v in want.items() if k not in _FREE and k in have and have[k] != v}
     if differ:
@@ -377,8 +377,6 @@ def _check_same_run(step, path: Path, state: dict) -> None:
 
 def _plan(config: ExperimentsConfig, configs: dict) -> dict:
     """``{(cell, stage): frames already trained}``, every existing checkpoint checked against its step."""
-    from ksaven.checkpoints import load_checkpoint
-
     have = {}
     for cell in cells(config):
         for stage in cell.stages:
@@ -426,13 +424,6 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
     "cells"}``, or, when a training run was stopped (SIGTERM, Ctrl-C), ``{"interrupted": why, ...}`` without
     tables: rerun to continue.
     """
-    from ksaven.config import dump_config
-    from ksaven.evaluate.recipe import evaluate_agents
-    from ksaven.pretrain import pretrain_unless_done
-    from ksaven.train.stage1 import run_stage1
-    from ksaven.train.stage2 import run_stage2
-    from ksaven.world import World
-
     check_config(config)
     configs = grid_configs(config)
     grid = cells(config)
@@ -529,8 +520,6 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
 
 # ------------------------------------------------------------------------------------------------ tables
 def _row(runs: list[list]) -> dict:
-    from ksaven.evaluate.tables import summarize, summarize_seeds
-
     return summarize_seeds(runs) if len(runs) > 1 else summarize(runs[0], intervals=True)
 
 
@@ -600,8 +589,6 @@ def _note(config: ExperimentsConfig, name: str) -> str:
 def write_tables(config: ExperimentsConfig, tables: dict[str, dict], directory: str | Path) -> Path:
     """``<name>.md``, ``.csv``, ``.tex`` of each table, all of them in ``tables.md`` (titles and notes) and
     ``tables.json``, under ``directory``."""
-    from ksaven.evaluate.tables import format_table
-
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     sections = []

@@ -28,7 +28,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ksaven import ontology
+from ksaven.checkpoints import load_checkpoint
+from ksaven.evaluate.evaluator import read_results
+from ksaven.evaluate.stats import mean_interval
 from ksaven.plots import pyplot, save_figure
+from ksaven.world.episodes import MAX_STEPS
+from ksaven.world.navigation import MOVE_FORWARD, NUM_HEADINGS, STOP, TURN_LEFT, TURN_RIGHT, plan_actions
+from ksaven.world.plotting import draw_path, draw_top_down
 
 #: (panel title, [(log group/name, line label)]) of the learning-curve figure.
 PANELS = (
@@ -68,8 +75,6 @@ def start_frames(run: str | os.PathLike) -> int:
     """Frames the run's network had trained on before the run began: for a stage-2 run, the frames of the
     ``stage1_checkpoint`` its ``last.pt`` records, for a stage-1 run those of its ``init_checkpoint`` (stage 0),
     and theirs before them (0 where a file is no longer there); 0 for a run from fresh weights."""
-    from ksaven.checkpoints import load_checkpoint
-
     last = Path(run) / "last.pt"
     if not last.exists():
         return 0
@@ -159,9 +164,6 @@ def success_by_distance(
     (e.g. read back from ``ksaven evaluate``'s JSONL with :func:`read_evaluation`). Returns ``out``."""
     plt = pyplot()
 
-    from ksaven import ontology
-    from ksaven.evaluate.stats import mean_interval
-
     present = {s for by_split in table.values() for s in by_split}
     splits = [s for s in ontology.TEST_SPLITS if s in present] + sorted(present - set(ontology.TEST_SPLITS))
     if not splits:
@@ -203,9 +205,6 @@ def read_evaluation(directory: str | os.PathLike) -> dict[str, dict[str, list]]:
     an evaluation of several agent seeds writes ``<agent>/seed<k>/<split>.jsonl``, read as agent ``<agent>/seed<k>``,
     and one of several training runs ``<agent>/train<k>/[seed<j>/]<split>.jsonl``, read as
     ``<agent>/train<k>[/seed<j>]``)."""
-    from ksaven import ontology
-    from ksaven.evaluate.evaluator import read_results
-
     directory = Path(directory)
     names = {ontology.split_file_name(s): s for s in ontology.EPISODE_SPLITS}
     table: dict[str, dict[str, list]] = {}
@@ -250,9 +249,6 @@ class Trajectory:
 def oracle_path(house, episode, max_steps: int | None = None) -> list[int]:
     """The nodes the oracle stands on in ``episode`` (from the start, one per action, Stop included), as its
     ``EpisodeResult.path`` would be: a shortest path to a nearest viewpoint with the fewest turns."""
-    from ksaven.world.episodes import MAX_STEPS
-    from ksaven.world.navigation import MOVE_FORWARD, NUM_HEADINGS, STOP, TURN_LEFT, TURN_RIGHT, plan_actions
-
     nav = house.nav
     cost = nav.cost_to_go(np.asarray(episode.view_points, dtype=np.int64))[None]
     node, heading = int(episode.start_node), int(episode.start_heading)
@@ -289,8 +285,6 @@ def _id_range(ids) -> str:
 def choose_split(table: dict[str, dict[str, list]], split: str | None = None) -> str:
     """``split`` if the table has results of it; with none given, the table's only split. Errors name the
     splits the table holds."""
-    from ksaven import ontology
-
     present = [s for s in ontology.EPISODE_SPLITS if any(s in by_split for by_split in table.values())]
     if split is None:
         if len(present) != 1:
@@ -368,8 +362,6 @@ def draw_trajectory(ax, house, trajectory: Trajectory, colors=AGENT_COLORS) -> d
     """Draw one panel on ``ax``: the house, the goal's viewpoints, the oracle's path dashed, each agent's path
     and where it was when the sound stopped, and the start. Returns the path lines (matplotlib ``Line2D``) by
     label: the agents' folders and ``"oracle"``."""
-    from ksaven.world.plotting import draw_path, draw_top_down
-
     ep = trajectory.episode
     draw_top_down(ax, house, highlight=ep.goal_object, names=True)
     vps = house.nav.positions[np.asarray(ep.view_points, dtype=np.int64)]

@@ -28,6 +28,14 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from ksaven import ontology
+from ksaven.config import dump_config
+from ksaven.evaluate.agents import REFERENCE_AGENTS, make_agent
+from ksaven.evaluate.evaluator import evaluate
+from ksaven.evaluate.failures import FAILURES_NOTE, format_failures, summarize_failures
+from ksaven.evaluate.tables import compare as paired
+from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
+from ksaven.evaluate.trained import load_trained_agent
+from ksaven.world import World, load_or_build_episode_set
 
 
 @dataclasses.dataclass
@@ -81,8 +89,6 @@ def load_agent(
     ``LABEL=PATH`` names a checkpoint's row and folder ``LABEL`` (default: its variant and stage), so runs of
     one variant (the two protocols, ``families=shuffled``, other seeds) sit side by side in one table.
     ``mute:PATH`` is the checkpoint's agent hearing nothing (its audio zeroed; row "..., audio zeroed")."""
-    from ksaven.evaluate.agents import REFERENCE_AGENTS, make_agent
-
     label, sep, path = name.partition("=")
     if sep:
         if not label.strip() or "/" in label:
@@ -102,7 +108,6 @@ def load_agent(
             f"unknown agent {name!r}; expected one of {tuple(REFERENCE_AGENTS)} or a checkpoint file "
             f"(the last.pt of recipes/stage1.py or stage2.py), or mute:<checkpoint>"
         )
-    from ksaven.evaluate.trained import load_trained_agent
 
     agent = load_trained_agent(
         checkpoint,
@@ -209,12 +214,6 @@ def evaluate_agents(
     per-episode results, the tables and the comparisons under ``out`` (see the module docstring) and resumes
     from the results already there. ``num_episodes`` is per split: one count for all, or ``{split: count}``
     with every split named. ``compare`` holds pairs of ``agents``."""
-    from ksaven.evaluate.evaluator import evaluate
-    from ksaven.evaluate.failures import summarize_failures
-    from ksaven.evaluate.tables import compare as paired
-    from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
-    from ksaven.world import load_or_build_episode_set
-
     agents = list(agents)
     splits = list(splits or ontology.TEST_SPLITS)
     for split in splits:
@@ -317,8 +316,6 @@ def _seeds_note(seeds: list[int], groups: dict | None = None) -> str:
 
 
 def _comparison_text(comparison: dict, seeds: list[int], groups: dict | None = None) -> str:
-    from ksaven.evaluate.tables import format_table
-
     text = (
         "Paired differences, first agent minus second, on the same episodes: mean [95% bootstrap interval]; "
         "SR, SPL, SNA and SWS in percentage points, DTG in metres."
@@ -330,8 +327,6 @@ def _comparison_text(comparison: dict, seeds: list[int], groups: dict | None = N
 
 
 def _failures_text(failures: dict, seeds: list[int], groups: dict | None = None) -> str:
-    from ksaven.evaluate.failures import FAILURES_NOTE, format_failures
-
     several = len(seeds) > 1 or bool(groups)
     pooled = " A row of several runs pools their episodes (n counts them all)." if several else ""
     return f"{FAILURES_NOTE}{pooled}\n\n{format_failures(failures)}"
@@ -339,9 +334,6 @@ def _failures_text(failures: dict, seeds: list[int], groups: dict | None = None)
 
 def print_evaluation(evaluation: Evaluation) -> None:
     """The table (and comparisons) of an evaluation, where its episodes fail, and where its files are."""
-    from ksaven.evaluate.failures import format_failures
-    from ksaven.evaluate.tables import format_table
-
     print(format_table(evaluation.table, "markdown"))
     note = _seeds_note(evaluation.seeds, evaluation.training_runs)
     if note:
@@ -357,9 +349,6 @@ def print_evaluation(evaluation: Evaluation) -> None:
 def run_evaluate(config: EvaluateConfig, *, resume: bool = False, progress: bool = True) -> Evaluation:
     """Run ``config`` (see the module docstring). Results already under ``config.out_dir`` are always resumed
     from, as by ``ksaven evaluate``; ``resume`` is accepted for the recipes' common command line."""
-    from ksaven.config import dump_config
-    from ksaven.world import World
-
     if config.compare and len(config.compare) != 2:
         raise ValueError(f"compare takes two of the agents, or none ([]), got {config.compare}")
     world = World(seed=config.world_seed, num_houses=config.num_houses)

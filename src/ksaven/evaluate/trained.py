@@ -30,6 +30,8 @@ from ksaven.evaluate.agents import counter_uniform
 from ksaven.evaluate.evaluator import evaluate
 from ksaven.evaluate.tables import summarize
 from ksaven.modules.seq2seq import Seq2SeqActorCritic
+from ksaven.modules.variants import variant
+from ksaven.sensors.sounds import family_assignment
 from ksaven.train.env import agent_transforms
 from ksaven.train.policy import Network, build_network, make_actor_critic
 from ksaven.world.episodes import MAX_STEPS, EpisodeSet
@@ -80,8 +82,6 @@ class TrainedAgent(TensorDictModuleBase):
         families: str = "default",
         mute: bool = False,
     ):
-        from ksaven.sensors.sounds import family_assignment
-
         super().__init__()
         family_assignment(families)  # an unknown one is named here, not when the env is built
         self.families = families
@@ -161,8 +161,6 @@ def load_trained_agent(
 ) -> TrainedAgent:
     """The agent of a stage-1 or stage-2 checkpoint (``last.pt`` of ``recipes/stage1.py`` or ``stage2.py``);
     the classifier checkpoints default to the ones its run used; ``mute``: it hears nothing (``MuteAudio``)."""
-    from ksaven.modules.variants import variant
-
     path = Path(path)
     state = load_checkpoint(path, "ppo")
     config = state["config"]

@@ -39,10 +39,15 @@ from pathlib import Path
 
 import torch
 from tensordict.nn import TensorDictModule, TensorDictSequential
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import load_checkpoint, save_checkpoint
+from ksaven.pretrain.loop import make_logger
 from ksaven.run_directory import check_resumed_config, claim_run_directory, trim_logs
 from ksaven.train.parameters import network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
@@ -166,13 +171,6 @@ def train_imitation(
     ``memory_size`` > 1 with ``stage=2`` is stage 2 by imitation (``Stage2Config.trainer="imitation"``): the
     env carries the scene memory, the network's entry is frozen, and each stored frame keeps the memory it
     read (``[S, E]`` float16: a few KB at the small memories a laptop trains)."""
-    from torchrl.collectors import Collector
-    from torchrl.data import LazyTensorStorage, ReplayBuffer
-    from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
-    from torchrl.objectives.value import GAE
-
-    from ksaven.pretrain.loop import make_logger
-
     check_imitation(config)
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)

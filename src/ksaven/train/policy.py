@@ -36,9 +36,13 @@ from torchrl.envs import Compose, InitTracker, TensorDictPrimer
 from torchrl.modules import ProbabilisticActor
 
 from ksaven import keys
+from ksaven.checkpoints import load_checkpoint
+from ksaven.kg.embeddings import load_node_embeddings
+from ksaven.kg.triples import load_graph
 from ksaven.modules.actor_critic import SMTActorCritic
+from ksaven.modules.gen import GraphEncoderNetwork
 from ksaven.modules.seq2seq import RecurrentStepOutput, Seq2SeqActorCritic
-from ksaven.modules.variants import VARIANTS
+from ksaven.modules.variants import VARIANTS, variant
 
 #: What ``SMTActorCritic.forward`` reads, in its argument order; the optional inputs follow when the variant has them.
 INPUT_KEYS = (
@@ -202,11 +206,6 @@ def build_network(
     ``Seq2SeqActorCritic`` of ``hidden`` units for the AudioGoal baselines. The graph's adjacency is a buffer of
     each GEN, so a checkpoint's ``state_dict`` carries the graph it was trained with. ``locator_checkpoint``
     (a ``location_predictor`` checkpoint): the location predictor's weights, frozen (:func:`load_locator`)."""
-    from ksaven.kg.embeddings import load_node_embeddings
-    from ksaven.kg.triples import load_graph
-    from ksaven.modules.gen import GraphEncoderNetwork
-    from ksaven.modules.variants import variant
-
     spec = variant(name)
     if spec.policy == "gru":
         return Seq2SeqActorCritic(
@@ -242,8 +241,6 @@ def build_network(
 def load_locator(net: SMTActorCritic, checkpoint: str | os.PathLike) -> None:
     """Load a ``location_predictor`` checkpoint (``ksaven.pretrain.locator``) into ``net.locator`` and freeze it
     (``requires_grad=False``: its parameter group is empty, its losses train nothing)."""
-    from ksaven.checkpoints import load_checkpoint
-
     if not Path(checkpoint).exists():
         raise FileNotFoundError(
             f"model.locator_checkpoint={checkpoint} does not exist; make it with `ksaven pretrain "

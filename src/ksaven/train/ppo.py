@@ -53,17 +53,23 @@ from collections.abc import Callable
 from pathlib import Path
 
 import torch
+from tensordict import TensorDict
+from torchrl.collectors import Collector, MultiSyncCollector
+from torchrl.envs.transforms import Compose
 from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
 
 from ksaven import keys
 from ksaven.checkpoints import from_checkpoint_data, load_checkpoint, save_checkpoint, to_checkpoint_data
+from ksaven.pretrain.loop import make_logger
 from ksaven.run_directory import check_resumed_config, claim_run_directory, follows_checkpoint, trim_logs
 from ksaven.train import distributed
 from ksaven.train.curriculum import check_curriculum, start_distance_limit
 from ksaven.train.parameters import Movement, clip_groups, grad_norm, network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
 from ksaven.train.rollout import collected_values, compact_rollout, minibatch
+from ksaven.transforms import ClassifierScores
 
 
 @dataclasses.dataclass
@@ -243,11 +249,6 @@ def train_ppo(
     prime it). Parameters with ``requires_grad=False`` (stage 2's frozen parts) are not optimised.
     ``evaluation(net)`` (e.g. :class:`ksaven.evaluate.trained.PeriodicEvaluation`) runs every
     ``config.eval_every`` updates and at the end; its scalars are logged. Returns a summary."""
-    from torchrl.collectors import Collector, MultiSyncCollector
-    from torchrl.objectives.value import GAE
-
-    from ksaven.pretrain.loop import make_logger
-
     directory = Path(directory)
     check_curriculum(config.curriculum)
     workers = check_workers(config.collector_workers)
@@ -501,10 +502,6 @@ def collection_state(collector) -> dict:
 
 def _score_caches(env) -> list:
     """The ``ClassifierScores`` transforms of ``env``'s pipeline, in order (their caches are collection state)."""
-    from torchrl.envs.transforms import Compose
-
-    from ksaven.transforms import ClassifierScores
-
     transform = getattr(env, "transform", None)
     parts = list(transform) if isinstance(transform, Compose) else [transform]
     return [t for t in parts if isinstance(t, ClassifierScores)]
@@ -513,8 +510,6 @@ def _score_caches(env) -> list:
 def restore_collection(collector, state: dict) -> None:
     """Put ``collector`` (just built over a fresh env of the same configuration) back where
     :func:`collection_state` found its predecessor."""
-    from tensordict import TensorDict
-
     _base_env(collector.env).restore(from_checkpoint_data(state["env"]))
     carrier = collector._carrier
     saved = TensorDict(state["carrier"], batch_size=carrier.batch_size, device=carrier.device)

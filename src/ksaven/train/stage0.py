@@ -15,8 +15,13 @@ import torch
 
 from ksaven import ontology
 from ksaven.config import config_dict, start_run
+from ksaven.modules.variants import variant
+from ksaven.sensors.sounds import family_assignment
+from ksaven.train.env import make_agent_env
 from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
+from ksaven.train.policy import build_network
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint
+from ksaven.world import World
 
 
 @dataclasses.dataclass
@@ -38,12 +43,6 @@ def run_stage0(
     config: Stage0Config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False
 ) -> dict:
     """Train stage 0 of ``config.variant`` (see the module docstring); returns the training summary."""
-    from ksaven.modules.variants import variant
-    from ksaven.sensors.sounds import family_assignment
-    from ksaven.train.env import make_agent_env
-    from ksaven.train.policy import build_network
-    from ksaven.world import World
-
     spec = variant(config.variant)
     if spec.policy != "smt":
         raise ValueError(f"variant {config.variant!r} is not an SMT agent; stage 0 trains the SMT agents")

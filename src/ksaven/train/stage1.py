@@ -15,8 +15,15 @@ from pathlib import Path
 import torch
 
 from ksaven import ontology
+from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict, start_run
+from ksaven.evaluate.trained import PeriodicEvaluation
+from ksaven.modules.variants import variant
+from ksaven.sensors.sounds import family_assignment
+from ksaven.train.env import make_agent_env, worker_num_envs
+from ksaven.train.policy import build_network
 from ksaven.train.ppo import PPOConfig, train_ppo
+from ksaven.world import World, build_episode_set
 
 
 @dataclasses.dataclass
@@ -78,8 +85,6 @@ class Stage1Config:
 
 def _checkpoint(path: str, option: str, recipe: str) -> str:
     """``path``, checked to be the classifier ``option`` names (``recipe`` trains it)."""
-    from ksaven.checkpoints import load_checkpoint
-
     if not Path(path).exists():
         raise FileNotFoundError(
             f"{option}={path} does not exist; train it with `python recipes/{recipe}.py` "
@@ -98,9 +103,6 @@ def _checkpoint(path: str, option: str, recipe: str) -> str:
 def periodic_evaluation(config, world, audio: str, vision: str | None, memory_size: int = 1):
     """The evaluation a stage's run makes every ``ppo.eval_every`` updates: ``ppo.eval_episodes`` episodes of
     the val split (seen houses, heard objects, the val clips), or None when ``eval_every`` is 0."""
-    from ksaven.evaluate.trained import PeriodicEvaluation
-    from ksaven.world import build_episode_set
-
     if not config.ppo.eval_every:
         return None
     episodes = build_episode_set(world, "val", num_episodes=config.ppo.eval_episodes, seed=config.ppo.seed)
@@ -119,8 +121,6 @@ def periodic_evaluation(config, world, audio: str, vision: str | None, memory_si
 
 def load_stage0(net, config: Stage1Config) -> None:
     """Load ``config.init_checkpoint``, a stage-0 checkpoint of the same variant and model, into ``net``."""
-    from ksaven.checkpoints import load_checkpoint
-
     path = config.init_checkpoint
     if not Path(path).exists():
         raise FileNotFoundError(
@@ -146,12 +146,6 @@ def run_stage1(
     config: Stage1Config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False
 ) -> dict:
     """Train stage 1 of ``config.variant`` (see the module docstring); returns the training summary."""
-    from ksaven.modules.variants import variant
-    from ksaven.sensors.sounds import family_assignment
-    from ksaven.train.env import make_agent_env, worker_num_envs
-    from ksaven.train.policy import build_network
-    from ksaven.world import World
-
     spec = variant(config.variant)
     family_assignment(config.families)  # an unknown one is named before anything is built
     torch.manual_seed(config.ppo.seed)  # the initial weights are the seed's

@@ -26,9 +26,13 @@ from pathlib import Path
 from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict, start_run
+from ksaven.modules.variants import variant
+from ksaven.train.env import frozen_copy, make_agent_env, worker_num_envs
 from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
+from ksaven.train.policy import build_network
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint, periodic_evaluation
+from ksaven.world import World
 
 FREEZE = ("entry", "vision")
 TRAINERS = ("ppo", "imitation")
@@ -75,11 +79,6 @@ def run_stage2(
     config: Stage2Config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False
 ) -> dict:
     """Train stage 2 of ``config.variant`` from ``config.stage1_checkpoint``; returns the training summary."""
-    from ksaven.modules.variants import variant
-    from ksaven.train.env import frozen_copy, make_agent_env, worker_num_envs
-    from ksaven.train.policy import build_network
-    from ksaven.world import World
-
     spec = variant(config.variant)
     if spec.policy != "smt":
         raise ValueError(f"variant {config.variant!r} has no scene memory: stage 2 is for the SMT agents")

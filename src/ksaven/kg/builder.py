@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from ksaven import ontology
-from ksaven.kg.graph import KnowledgeGraph
+from ksaven.kg.graph import AT_LOCATION, KnowledgeGraph, edge_precision_recall, relation_of
 
 UNITS = ("rooms", "instances")
 CSV_COLUMNS = ("scene_id", "region_id", "region", "object")
@@ -195,8 +195,6 @@ class BuiltGraph:
 
     def report(self, reference: KnowledgeGraph | None = None) -> str:
         """A few lines: thresholds, edges by kind, vertices left out, and agreement with ``reference``."""
-        from ksaven.kg.graph import AT_LOCATION, edge_precision_recall, relation_of
-
         kinds = Counter(
             "object-region" if relation_of(u, v) == AT_LOCATION else u.split(":")[0] + "-" + v.split(":")[0]
             for u, v, _ in self.graph.edges()

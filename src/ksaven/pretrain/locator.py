@@ -26,6 +26,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict
 from ksaven.files import FileFormatError
 from ksaven.modules.location import LocationPredictor
@@ -153,8 +154,6 @@ def _markdown(report: dict) -> str:
 
 def train_locator(config: LocatorPretrainConfig, *, resume: bool | str = False, progress: bool = True) -> dict:
     """Generate the data, train, and report (see the module docstring). Returns the report."""
-    from ksaven.checkpoints import load_checkpoint
-
     start = time.perf_counter()
     out = Path(config.out_dir)
     data_dir = Path(config.data_dir) if config.data_dir else out / "data"

@@ -37,11 +37,14 @@ import torch
 from torch.utils.data import Dataset
 
 from ksaven import ontology
+from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict
+from ksaven.modules.resnet import resnet18
 from ksaven.plots import pyplot, save_figure
 from ksaven.pretrain import metrics
 from ksaven.pretrain.loop import TrainConfig, fit, predict
-from ksaven.pretrain.vision_dataset import VisionDataset
+from ksaven.pretrain.vision_dataset import VisionDataset, build_vision_dataset
+from ksaven.world import World
 
 NUM_LABELS = ontology.NUM_OBJECTS + ontology.NUM_REGIONS
 
@@ -341,7 +344,6 @@ def load_or_build(world, protocol: str, houses: str | None, path: Path, progress
                 f"not {expected} houses of {world.describe()}; delete it or choose another data_dir"
             )
         return data
-    from ksaven.pretrain.vision_dataset import build_vision_dataset
 
     data = build_vision_dataset(world, protocol, houses=houses, progress=progress)
     data.save(path)
@@ -350,10 +352,6 @@ def load_or_build(world, protocol: str, houses: str | None, path: Path, progress
 
 def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool | str = False, progress: bool = True) -> dict:
     """Build the data sets if needed, train, and report (see the module docstring). Returns the report."""
-    from ksaven.checkpoints import load_checkpoint
-    from ksaven.modules.resnet import resnet18
-    from ksaven.world import World
-
     start = time.perf_counter()
     if not 0.0 < config.model.threshold < 1.0:
         raise ValueError(f"model.threshold={config.model.threshold} must lie strictly between 0 and 1")

@@ -33,14 +33,17 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import importlib.util
+import inspect
 import os
 import sys
 from importlib import resources
 from pathlib import Path
 from typing import TypeVar
 
+import yaml
 from omegaconf import OmegaConf
 from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
@@ -243,8 +246,6 @@ def load_config(
 
 def _read_yaml(path: Path):
     """A config file as OmegaConf reads it; a syntax error or a file that is not a mapping is named with the fix."""
-    import yaml
-
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -372,8 +373,6 @@ def check_overrides(overrides) -> None:
 
 def recipe_parser(description: str, default_config: str | os.PathLike | None = None):
     """The command line every recipe shares (see :func:`add_recipe_arguments`)."""
-    import argparse
-
     parser = argparse.ArgumentParser(description=description)
     add_recipe_arguments(parser, default_config)
     return parser
@@ -416,7 +415,6 @@ def run_recipe(run, config, args, show=None) -> int:
     if args.print_config:
         print(config_yaml(config), end="")
         return 0
-    import inspect
 
     kwargs = dict(resume=args.resume, progress=not args.quiet)
     if getattr(args, "overwrite", False):
@@ -445,8 +443,6 @@ def run_recipe(run, config, args, show=None) -> int:
 def recipe_main(schema: type[T], run, *, description: str, default_config=None, argv=None, show=None) -> int:
     """A whole recipe script: parse its command line, run it (see :func:`run_recipe`), and turn a bad value or a
     missing file into ``error: ...`` and exit status 2 (no traceback)."""
-    import sys
-
     config, args = parse_recipe(schema, argv, description=description, default_config=default_config)
     try:
         return run_recipe(run, config, args, show)

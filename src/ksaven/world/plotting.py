@@ -1,13 +1,19 @@
 """Drawing a house from above with matplotlib: walls, doors, room names, values on the grid's nodes.
 
 Shared by the figures that show something over a house (sound maps now; top-down maps and trajectories
-later). Coordinates are metres, x to the right and y up, as in the world.
+later). Coordinates are metres, x to the right and y up, as in the world. matplotlib is imported only inside
+the functions that draw (pyplot through :func:`ksaven.plots.pyplot`, which selects the Agg backend first), as
+everywhere in the package, so that the modules importing this one (``ksaven.evaluate.figures``,
+``ksaven.sensors.sound_maps``) load matplotlib only when they draw a figure.
 """
 
 from __future__ import annotations
 
+import colorsys
+
 import numpy as np
 
+from ksaven import ontology
 from ksaven.plots import pyplot, save_figure
 from ksaven.world.house import HouseWorld
 from ksaven.world.navigation import open_boundaries
@@ -94,10 +100,6 @@ GLYPHS = {
 
 def region_color(region: str) -> tuple[float, float, float]:
     """A light colour per region type, distinct for all 24 (hues a golden-ratio step apart)."""
-    import colorsys
-
-    from ksaven import ontology
-
     i = ontology.REGION_INDEX[region]
     return colorsys.hsv_to_rgb((i * 0.6180339887) % 1.0, 0.28 + 0.12 * (i % 3), 0.97 - 0.05 * (i % 2))
 

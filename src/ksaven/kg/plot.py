@@ -2,9 +2,10 @@
 rows (its figure "2d_embeddings", a and b), and the graph itself.
 
 :func:`classical_mds` and :func:`isomap` are pure numpy/scipy functions; the ``plot_*`` functions draw with
-matplotlib's Agg backend (no display needed), write a PNG and return its path. Objects and regions are
-drawn in two colours and labelled with their category names; each label is placed where it covers no
-other label and no marker, and vertices drawn on one spot share a label.
+matplotlib's Agg backend (no display needed), write a PNG and return its path; they import matplotlib only when
+they draw (:func:`ksaven.plots.pyplot` first, which selects that backend), so that :func:`isomap` is imported
+without it. Objects and regions are drawn in two colours and labelled with their category names; each label is
+placed where it covers no other label and no marker, and vertices drawn on one spot share a label.
 
 Examples:
     >>> import numpy as np

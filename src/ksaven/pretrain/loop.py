@@ -28,6 +28,7 @@ from torch.utils.data import DataLoader, Dataset
 from tqdm.auto import tqdm
 
 from ksaven.checkpoints import load_checkpoint, save_checkpoint
+from ksaven.config import check_logger
 from ksaven.run_directory import check_resumed_config, claim_run_directory, trim_logs
 
 
@@ -77,10 +78,11 @@ def _set_generator_state(state: dict) -> None:
 
 def make_logger(kind: str, directory: Path, name: str):
     """TorchRL's logger of that ``kind`` (``torchrl.record.loggers.get_logger``: csv, tensorboard, wandb, mlflow)
-    writing under ``directory`` as experiment ``name``; None for ``""`` or ``"none"``."""
+    writing under ``directory`` as experiment ``name``; None for ``""`` or ``"none"``. torchrl is imported here,
+    not with the module, because its import takes seconds and sets the process's multiprocessing start method
+    to ``spawn``, which importing the pretraining modules (as ``ksaven pretrain`` does before it reads its
+    arguments) should not do."""
     from torchrl.record.loggers import get_logger
-
-    from ksaven.config import check_logger
 
     check_logger(kind)
     if kind in ("", "none"):

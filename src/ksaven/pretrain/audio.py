@@ -59,11 +59,17 @@ from torch.utils.data import Dataset
 from tqdm.auto import tqdm
 
 from ksaven import ontology
+from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict
 from ksaven.files import FileFormatError, check_digests, file_digest
+from ksaven.modules.resnet import resnet18
 from ksaven.plots import pyplot, save_figure
 from ksaven.pretrain import metrics
 from ksaven.pretrain.loop import TrainConfig, fit, predict
+from ksaven.sensors.audio import AudioSensor
+from ksaven.sensors.sounds import SoundLibrary, family_assignment
+from ksaven.sensors.state import to_frame
+from ksaven.world import World
 
 SETS = ("train", "val", "test", "unheard")
 _SET_CODE = {name: i + 1 for i, name in enumerate(SETS)}
@@ -141,9 +147,6 @@ class _Generator:
     """Renders the samples of one set (in a worker process or in this one)."""
 
     def __init__(self, data: AudioDataConfig, name: str):
-        from ksaven.sensors.sounds import SoundLibrary
-        from ksaven.world import World
-
         self.data, self.name = data, name
         self.world = World(data.world_seed, data.num_houses)
         self.sounds = SoundLibrary(families=data.families)
@@ -160,8 +163,6 @@ class _Generator:
         if not self.categories:
             raise ValueError(f"no house of split {house_split!r} has any of {categories}: set {name!r} is empty")
         if missing:
-            import warnings
-
             warnings.warn(f"audio set {name!r}: no {house_split} house has {missing}; they are left out", stacklevel=2)
 
     def draw(self, index: int) -> tuple[int, ...]:
@@ -177,8 +178,10 @@ class _Generator:
         return house_index, obj, node, heading, clip, second, ontology.OBJECTS.index(category)
 
     def shard(self, start: int, stop: int) -> dict[str, np.ndarray]:
-        from ksaven.sensors.audio import AudioSensor
-        from ksaven.sensors.state import to_frame
+        """The arrays of samples ``start`` to ``stop`` (see the module docstring's Storage). The spectrogram
+        function is imported here, only when a shard is made, because its package (``ksaven.transforms``)
+        imports torchrl, whose import takes seconds and sets the multiprocessing start method, which importing
+        this module (as ``ksaven pretrain`` does before it reads its arguments) should not do."""
         from ksaven.transforms.functional import binaural_spectrogram
 
         sensor = AudioSensor(self.sounds)  # one per shard: its caches stay bounded by the shard
@@ -365,8 +368,6 @@ def audio_report(
 ) -> dict:
     """Accuracy overall and per class on ``test``, the confusion matrix of both sets, and the family mass
     of the ``unheard`` sounds (overall, and per unheard object)."""
-    from ksaven.sensors.sounds import family_assignment
-
     assignment = family_assignment(families)
     names = sorted(set(assignment.values()))
     family_of = torch.tensor([names.index(assignment[o]) for o in ontology.OBJECTS])
@@ -443,8 +444,6 @@ def _markdown(report: dict, seconds: float) -> str:
 # ---------------------------------------------------------------------------------------------- training
 def train_audio_classifier(config: AudioPretrainConfig, *, resume: bool | str = False, progress: bool = True) -> dict:
     """Generate the data, train, and report (see the module docstring). Returns the report."""
-    from ksaven.modules.resnet import resnet18
-
     start = time.perf_counter()
     out = Path(config.out_dir)
     data_dir = Path(config.data_dir) if config.data_dir else out / "data"
@@ -486,7 +485,6 @@ def train_audio_classifier(config: AudioPretrainConfig, *, resume: bool | str = 
         resume=resume,
         progress=progress,
     )
-    from ksaven.checkpoints import load_checkpoint
 
     net.load_state_dict(load_checkpoint(out / "best.pt", "audio_classifier")["model"])
     softmax = functools.partial(torch.softmax, dim=-1)

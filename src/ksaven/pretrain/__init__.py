@@ -9,10 +9,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ksaven.config import start_run
+
 
 def run_pretraining(config, *, resume: bool | str = False, progress: bool = True, overwrite: bool = False) -> dict:
     """Train what a config is for (an ``AudioPretrainConfig``, ``VisionPretrainConfig`` or ``LocatorPretrainConfig``); ``resume``
-    and ``overwrite`` as :func:`ksaven.run_directory.claim_run_directory` reads them."""
+    and ``overwrite`` as :func:`ksaven.run_directory.claim_run_directory` reads them. The trainers are imported
+    here, not with the package, because they import torch: ``ksaven``'s command line and the quickstart import
+    this package at start-up, and ``ksaven --help`` is kept free of torch."""
     from ksaven.pretrain.audio import AudioPretrainConfig, train_audio_classifier
     from ksaven.pretrain.locator import LocatorPretrainConfig, train_locator
     from ksaven.pretrain.vision import VisionPretrainConfig, train_vision_classifier
@@ -26,7 +30,6 @@ def run_pretraining(config, *, resume: bool | str = False, progress: bool = True
         raise TypeError(
             f"no pretraining for a {type(config).__name__}; expected one of {[t.__name__ for t in trainers]}"
         )
-    from ksaven.config import start_run
 
     resume = start_run(config, resume, overwrite)
     report = trainers[type(config)](config, resume=resume, progress=progress)

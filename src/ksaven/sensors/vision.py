@@ -8,7 +8,10 @@ a copy of bytes the operating system keeps in its page cache. The label maps (ob
 category and object instance per pixel, int8/int16) are compressed into ``labels.npz`` and read only when
 asked for. A house directory is written under a temporary name and renamed into place; a file lock stops
 two processes rendering the same house; a directory that fails to load is rebuilt with a warning; when the
-cache cannot be written (a read-only disk), the views are kept in memory with a warning.
+cache cannot be written (a read-only disk), the views are kept in memory with a warning. ``ksaven.sensors.scene``
+is imported only when a :class:`ViewCache` first looks for a house (for its renderer version) or renders one,
+not with this module, because pybullet prints its build line on stdout when imported, and the sensors package
+is imported by code that never looks (``ksaven evaluate`` of the reference agents, the audio pretraining).
 
 Examples:
     >>> from ksaven.world.house import generate_house

@@ -14,6 +14,10 @@ interrupted one resumes (pretraining and PPO from ``last.pt``, evaluation from i
 At the default scale (:class:`QuickstartConfig`) the agents train on tens of thousands of frames, where the
 paper trains on 300 M: the table says how far that gets (docs/results.md has what it reached, and how long it
 took).
+
+``ksaven --help`` builds the quickstart's options from :class:`QuickstartConfig`, so this module is imported at
+every start of the command line, and is kept light for it: the code of the steps (the world, views, knowledge
+graph, pretraining, training and evaluation: torch, torchrl, scipy) is imported inside the functions that run it.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import time
 from pathlib import Path
 
 from ksaven import ontology
+from ksaven.pretrain import pretrain_unless_done
 from ksaven.progress import StepTimer
 
 #: The variants the quickstart trains, in table order.
@@ -153,7 +158,6 @@ def _trained_frames(path: Path) -> int:
 
 def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     """Run the quickstart (see the module docstring); returns ``{"table": ..., "out_dir": ..., "seconds": ...}``."""
-    from ksaven.pretrain import pretrain_unless_done
     from ksaven.train.ppo import print_summary
     from ksaven.train.stage0 import run_stage0
     from ksaven.train.stage1 import run_stage1

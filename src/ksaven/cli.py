@@ -23,6 +23,10 @@
 Every command that builds a world takes ``--num-houses`` and ``--world-seed`` (``--seed`` is an alias), the
 training and pretraining recipes included (they set the config's ``num_houses`` and ``world_seed``), and every
 command that reads or writes the cache takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven).
+
+Each command imports what it runs inside its function, because the modules behind the commands import torch,
+torchrl or scipy, which take seconds to load, and ``ksaven --help``, ``--version`` and a mistyped argument should
+answer without them; the top of this module imports only modules free of them.
 """
 
 from __future__ import annotations
@@ -34,9 +38,11 @@ import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from ksaven import ontology
+from ksaven import __version__, ontology
 from ksaven.cache import CACHE_ENV
-from ksaven.config import add_recipe_arguments
+from ksaven.config import add_recipe_arguments, check_overrides, load_config, run_recipe, world_overrides
+from ksaven.pretrain import run_pretraining
+from ksaven.quickstart import VARIANTS, QuickstartConfig, run_quickstart
 from ksaven.runtime import tune_allocator
 
 
@@ -114,8 +120,6 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_quickstart(args) -> int:
-    from ksaven.quickstart import VARIANTS, QuickstartConfig, run_quickstart
-
     config = QuickstartConfig(
         out_dir=args.out,
         world_seed=args.world_seed,
@@ -285,7 +289,6 @@ def cmd_dataset_vision(args) -> int:
 def _recipe(args):
     """(config schema, run function, how to show its result) of a recipe sub-command."""
     if args.command == "pretrain":
-        from ksaven.pretrain import run_pretraining
         from ksaven.pretrain.audio import AudioPretrainConfig
         from ksaven.pretrain.locator import LocatorPretrainConfig
         from ksaven.pretrain.vision import VisionPretrainConfig
@@ -308,8 +311,6 @@ def _recipe(args):
 def cmd_recipe(args) -> int:
     """``ksaven pretrain audio|vision`` and ``ksaven train stage0|stage1|stage2``: the recipes, from the command
     line."""
-    from ksaven.config import check_overrides, load_config, run_recipe, world_overrides
-
     schema, run, show = _recipe(args)
     check_overrides(args.overrides)
     overrides = [*world_overrides(schema, args), *args.overrides]  # key=value wins over the flags
@@ -363,8 +364,6 @@ def _version() -> str:
     try:
         return version("ksaven")
     except PackageNotFoundError:
-        from ksaven import __version__
-
         return __version__
 
 
@@ -372,8 +371,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ksaven", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
-
-    from ksaven.quickstart import QuickstartConfig
 
     q = QuickstartConfig()
     p = sub.add_parser(

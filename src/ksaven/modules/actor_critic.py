@@ -160,7 +160,7 @@ class SMTActorCritic(nn.Module):
             "vision_encoder": (entry.vision,),
             "gen_v": (entry.gen_v,),
             "audio_encoder": (entry.audio,),
-            "memory_entry": (entry.action,),  # the previous action's embedding
+            "action_embedding": (entry.action,),
             "gen_b": (self.query.gen_b,),
             "smt": (self.smt,),
             "heads": (self.actor, self.critic),

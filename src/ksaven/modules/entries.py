@@ -105,7 +105,7 @@ class BeliefQueryEncoder(nn.Module):
         self.spec, self.gen_b = spec, gen_b
         self.out_features = spec.query_dim
 
-    def forward(self, *, audio_belief: torch.Tensor, location: torch.Tensor) -> torch.Tensor:
+    def forward(self, audio_belief: torch.Tensor, location: torch.Tensor) -> torch.Tensor:
         parts = [self.gen_b.pooled(audio_belief)] if self.gen_b is not None else []
         if self.spec.beliefs:
             parts += [audio_belief.float(), location.float()]

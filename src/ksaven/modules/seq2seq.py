@@ -82,7 +82,7 @@ class Seq2SeqActorCritic(nn.Module):
         return {
             "vision_encoder": (entry.vision,),
             "audio_encoder": (entry.audio,),
-            "memory_entry": (entry.action,),  # the previous action's embedding
+            "action_embedding": (entry.action,),
             "gru": (self.gru,),
             "heads": (self.actor, self.critic),
         }

@@ -19,7 +19,7 @@ Examples:
     >>> from ksaven.modules.variants import variant
     >>> net = SMTActorCritic(variant("savi"), d_model=32, heads=4, location_width=4)
     >>> sorted(parameter_groups(net)), sorted(network_parts(net))
-    (['locator', 'policy'], ['audio_encoder', 'heads', 'locator', 'memory_entry', 'smt', 'vision_encoder'])
+    (['locator', 'policy'], ['action_embedding', 'audio_encoder', 'heads', 'locator', 'smt', 'vision_encoder'])
 """
 
 from __future__ import annotations

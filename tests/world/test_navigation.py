@@ -92,3 +92,17 @@ def test_following_plan_actions_takes_exactly_the_planned_actions(house):
                 assert a in (TURN_LEFT, TURN_RIGHT)
         assert node in goals
         assert plan_actions(cost, neighbors, np.array([node]), np.array([h]))[0] == STOP
+
+
+def test_the_motion_rule_moves_ahead_stays_at_walls_and_turns_by_quarters():
+    from ksaven.world.navigation import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, take_actions
+
+    # two agents in a 2-node corridor: node 0's heading 0 leads to node 1, every other way is a wall
+    neighbors = np.full((2, 2, 4), -1, dtype=np.int64)
+    neighbors[:, 0, 0] = 1
+    node, heading = np.array([0, 0]), np.array([0, 1])
+    node, heading, moved = take_actions(neighbors, node, heading, np.array([MOVE_FORWARD, MOVE_FORWARD]))
+    assert node.tolist() == [1, 0] and moved.tolist() == [True, False] and heading.tolist() == [0, 1]
+    node, heading, moved = take_actions(neighbors, node, heading, np.array([TURN_RIGHT, TURN_LEFT]))
+    assert heading.tolist() == [3, 2] and not moved.any()
+    assert take_actions(neighbors, node, heading, np.array([STOP, STOP]))[0].tolist() == node.tolist()

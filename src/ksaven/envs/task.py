@@ -26,7 +26,7 @@ from ksaven.envs.sources import EpisodeSource
 from ksaven.sensors.base import Field, Sensor
 from ksaven.world.episodes import MAX_STEPS, PLAYING, Episode, episode_rng
 from ksaven.world.house import HouseWorld
-from ksaven.world.navigation import MOVE_FORWARD, NUM_ACTIONS, NUM_HEADINGS, STOP, TURN_LEFT, TURN_RIGHT
+from ksaven.world.navigation import NUM_ACTIONS, NUM_HEADINGS, STOP, take_actions
 from ksaven.world.world import World
 
 SUCCESS_REWARD = 10.0
@@ -208,10 +208,7 @@ class NavTask:
             idle = np.nonzero(~self.running)[0].tolist()
             raise RuntimeError(f"slots {idle} finished their episodes; reset them before stepping again")
         rows = np.arange(self.num_envs)
-        ahead = self.neighbors[rows, self.node, self.heading]
-        moves = (actions == MOVE_FORWARD) & (ahead >= 0)
-        self.node = np.where(moves, ahead, self.node)
-        self.heading = (self.heading + (actions == TURN_LEFT) - (actions == TURN_RIGHT)) % NUM_HEADINGS
+        self.node, self.heading, moves = take_actions(self.neighbors, self.node, self.heading, actions)
         self.t += 1
         self.walked += moves
         distance = self.goal_distance[rows, self.node]

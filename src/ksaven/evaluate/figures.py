@@ -34,8 +34,8 @@ from ksaven.evaluate.evaluator import read_results
 from ksaven.evaluate.stats import mean_interval
 from ksaven.plots import pyplot, save_figure
 from ksaven.world.episodes import MAX_STEPS
-from ksaven.world.navigation import MOVE_FORWARD, NUM_HEADINGS, STOP, TURN_LEFT, TURN_RIGHT, plan_actions
-from ksaven.world.plotting import draw_path, draw_top_down
+from ksaven.world.navigation import STOP, plan_actions, take_actions
+from ksaven.world.plotting import draw_path, draw_start, draw_top_down, draw_viewpoints
 
 #: (panel title, [(log group/name, line label)]) of the learning-curve figure.
 PANELS = (
@@ -254,15 +254,12 @@ def oracle_path(house, episode, max_steps: int | None = None) -> list[int]:
     node, heading = int(episode.start_node), int(episode.start_heading)
     if cost[0, node, heading] < 0:
         raise ValueError(f"episode {episode.episode_id}: no viewpoint of the goal is reachable from its start")
-    path = [node]
+    path, node, heading = [node], np.array([node]), np.array([heading])
     for _ in range(MAX_STEPS if max_steps is None else max_steps):
-        action = int(plan_actions(cost, nav.neighbors[None], np.array([node]), np.array([heading]))[0])
-        if action == MOVE_FORWARD:
-            node = int(nav.neighbors[node, heading])
-        elif action in (TURN_LEFT, TURN_RIGHT):
-            heading = (heading + (1 if action == TURN_LEFT else -1)) % NUM_HEADINGS
-        path.append(node)
-        if action == STOP:
+        action = plan_actions(cost, nav.neighbors[None], node, heading)
+        node, heading, _ = take_actions(nav.neighbors[None], node, heading, action)
+        path.append(int(node[0]))
+        if action[0] == STOP:
             break
     return path
 
@@ -364,18 +361,7 @@ def draw_trajectory(ax, house, trajectory: Trajectory, colors=AGENT_COLORS) -> d
     label: the agents' folders and ``"oracle"``."""
     ep = trajectory.episode
     draw_top_down(ax, house, highlight=ep.goal_object, names=True)
-    vps = house.nav.positions[np.asarray(ep.view_points, dtype=np.int64)]
-    ax.scatter(
-        vps[:, 0],
-        vps[:, 1],
-        s=22,
-        marker="o",
-        facecolors="none",
-        edgecolors="crimson",
-        lw=1.1,
-        label="goal viewpoints",
-        zorder=5,
-    )
+    draw_viewpoints(ax, house, ep.view_points, label="goal viewpoints", size=22, width=1.1)
     lines = {}
     label = "oracle (planned)" if trajectory.oracle_planned else "oracle"
     draw_path(ax, house, trajectory.oracle_path, "seagreen", label, width=2.6, style="--")
@@ -389,8 +375,7 @@ def draw_trajectory(ax, house, trajectory: Trajectory, colors=AGENT_COLORS) -> d
             x, y = house.nav.positions[stop]
             stopped = "sound stopped" if len(trajectory.results) == 1 else f"sound stopped ({agent})"
             ax.scatter([x], [y], s=55, marker="X", color=color, edgecolors="white", lw=0.6, zorder=8, label=stopped)
-    x, y = house.nav.positions[ep.start_node]
-    ax.scatter([x], [y], s=90, marker="*", color="gold", edgecolors="black", lw=0.7, zorder=9, label="start")
+    draw_start(ax, house, ep.start_node, size=90, zorder=9)
     scores = "\n".join(f"{a}: success {r.success:.0f}, SPL {r.spl:.2f}" for a, r in trajectory.results.items())
     ax.set_title(
         f"episode {ep.episode_id}: {ep.scene_id}, {ep.object_category} "

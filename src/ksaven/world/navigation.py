@@ -159,6 +159,21 @@ def plan_actions(cost_to_go: np.ndarray, neighbors: np.ndarray, node: np.ndarray
     return np.where(here == 0, STOP, action)
 
 
+def take_actions(
+    neighbors: np.ndarray, node: np.ndarray, heading: np.ndarray, actions: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The task's motion rule for a batch of agents each in its own graph: MoveForward goes to the neighbour
+    ahead (stays where there is none), the turns change the heading by 90 degrees, Stop changes nothing.
+
+    Args: ``neighbors`` int64 [B, N, 4]; ``node``, ``heading``, ``actions`` int64 [B].
+    Returns ``(node, heading, moved)`` [B] after the actions (``moved``: the agent changed node).
+    """
+    ahead = neighbors[np.arange(len(node)), node, heading]
+    moved = (actions == MOVE_FORWARD) & (ahead >= 0)
+    heading = (heading + (actions == TURN_LEFT) - (actions == TURN_RIGHT)) % NUM_HEADINGS
+    return np.where(moved, ahead, node), heading, moved
+
+
 def plan_counts(cost: int) -> tuple[int, int]:
     """``(moves, turns)`` of a plan with lexicographic ``cost`` (see :meth:`NavGraph.cost_to_go`)."""
     moves, rest = divmod(int(cost), MOVE_COST + 1)

@@ -173,26 +173,27 @@ def plot_top_down(
     fig, ax = plt.subplots(figsize=(width * 0.5 + 1.0, height * 0.5 + 1.0), constrained_layout=True)
     draw_top_down(ax, house, highlight=goal)
     if goal is not None:
-        vps = house.nav.positions[house.viewpoints(goal)]
-        ax.scatter(
-            vps[:, 0],
-            vps[:, 1],
-            s=30,
-            marker="o",
-            facecolors="none",
-            edgecolors="crimson",
-            lw=1.2,
-            label="viewpoints",
-            zorder=5,
-        )
+        draw_viewpoints(ax, house, house.viewpoints(goal))
     if oracle_path is not None:
         draw_path(ax, house, oracle_path, "seagreen", "oracle", width=2.4, style="--")
     if agent_path is not None:
         draw_path(ax, house, agent_path, "royalblue", "agent")
     if start is not None:
-        x, y = house.nav.positions[start]
-        ax.scatter([x], [y], s=60, marker="*", color="gold", edgecolors="black", zorder=7, label="start")
+        draw_start(ax, house, start)
     if any(v is not None for v in (agent_path, oracle_path, goal, start)):
         ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False)
     ax.set_title(title or f"{house.house_id} ({house.nav.num_nodes} nodes, {len(house.objects)} objects)", fontsize=9)
     return save_figure(fig, path, dpi=dpi)
+
+
+def draw_viewpoints(ax, house, nodes, *, label: str = "viewpoints", size: float = 30, width: float = 1.2) -> None:
+    """Mark the viewpoint ``nodes`` (a goal's) on ``ax`` as open crimson circles."""
+    vps = house.nav.positions[np.asarray(nodes, dtype=np.int64)]
+    style = dict(marker="o", facecolors="none", edgecolors="crimson", lw=width, label=label, zorder=5)
+    ax.scatter(vps[:, 0], vps[:, 1], s=size, **style)
+
+
+def draw_start(ax, house, node: int, *, size: float = 60, zorder: int = 7) -> None:
+    """Mark the start ``node`` on ``ax`` as a gold star."""
+    x, y = house.nav.positions[node]
+    ax.scatter([x], [y], s=size, marker="*", color="gold", edgecolors="black", lw=0.7, zorder=zorder, label="start")

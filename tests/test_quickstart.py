@@ -79,6 +79,10 @@ def test_step_configs_carry_the_scale_into_each_recipe(tmp_path):
     # the defaults: stage 0 alone (the PPO stages are options); stage 2 without stage 1 starts from stage 0
     defaults = step_configs(QuickstartConfig(out_dir=str(tmp_path)))
     assert ("savi", 0) in defaults and ("savi", 1) not in defaults and ("savi", 2) not in defaults
+    from ksaven.train.imitation import ImitationConfig
+
+    assert defaults["savi", 0].imitation.epochs == ImitationConfig().epochs  # stage 0's own, not a copy
+    assert step_configs(QuickstartConfig(out_dir=str(tmp_path), stage0_epochs=8))["savi", 0].imitation.epochs == 8
     no_stage1 = step_configs(QuickstartConfig(out_dir=str(tmp_path), **{**TINY, "stage1_frames": 0}))
     assert no_stage1["savi", 2].stage1_checkpoint == str(tmp_path / "savi" / "stage0" / "last.pt")
     with pytest.raises(ValueError, match="stage 2 starts from a stage 0 or a stage 1"):

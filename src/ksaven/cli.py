@@ -410,7 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--stage0-epochs",
         type=int,
         default=q.stage0_epochs,
-        help=f"passes over the collected frames after each stage-0 round ({q.stage0_epochs}; 4 runs faster, learns less)",
+        help="passes over the collected frames after each stage-0 round (0: the stage-0 recipe's, 4 of 256 frames)",
     )
     p.add_argument(
         "--stage1-frames", type=int, default=q.stage1_frames, help=f"stage-1 frames per agent ({q.stage1_frames})"

@@ -54,9 +54,8 @@ class QuickstartConfig:
     #: reward, and PPO after it lost what it had learned (docs/learning.md), so the quickstart's agents are
     #: stage 0's and the PPO stages are options (0: skipped)
     stage0_frames: int = 32_000
-    #: stage 0's passes over its frames after each round (``ImitationConfig.epochs``): 8 learn more than 4 at
-    #: these frames and take longer (docs/learning.md)
-    stage0_epochs: int = 8
+    #: stage 0's passes over its frames after each round; 0: ``ImitationConfig.epochs``, recipes/stage0.py's
+    stage0_epochs: int = 0
     stage1_frames: int = 0
     stage2_frames: int = 0
     #: stage 2's scene memory (the paper: 150; the small config: 16): at this scale 16 entries cost SAVi much of
@@ -118,8 +117,8 @@ def step_configs(config: QuickstartConfig) -> dict:
                 num_envs=config.num_envs,
                 imitation=ImitationConfig(
                     total_frames=config.stage0_frames,
-                    epochs=config.stage0_epochs,
                     frames_per_batch=config.frames_per_batch,
+                    **({"epochs": config.stage0_epochs} if config.stage0_epochs else {}),
                 ),
                 **checkpoints,
                 **world,

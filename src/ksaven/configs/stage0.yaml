@@ -28,8 +28,8 @@ imitation:
   total_frames: 32000
   frames_per_batch: 1600
   teacher: [1.0, 0.5, 0.25, 0.0]   # the probability the oracle's action is taken, one round each (DAgger's beta)
-  epochs: 8             # passes over every round's frames after each round (8 beat 4: docs/learning.md)
-  batch_size: 512
+  epochs: 4             # passes over every round's frames after each round, in minibatches of batch_size:
+  batch_size: 256       # as many updates as 8 passes of 512 at half the compute (docs/learning.md)
   lr: 0.0005
   eps: 1.0e-05
   max_grad_norm: 1.0

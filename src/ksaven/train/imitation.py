@@ -64,10 +64,10 @@ class ImitationConfig:
     frames_per_batch: int = 1600  # a collector batch (100 steps of 16 envs)
     #: the probability that the teacher's action is taken, one round each (DAgger's β_i)
     teacher: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.5, 0.25, 0.0])
-    #: passes over the aggregated frames after each round: the student is short of updates more than of frames
-    #: (8 against 4 at 32k frames: docs/learning.md)
-    epochs: int = 8
-    batch_size: int = 512
+    #: passes over the aggregated frames after each round, in minibatches of ``batch_size``: the student is short
+    #: of updates, not of frames, so 4 passes of 256 (as many steps as 8 of 512, at half the compute; docs/learning.md)
+    epochs: int = 4
+    batch_size: int = 256
     lr: float = 5e-4
     eps: float = 1e-5
     max_grad_norm: float = 1.0  # the policy's clip (cross-entropy is better scaled than PPO's objective)

@@ -61,7 +61,7 @@ class Stage2Config:
     trainer: str = "ppo"
     #: the imitation trainer's settings (read only with trainer=imitation; 4 epochs, as it was measured)
     imitation: ImitationConfig = dataclasses.field(
-        default_factory=lambda: ImitationConfig(total_frames=16_000, teacher=[0.5, 0.0], epochs=4)
+        default_factory=lambda: ImitationConfig(total_frames=16_000, teacher=[0.5, 0.0], epochs=4, batch_size=512)
     )
 
 

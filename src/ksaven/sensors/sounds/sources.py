@@ -4,6 +4,7 @@ bounded clip cache, looping by the second, the argument checks).
 
 from __future__ import annotations
 
+import abc
 from collections import OrderedDict
 from collections.abc import Callable
 from typing import Protocol, runtime_checkable
@@ -76,7 +77,7 @@ class _ClipCache:
         return clip
 
 
-class _LoopingSource:
+class _LoopingSource(abc.ABC):
     """What both sources share: the clip cache, ``clip`` and ``second``. Subclasses define ``_check``
     (validate a category and clip index), ``_make`` (one clip, float32 [whole seconds]) and
     ``clip_seconds``."""
@@ -93,11 +94,13 @@ class _LoopingSource:
         self.__dict__.update(state)
         self._cache = _ClipCache(self._make)
 
+    @abc.abstractmethod
     def _make(self, category: str, index: int) -> np.ndarray:
-        raise NotImplementedError
+        """Clip ``index`` of ``category``, float32 [whole seconds]."""
 
+    @abc.abstractmethod
     def _check(self, category: str, index) -> tuple[str, int]:
-        raise NotImplementedError
+        """``(category, index)`` validated, or a ValueError naming the bad one."""
 
     def clip(self, category: str, index: int) -> np.ndarray:
         """Clip ``index`` of ``category``: float32 [clip_seconds * sample_rate], mono, RMS :data:`TARGET_RMS`,

@@ -68,6 +68,19 @@ MEMORY_SLOTS = "memory_slots"  # float32 [S, E]: what the SMT attends over this 
 MEMORY_SLOTS_MASK = "memory_slots_mask"  # bool [S]
 BELIEF_QUERY = "belief_query"  # float32 [Q]: the SMT decoder's query
 STATE_FEATURES = "state_features"  # float32 [D]: the SMT's (or the GRU's) output, which both heads read
+POLICY_INTERNAL = (
+    VISION_FEATURES,
+    GEN_V_FEATURES,
+    AUDIO_FEATURES,
+    POSE_FEATURES,
+    ACTION_FEATURES,
+    CATEGORY_FEATURES,
+    MEMORY_ENTRY,
+    MEMORY_SLOTS,
+    MEMORY_SLOTS_MASK,
+    BELIEF_QUERY,
+    STATE_FEATURES,
+)
 
 # --- privileged ground truth (auxiliary losses, metrics, reference agents) ---
 GOAL_REL = "goal_rel"  # float32 [2]: goal object centre in the agent frame (forward, left), metres

@@ -200,22 +200,7 @@ def network_step(net: Network, memory_size: int = 1) -> TensorDictSequential:
     loss and the next step read: the parts' intermediate keys are dropped."""
     parts = STEPS[net.spec.policy](net, memory_size)
     written = [key for part in parts for key in part.out_keys]
-    return TensorDictSequential(*parts, selected_out_keys=[key for key in written if key not in _INTERMEDIATE])
-
-
-_INTERMEDIATE = {
-    keys.VISION_FEATURES,
-    keys.GEN_V_FEATURES,
-    keys.AUDIO_FEATURES,
-    keys.POSE_FEATURES,
-    keys.ACTION_FEATURES,
-    keys.CATEGORY_FEATURES,
-    keys.MEMORY_ENTRY,
-    keys.MEMORY_SLOTS,
-    keys.MEMORY_SLOTS_MASK,
-    keys.BELIEF_QUERY,
-    keys.STATE_FEATURES,
-}
+    return TensorDictSequential(*parts, selected_out_keys=[key for key in written if key not in keys.POLICY_INTERNAL])
 
 
 def input_keys(net: Network, memory_size: int = 1) -> list[str]:

@@ -167,10 +167,12 @@ def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict, max_step
 
 
 def _agent_sensors(agent) -> list[Sensor]:
-    """The sensors an agent declares it reads (``agent.sensors``, classes), else the default ones, playing the
-    sound families it declares (``agent.families``, default ``"default"``)."""
+    """The sensors an agent declares it reads (``agent.sensors``: sensors, or classes built with no arguments),
+    else the default ones, playing the sound families it declares (``agent.families``, default ``"default"``)."""
     wanted = getattr(agent, "sensors", None)
-    return default_sensors(getattr(agent, "families", "default")) if wanted is None else [cls() for cls in wanted]
+    if wanted is None:
+        return default_sensors(getattr(agent, "families", "default"))
+    return [s if isinstance(s, Sensor) else s() for s in wanted]
 
 
 def evaluate(
@@ -189,7 +191,7 @@ def evaluate(
 
     Args:
         agent: writes ``"action"`` into the tensordict it is given (see the module docstring). If it has a
-            ``sensors`` attribute (sensor classes), the env observes exactly those; else the default ones (with
+            ``sensors`` attribute (sensors or sensor classes), the env observes exactly those; else the default ones (with
             the sound library's ``families`` the agent names, if it does). If it
             has a ``transform`` method, the env is wrapped in ``transform(num_envs)``.
         episodes: the episode set.

@@ -31,7 +31,7 @@ from ksaven.evaluate.evaluator import evaluate
 from ksaven.evaluate.tables import summarize
 from ksaven.modules.variants import variant
 from ksaven.sensors.sounds import family_assignment
-from ksaven.train.env import agent_transforms
+from ksaven.train.env import agent_sensors, agent_transforms
 from ksaven.train.policy import Network, build_network, make_actor_critic
 from ksaven.world.episodes import MAX_STEPS, EpisodeSet
 from ksaven.world.world import World
@@ -67,8 +67,6 @@ class TrainedAgent(TensorDictModuleBase):
         mute: the agent hears nothing (its waveform zeroed, ``MuteAudio``): the control of what its ears give it.
     """
 
-    sensors = None  # the default sensors, as in training
-
     def __init__(
         self,
         net: Network,
@@ -99,6 +97,12 @@ class TrainedAgent(TensorDictModuleBase):
             **({"muted": True} if self.mute else {}),
         }
         self.out_keys = [keys.ACTION, *self.body.out_keys, (keys.NEXT, keys.PREV_ACTION)]
+
+    @property
+    def sensors(self) -> list:
+        """The sensors of its training env: the default ones (playing its ``families``) and, for the GEN^v
+        variants, the vision classifier's per-view scores."""
+        return agent_sensors(self.families, vision_checkpoint=self.vision_checkpoint)
 
     def transform(self, num_envs: int):
         """The env transforms this agent reads through, for a batch of ``num_envs``."""

@@ -5,11 +5,16 @@
       -> ExcludeTransform(audio)        the raw waveform (128 KB a frame) stays out of rollouts
       -> ClassifierScores (audio)       spectrogram -> audio_scores      (a checkpoint of recipes/pretrain_audio.py)
       -> ScoreBelief                    audio_scores -> audio_belief
-      -> ClassifierScores (vision)      rgb -> vision_scores              (only when ``vision_checkpoint`` is given)
+      -> ClassifierScores (vision)      rgb -> vision_scores              (``vision_scores="per_step"`` only)
       -> GraphEmbedding (stage 2)       vision_scores -> vision_gen           (the frozen GEN^v of stage 1)
       -> ObservationNorm                spectrogram standardised per channel (the audio classifier's statistics)
       -> AreaResize (or CentreCrop)     rgb, depth -> 64 x 64, all the policy reads (``view``: resize or crop)
       -> InitTracker + TensorDictPrimer the policy's state keys (``ksaven.train.policy.policy_primers``)
+
+With a ``vision_checkpoint`` the frozen vision classifier's scores come by default from the env itself
+(``vision_scores="per_view"``: :func:`agent_sensors` adds a ``ViewFeatureSensor`` that scores every view of a
+house once and gathers the scores like the views); ``"per_step"`` scores each step's rgb in the pipeline
+instead (``ClassifierScores``, for checking that the two agree, and what other envs' images need).
 
 It lives in ``train`` (not ``envs``) because it adds the policy's state primers: imports run envs -> train.
 """
@@ -24,18 +29,50 @@ from torchrl.envs import Compose, ExcludeTransform, ObservationNorm, Transformed
 from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
 from ksaven.modules.encoders import VIEWS
-from ksaven.sensors import OracleSensor, default_sensors
+from ksaven.sensors import OracleSensor, Sensor, default_sensors
+from ksaven.sensors.view_features import ViewFeatureSensor
 from ksaven.train.policy import policy_primers
 from ksaven.transforms import (
     AreaResize,
     BinauralSpectrogram,
     CentreCrop,
     ClassifierScores,
+    FrozenClassifier,
     GraphEmbedding,
     MuteAudio,
     ScoreBelief,
 )
 from ksaven.world import World
+
+#: where the vision classifier's scores are computed: once per view of a house (a sensor), or per step (a transform)
+VISION_SCORES = ("per_view", "per_step")
+
+
+def _check_vision_scores(vision_scores: str) -> None:
+    if vision_scores not in VISION_SCORES:
+        raise ValueError(f"vision_scores={vision_scores!r}; expected one of {VISION_SCORES}")
+
+
+def agent_sensors(
+    families: str = "default",
+    *,
+    vision_checkpoint: str | os.PathLike | None = None,
+    vision_scores: str = "per_view",
+    oracle: bool = False,
+) -> list[Sensor]:
+    """The sensors of an agent's env: the default ones playing ``families``, the frozen vision classifier's
+    per-view scores (``vision_scores="per_view"`` with a ``vision_checkpoint``) and, with ``oracle``, the
+    privileged ``OracleSensor`` (stage 0's teacher)."""
+    _check_vision_scores(vision_scores)
+    sensors = default_sensors(families)
+    if vision_checkpoint is not None and vision_scores == "per_view":
+        classifier = FrozenClassifier(vision_checkpoint)
+        sensors.append(
+            ViewFeatureSensor(
+                keys.VISION_SCORES, classifier, classifier.num_outputs, classifier.digest, low=0.0, high=1.0
+            )
+        )
+    return sensors + ([OracleSensor()] if oracle else [])
 
 
 def agent_transforms(
@@ -48,21 +85,25 @@ def agent_transforms(
     gen_v=None,
     mute: bool = False,
     view: str = "resize",
+    vision_scores: str = "per_view",
 ) -> Compose:
     """The transforms above, for an env of batch ``[num_envs]`` with the default sensors (the evaluator puts
     them behind its own env); ``recurrent_size`` primes the GRU state of the seq2seq baselines,
     ``memory = (S, E)`` the stage-2 memory; ``gen_v`` (stage 2, the stage-1 network's frozen GEN^v) adds
     ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores.
     ``mute`` zeroes the waveform first (``MuteAudio``: the control of an agent that hears nothing); ``view`` is
-    how the frames become the policy's 64 x 64 (``resize`` or ``crop``, the network's ``model.view``)."""
+    how the frames become the policy's 64 x 64 (``resize`` or ``crop``, the network's ``model.view``);
+    ``vision_scores="per_view"`` leaves the vision scores to the env's sensors (:func:`agent_sensors`)."""
     if view not in VIEWS:
         raise ValueError(f"view={view!r}; expected one of {VIEWS}")
+    _check_vision_scores(vision_scores)
     audio = ClassifierScores(audio_checkpoint, keys.SPECTROGRAM, keys.AUDIO_SCORES)
     transforms = [BinauralSpectrogram(), ExcludeTransform(keys.AUDIO), audio, ScoreBelief()]
     if mute:
         transforms.insert(0, MuteAudio())
     if vision_checkpoint is not None:
-        transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
+        if vision_scores == "per_step":
+            transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
         if gen_v is not None:
             transforms.append(GraphEmbedding(copy.deepcopy(gen_v)))  # its own frozen copy
     # the policy's spectrogram, standardised per channel with the audio classifier's training statistics (the
@@ -92,12 +133,14 @@ def make_agent_env(
     families: str = "default",
     view: str = "resize",
     oracle: bool = False,
+    vision_scores: str = "per_view",
 ) -> TransformedEnv:
     """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split);
     ``families`` is the sound library's (``"shuffled"``: the sound-family control, heard through an audio
     classifier trained on the same sounds); ``oracle`` adds the privileged ``OracleSensor`` (stage 0's
-    teacher); the other arguments are :func:`agent_transforms`'."""
-    sensors = default_sensors(families) + ([OracleSensor()] if oracle else [])
+    teacher); ``vision_scores`` is where the vision scores are computed (:data:`VISION_SCORES`); the other
+    arguments are :func:`agent_transforms`'."""
+    sensors = agent_sensors(families, vision_checkpoint=vision_checkpoint, vision_scores=vision_scores, oracle=oracle)
     base = SemanticAudioVisualNavEnv(
         num_envs, world=world, episodes=episodes, seed=seed, sensors=sensors, max_steps=max_steps
     )
@@ -111,6 +154,7 @@ def make_agent_env(
             memory=memory,
             gen_v=gen_v,
             view=view,
+            vision_scores=vision_scores,
         ),
     )
 

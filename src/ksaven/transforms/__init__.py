@@ -1,7 +1,7 @@
 """TensorDict transforms that other navigation projects can reuse; none imports ``ksaven.envs``."""
 
 from ksaven.transforms.belief import ScoreBelief
-from ksaven.transforms.classifier import ClassifierScores
+from ksaven.transforms.classifier import ClassifierScores, FrozenClassifier
 from ksaven.transforms.crop import AreaResize, CentreCrop
 from ksaven.transforms.graph_embedding import GraphEmbedding
 from ksaven.transforms.mute import MuteAudio
@@ -12,6 +12,7 @@ __all__ = [
     "BinauralSpectrogram",
     "CentreCrop",
     "ClassifierScores",
+    "FrozenClassifier",
     "GraphEmbedding",
     "MuteAudio",
     "ScoreBelief",

@@ -29,6 +29,7 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from ksaven.checkpoints import load_checkpoint
+from ksaven.files import file_digest
 from ksaven.modules.resnet import fold_batch_norm, resnet18
 from ksaven.transforms.arguments import key_list
 
@@ -49,6 +50,45 @@ def load_classifier(checkpoint: str | os.PathLike) -> tuple[torch.nn.Module, dic
     return net.eval().requires_grad_(False), cfg
 
 
+class FrozenClassifier(torch.nn.Module):
+    """A classifier checkpoint's frozen network as a function: inputs ``[B, C, H, W]`` (uint8 images or float
+    spectrograms) -> probabilities ``[B, num_outputs]`` (sigmoid or softmax, as the checkpoint says), computed by
+    the batch-norm-folded copy. ``digest`` is the checkpoint file's content hash: what scores computed from it
+    may be cached under."""
+
+    def __init__(self, checkpoint: str | os.PathLike):
+        super().__init__()
+        self.net, self.model_config = load_classifier(checkpoint)
+        self.inference_net = fold_batch_norm(self.net).requires_grad_(False)
+        self.digest = file_digest(checkpoint)
+        cfg = self.model_config
+        self.sigmoid = cfg.get("output") == "sigmoid"
+        mean, std = cfg.get("mean"), cfg.get("std")
+        self.register_buffer(
+            "mean", torch.tensor(mean if mean is not None else 0.0).reshape(-1, 1, 1), persistent=False
+        )
+        self.register_buffer("std", torch.tensor(std if std is not None else 1.0).reshape(-1, 1, 1), persistent=False)
+
+    @property
+    def num_outputs(self) -> int:
+        return self.net.fc.out_features
+
+    def train(self, mode: bool = True) -> FrozenClassifier:
+        super().train(False)  # frozen: batch norms keep their statistics whatever the caller's mode
+        return self
+
+    def _prepare(self, x: torch.Tensor) -> torch.Tensor:
+        if x.dtype == torch.uint8:
+            x = x.float() / 255.0
+        x = x[..., : self.net.in_channels, :, :] if x.shape[-3] != self.net.in_channels else x
+        return (x.float() - self.mean) / self.std
+
+    @torch.no_grad()
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        out = self.inference_net(self._prepare(x))
+        return torch.sigmoid(out) if self.sigmoid else torch.softmax(out, dim=-1)
+
+
 class ClassifierScores(Transform):
     """Write a frozen classifier's probabilities of ``in_keys[0]`` to ``out_keys[0]``.
 
@@ -56,7 +96,8 @@ class ClassifierScores(Transform):
         checkpoint: a classifier checkpoint written by ``recipes/pretrain_audio.py`` or ``pretrain_vision.py``.
         in_keys: ``[input]``, a spectrogram or rgb key (a single key is accepted; nested keys allowed).
         out_keys: ``[scores]``, where the probabilities go, float32 [..., num_outputs].
-        cache_size: scores kept for repeated inputs (0: no cache).
+        cache_size: scores kept for repeated inputs on the CPU (0: no cache; inputs on another device are
+            scored as they come, without moving them).
         in_key, out_key: single-key aliases of the above.
     """
 
@@ -75,40 +116,31 @@ class ClassifierScores(Transform):
             in_keys=key_list(name, "in_keys", in_keys, [in_key], None),
             out_keys=key_list(name, "out_keys", out_keys, [out_key], None),
         )
-        self.net, self.model_config = load_classifier(checkpoint)
-        self.inference_net = fold_batch_norm(self.net).requires_grad_(False)
-        cfg = self.model_config
-        self.channels = int(cfg.get("channels", cfg["in_channels"]))
-        self.sigmoid = cfg.get("output") == "sigmoid"
-        mean, std = cfg.get("mean"), cfg.get("std")
-        self.register_buffer(
-            "mean", torch.tensor(mean if mean is not None else 0.0).reshape(-1, 1, 1), persistent=False
-        )
-        self.register_buffer("std", torch.tensor(std if std is not None else 1.0).reshape(-1, 1, 1), persistent=False)
+        self.classifier = FrozenClassifier(checkpoint)
         self.cache_size = int(cache_size)
         self._cache: OrderedDict[bytes, torch.Tensor] = OrderedDict()
 
-    def train(self, mode: bool = True) -> ClassifierScores:
-        super().train(mode)
-        self.net.eval()
-        self.inference_net.eval()
-        return self
+    @property
+    def net(self) -> torch.nn.Module:
+        return self.classifier.net
 
-    def _prepare(self, x: torch.Tensor) -> torch.Tensor:
-        if x.dtype == torch.uint8:
-            x = x.float() / 255.0
-        x = x[..., : self.net.in_channels, :, :] if x.shape[-3] != self.net.in_channels else x
-        return (x.float() - self.mean) / self.std
+    @property
+    def model_config(self) -> dict:
+        return self.classifier.model_config
 
-    @torch.no_grad()
+    @property
+    def mean(self) -> torch.Tensor:
+        return self.classifier.mean
+
+    @property
+    def std(self) -> torch.Tensor:
+        return self.classifier.std
+
     def _scores(self, x: torch.Tensor) -> torch.Tensor:
-        flat = x.reshape(-1, *x.shape[-3:])
-        out = self.inference_net(self._prepare(flat))
-        out = torch.sigmoid(out) if self.sigmoid else torch.softmax(out, dim=-1)
-        return out.reshape(*x.shape[:-3], -1)
+        return self.classifier(x.reshape(-1, *x.shape[-3:])).reshape(*x.shape[:-3], -1)
 
     def _apply_transform(self, x: torch.Tensor) -> torch.Tensor:
-        if not self.cache_size:
+        if not self.cache_size or x.device.type != "cpu":  # hashing would copy device inputs to the host
             return self._scores(x)
         flat = x.reshape(-1, *x.shape[-3:]).contiguous().cpu()
         keys = [hashlib.blake2b(row.numpy().tobytes(), digest_size=16).digest() for row in flat]
@@ -121,7 +153,7 @@ class ClassifierScores(Transform):
                 self._cache.popitem(last=False)
         for k in keys:
             self._cache.move_to_end(k)
-        return torch.stack([self._cache[k] for k in keys]).reshape(*x.shape[:-3], -1).to(x.device)
+        return torch.stack([self._cache[k] for k in keys]).reshape(*x.shape[:-3], -1)
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         return self._call(tensordict_reset)
@@ -133,7 +165,7 @@ class ClassifierScores(Transform):
         if not self._cache:
             return {
                 "digests": torch.zeros(0, 16, dtype=torch.uint8),
-                "scores": torch.zeros(0, self.net.fc.out_features),
+                "scores": torch.zeros(0, self.classifier.num_outputs),
             }
         digests = torch.frombuffer(bytearray(b"".join(self._cache)), dtype=torch.uint8).reshape(-1, 16)
         return {"digests": digests, "scores": torch.stack(list(self._cache.values()))}

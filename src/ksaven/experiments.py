@@ -10,6 +10,9 @@ evaluated, resumable, at a scale the config sets (``recipes/experiments.py`` run
     tables        <out_dir>/tables/: table1, table2, stages, protocols, families (markdown, CSV, LaTeX), all of
                   them in tables.md and as data in tables.json
 
+The classifier and stage configs are built by :mod:`ksaven.pipelines.configs` and trained by the loop of
+:mod:`ksaven.pipelines.runner`, both shared with the quickstart (a grid of one cell per variant).
+
 A *setting* is a (protocol, families) pair. The first protocol and the first families are the *main* setting,
 which tables 1, 2 and stages report; each further protocol is trained with the first families and each
 further families with the first protocol, so the ``protocols`` and ``families`` tables hold each variant
@@ -46,6 +49,7 @@ difference), as is a stage 1 asked to train on after its stage 2 was trained fro
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import shutil
 import time
@@ -58,16 +62,13 @@ from ksaven.evaluate.recipe import evaluate_agents
 from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
 from ksaven.modules.encoders import EARS, ENCODERS, VIEWS
 from ksaven.modules.variants import VARIANTS
-from ksaven.pretrain import pretrain_unless_done
-from ksaven.pretrain.audio import AudioDataConfig, AudioModelConfig, AudioPretrainConfig
-from ksaven.pretrain.loop import TrainConfig
-from ksaven.pretrain.vision import VisionDataConfig, VisionModelConfig, VisionPretrainConfig
+from ksaven.pipelines.configs import audio_pretrain_config, stage_configs, vision_pretrain_config
+from ksaven.pipelines.runner import pretrain_classifiers, train_cells
 from ksaven.progress import StepTimer
 from ksaven.quickstart import QuickstartConfig as _Quickstart
 from ksaven.sensors.sounds import FAMILY_MODES
-from ksaven.train.ppo import PPOConfig, training_device
-from ksaven.train.stage1 import SMALL_CURRICULUM, AgentModelConfig, Stage1Config, run_stage1
-from ksaven.train.stage2 import Stage2Config, run_stage2
+from ksaven.train.ppo import training_device
+from ksaven.train.stage1 import SMALL_CURRICULUM, SMALL_PPO, AgentModelConfig
 from ksaven.world import World
 
 #: The variants a grid can train, in the paper's order (random has no network: it is a reference row).
@@ -109,9 +110,9 @@ class ExperimentsConfig:
     frames_per_batch: int = _Quickstart.frames_per_batch  # frames a PPO update trains on
     # stage 1's PPO: the small config's (ksaven.train.stage1.SMALL_PPO); stage 2 keeps SAVi's (2 epochs of 2
     # minibatches at 2.5e-4), as recipes/stage2.py does
-    epochs: int = 4
-    minibatches: int = 4
-    lr: float = 5e-4
+    epochs: int = SMALL_PPO["epochs"]
+    minibatches: int = SMALL_PPO["minibatches"]
+    lr: float = SMALL_PPO["lr"]
     #: stage 1's start-distance curriculum ([until, max_geodesic] pairs, ksaven.train.curriculum); [] for none
     curriculum: list[list[float]] = dataclasses.field(default_factory=lambda: [list(s) for s in SMALL_CURRICULUM])
     num_envs: int = _Quickstart.num_envs  # training envs
@@ -251,89 +252,55 @@ def _needs_vision(config: ExperimentsConfig) -> bool:
 def grid_configs(config: ExperimentsConfig) -> dict:
     """The recipe config of every step: ``("pretrain_audio", protocol, families)`` an ``AudioPretrainConfig``,
     ``("pretrain_vision", protocol)`` a ``VisionPretrainConfig`` (when a variant has GEN^v), ``(cell, stage)`` a
-    ``Stage1Config`` or ``Stage2Config``."""
+    ``Stage1Config`` or ``Stage2Config`` (:mod:`ksaven.pipelines.configs` builds each)."""
     root = Path(config.out_dir)
     classifiers = root / "classifiers"
     world = dict(world_seed=config.world_seed, num_houses=config.num_houses)
-    n, quarter = config.audio_spectrograms, max(1, config.audio_spectrograms // 4)
     out: dict = {}
     for protocol, families in settings(config):
-        data = AudioDataConfig(
+        out["pretrain_audio", protocol, families] = audio_pretrain_config(
+            classifiers / f"audio-{protocol}-{families}",
+            spectrograms=config.audio_spectrograms,
+            epochs=config.audio_epochs,
+            patience=config.classifier_patience,
             protocol=protocol,
             families=families,
-            train=n,
-            val=quarter,
-            test=quarter,
-            unheard=quarter,
-            shard_size=min(2000, n),
             workers=config.audio_workers,
+            width=config.audio_width,
             **world,
-        )
-        out["pretrain_audio", protocol, families] = AudioPretrainConfig(
-            out_dir=str(classifiers / f"audio-{protocol}-{families}"),
-            data=data,
-            model=AudioModelConfig(width=config.audio_width),
-            train=TrainConfig(epochs=config.audio_epochs, patience=config.classifier_patience),
         )
         if _needs_vision(config) and ("pretrain_vision", protocol) not in out:
-            out["pretrain_vision", protocol] = VisionPretrainConfig(
-                out_dir=str(classifiers / f"vision-{protocol}"),
-                data_dir=str(classifiers / "vision_data"),
-                data=VisionDataConfig(protocol=protocol, **world),
-                model=VisionModelConfig(width=config.vision_width),
-                train=TrainConfig(epochs=config.vision_epochs, patience=config.classifier_patience, batch_size=64),
+            out["pretrain_vision", protocol] = vision_pretrain_config(
+                classifiers / f"vision-{protocol}",
+                classifiers / "vision_data",
+                epochs=config.vision_epochs,
+                patience=config.classifier_patience,
+                protocol=protocol,
+                width=config.vision_width,
+                **world,
             )
     for cell in cells(config):
-        directory = cell.directory(root)
-        spec = VARIANTS[cell.variant]
-        checkpoints = dict(
+        smt = VARIANTS[cell.variant].policy == "smt"
+        vision = out["pretrain_vision", cell.protocol] if VARIANTS[cell.variant].gen_v else None
+        stages = stage_configs(
+            cell.directory(root),
+            cell.variant,
+            {1: config.stage1_frames + (0 if smt else config.stage2_frames), 2: config.stage2_frames if smt else 0},
             audio_checkpoint=str(Path(out["pretrain_audio", cell.protocol, cell.families].out_dir) / "best.pt"),
-            vision_checkpoint=str(Path(out["pretrain_vision", cell.protocol].out_dir) / "best.pt")
-            if spec.gen_v
-            else "",
-        )
-        common = dict(
-            variant=cell.variant,
+            vision_checkpoint=str(Path(vision.out_dir) / "best.pt") if vision else "",
             num_envs=config.num_envs,
+            frames_per_batch=config.frames_per_batch,
+            memory_size=config.memory_size,
+            ppo=dict(eval_every=0, checkpoint_every=config.checkpoint_every, seed=cell.seed, device=config.device),
+            stage1_ppo=dict(
+                epochs=config.epochs, minibatches=config.minibatches, lr=config.lr, curriculum=config.curriculum
+            ),
+            model=config.model,
             max_steps=config.max_steps,
             families=cell.families,
-            **checkpoints,
             **world,
         )
-
-        def ppo(frames: int, seed: int = cell.seed, **stage1) -> PPOConfig:
-            return PPOConfig(
-                total_frames=frames,
-                frames_per_batch=config.frames_per_batch,
-                eval_every=0,
-                checkpoint_every=config.checkpoint_every,
-                seed=seed,
-                device=config.device,
-                **stage1,
-            )
-
-        frames1 = config.stage1_frames + (0 if spec.policy == "smt" else config.stage2_frames)
-        out[cell, 1] = Stage1Config(
-            out_dir=str(directory / "stage1"),
-            model=dataclasses.replace(config.model),
-            ppo=ppo(
-                frames1,
-                epochs=config.epochs,
-                minibatches=config.minibatches,
-                lr=config.lr,
-                curriculum=[list(stage) for stage in config.curriculum],
-            ),
-            **common,
-        )
-        if spec.policy == "smt":
-            out[cell, 2] = Stage2Config(
-                out_dir=str(directory / "stage2"),
-                memory_size=config.memory_size,
-                stage1_checkpoint=str(directory / "stage1" / "last.pt"),
-                model=dataclasses.replace(config.model),
-                ppo=ppo(config.stage2_frames),
-                **common,
-            )
+        out.update({(cell, stage): step for stage, step in stages.items()})
     return out
 
 
@@ -415,6 +382,27 @@ def _drop_stale_evaluation(folder: Path, checkpoint: Path, frames: int) -> bool:
     return False
 
 
+def _evaluate_cell(
+    cell: Cell, frames: dict[int, int], *, config: ExperimentsConfig, configs: dict, results: dict, evaluation: dict
+) -> list[str]:
+    """Evaluate ``cell``'s final checkpoint (and, in the main setting, each of its stages) on the grid's splits,
+    dropping results of an earlier checkpoint first; its results go to ``results[cell, stage]``. Returns what
+    it did, for the cell's progress line."""
+    directory, did = cell.directory(config.out_dir), []
+    evaluated = cell.stages if (cell.protocol, cell.families) == settings(config)[0] else cell.stages[-1:]
+    agents = {}
+    for stage in evaluated:
+        checkpoint = Path(configs[cell, stage].out_dir) / "last.pt"
+        if _drop_stale_evaluation(directory / "evaluation" / f"stage{stage}", checkpoint, frames[stage]):
+            did.append(f"stage {stage}'s results of an earlier checkpoint dropped")
+        agents[stage] = f"stage{stage}={checkpoint}"
+    done = evaluate_agents(list(agents.values()), out=directory / "evaluation", agent_seeds=[cell.seed], **evaluation)
+    for stage, name in agents.items():
+        results[cell, stage] = {split: done.results[name, split][0] for split in config.splits}
+    did.append(f"evaluated stage{'s 1 and 2' if len(agents) > 1 else ' ' + str(evaluated[-1])}")
+    return did
+
+
 def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress: bool = True) -> dict:
     """Train and evaluate the grid of ``config`` and write its tables (see the module docstring).
 
@@ -427,10 +415,9 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
     check_config(config)
     configs = grid_configs(config)
     grid = cells(config)
-    have = _plan(config, configs)  # every check before anything runs
+    _plan(config, configs)  # every check before anything runs
     root = Path(config.out_dir)
     steps = StepTimer()
-    main = settings(config)[0]
     classifiers = [k for k in configs if k[0] in ("pretrain_audio", "pretrain_vision")]
     print(
         f"ksaven experiments: {len(grid)} cells ({len(set(c.variant for c in grid))} variants x "
@@ -446,15 +433,18 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
     world = World(seed=config.world_seed, num_houses=config.num_houses)
     world.build(progress=progress)
 
-    for i, key in enumerate(classifiers, 1):
-        step = configs[key]
-        what = (
-            f"audio classifier ({key[1]} protocol, {key[2]} sounds)"
-            if key[0] == "pretrain_audio"
-            else f"vision classifier ({key[1]} protocol)"
-        )
-        steps.start(f"[classifier {i}/{len(classifiers)}] {what} -> {step.out_dir}")
-        steps.done("trained" if pretrain_unless_done(step, progress=progress) else "already trained")
+    what = {
+        "pretrain_audio": "audio classifier ({} protocol, {} sounds)",
+        "pretrain_vision": "vision classifier ({} protocol)",
+    }
+    pretrain_classifiers(
+        {
+            f"[classifier {i}/{len(classifiers)}] {what[key[0]].format(*key[1:])}": configs[key]
+            for i, key in enumerate(classifiers, 1)
+        },
+        steps,
+        progress=progress,
+    )
 
     evaluation = dict(
         world=world,
@@ -468,44 +458,22 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
     steps.done("evaluated")
 
     results: dict = {}  # (cell, stage) -> {split: [EpisodeResult]}
-    for i, cell in enumerate(grid, 1):
-        directory = cell.directory(root)
-        steps.start(f"[cell {i}/{len(grid)}] {cell} -> {directory}")
-        did = []
-        for stage in cell.stages:
-            step = configs[cell, stage]
-            total = step.ppo.total_frames
-            if have[cell, stage] >= total:
-                did.append(f"stage {stage} already trained ({have[cell, stage]:,} frames)")
-                continue
-            summary = (run_stage1 if stage == 1 else run_stage2)(step, resume="auto", progress=progress)
-            if summary.get("interrupted"):
-                steps.done(
-                    f"stage {stage} stopped at {summary['frames']:,} frames ({summary['interrupted']}); "
-                    "rerun the same command to continue"
-                )
-                return {
-                    "interrupted": summary["interrupted"],
-                    "out_dir": str(root),
-                    "cells": len(grid),
-                    "seconds": time.perf_counter() - steps.started,
-                }
-            have[cell, stage] = int(summary["frames"])
-            did.append(f"stage {stage} trained to {have[cell, stage]:,} frames")
-        evaluated = cell.stages if (cell.protocol, cell.families) == main else cell.stages[-1:]
-        agents = {}
-        for stage in evaluated:
-            checkpoint = Path(configs[cell, stage].out_dir) / "last.pt"
-            if _drop_stale_evaluation(directory / "evaluation" / f"stage{stage}", checkpoint, have[cell, stage]):
-                did.append(f"stage {stage}'s results of an earlier checkpoint dropped")
-            agents[stage] = f"stage{stage}={checkpoint}"
-        done = evaluate_agents(
-            list(agents.values()), out=directory / "evaluation", agent_seeds=[cell.seed], **evaluation
-        )
-        for stage, name in agents.items():
-            results[cell, stage] = {split: done.results[name, split][0] for split in config.splits}
-        did.append(f"evaluated stage{'s 1 and 2' if len(agents) > 1 else ' ' + str(evaluated[-1])}")
-        steps.done("; ".join(did))
+    trained = train_cells(
+        configs,
+        {cell: f"[cell {i}/{len(grid)}] {cell} -> {cell.directory(root)}" for i, cell in enumerate(grid, 1)},
+        steps,
+        progress=progress,
+        evaluate=functools.partial(
+            _evaluate_cell, config=config, configs=configs, results=results, evaluation=evaluation
+        ),
+    )
+    if trained.interrupted:
+        return {
+            "interrupted": trained.interrupted,
+            "out_dir": str(root),
+            "cells": len(grid),
+            "seconds": time.perf_counter() - steps.started,
+        }
 
     tables = experiment_tables(config, results, references)
     write_tables(config, tables, root / "tables")

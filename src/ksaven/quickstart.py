@@ -5,11 +5,15 @@
       ->  evaluation of random, oracle and the
       trained agents on the four test splits  ->  table with 95% intervals, figures
 
-Every step writes under ``out_dir`` with the recipe that does it on its own (``recipes/pretrain_*.py``,
-``recipes/stage1.py``, ``recipes/stage2.py``, ``ksaven evaluate``), from the configs :func:`step_configs`
-builds: the recipes' small configs with the quickstart's world and frame budgets (``recipes/stage0.py`` too). A step whose output is
-complete is skipped (a pretraining's ``report.md``, a training run's frame count in ``last.pt``); an
-interrupted one resumes (pretraining and PPO from ``last.pt``, evaluation from its per-episode JSONL).
+The quickstart is a small experiment grid (:mod:`ksaven.experiments`), one cell per variant, laid out under one
+folder: its classifier and stage configs come from the builders the grid uses (:mod:`ksaven.pipelines.configs`,
+the recipes' small configs with the quickstart's world and frame budgets, :func:`step_configs`), and the same
+loop trains them (:mod:`ksaven.pipelines.runner`); the views, the knowledge graph's triples, the one evaluation
+of every agent together and the figures are its own steps. Every step writes under ``out_dir`` what its recipe
+writes on its own (``recipes/pretrain_*.py``, ``recipes/stage0.py``, ``stage1.py``, ``stage2.py``,
+``ksaven evaluate``). A step whose output is complete is skipped (a pretraining's ``report.md``, a training
+run's frame count in ``last.pt``); an interrupted one resumes (pretraining and training from ``last.pt``,
+evaluation from its per-episode JSONL).
 
 At the default scale (:class:`QuickstartConfig`) the agents train on tens of thousands of frames, where the
 paper trains on 300 M: the table says how far that gets (docs/results.md has what it reached, and how long it
@@ -27,7 +31,6 @@ import time
 from pathlib import Path
 
 from ksaven import ontology
-from ksaven.pretrain import pretrain_unless_done
 from ksaven.progress import StepTimer
 
 #: The variants the quickstart trains, in table order.
@@ -74,93 +77,54 @@ def episode_counts(config: QuickstartConfig) -> dict[str, int]:
 
 
 def step_configs(config: QuickstartConfig) -> dict:
-    """The recipe configs of each step: ``pretrain_audio``, ``pretrain_vision`` and ``(variant, stage)``."""
-    from ksaven.pretrain.audio import AudioDataConfig, AudioPretrainConfig
-    from ksaven.pretrain.loop import TrainConfig
-    from ksaven.pretrain.vision import VisionDataConfig, VisionPretrainConfig
-    from ksaven.train.imitation import ImitationConfig
-    from ksaven.train.ppo import PPOConfig
-    from ksaven.train.stage0 import Stage0Config
-    from ksaven.train.stage1 import SMALL_CURRICULUM, Stage1Config, small_ppo
-    from ksaven.train.stage2 import Stage2Config
+    """The recipe configs of each step: ``pretrain_audio``, ``pretrain_vision`` and ``(variant, stage)`` for the
+    stages given frames (:mod:`ksaven.pipelines.configs` builds each). The builders are imported here, not with
+    the module, because they import torch, kept off ``ksaven --help``."""
+    from ksaven.pipelines.configs import audio_pretrain_config, stage_configs, vision_pretrain_config
+    from ksaven.train.stage1 import SMALL_CURRICULUM, SMALL_PPO
 
     root = Path(config.out_dir)
     world = dict(world_seed=config.world_seed, num_houses=config.num_houses)
-    n = config.audio_spectrograms
-    audio = AudioPretrainConfig(
-        out_dir=str(root / "pretrain_audio"),
-        data=AudioDataConfig(
-            train=n, val=max(1, n // 4), test=max(1, n // 4), unheard=max(1, n // 4), shard_size=min(2000, n), **world
+    out = {
+        "pretrain_audio": audio_pretrain_config(
+            root / "pretrain_audio",
+            spectrograms=config.audio_spectrograms,
+            epochs=config.audio_epochs,
+            patience=2,
+            **world,
         ),
-        train=TrainConfig(epochs=config.audio_epochs, patience=2),
-    )
-    vision = VisionPretrainConfig(
-        out_dir=str(root / "pretrain_vision"),
-        data_dir=str(root / "data"),
-        data=VisionDataConfig(**world),
-        train=TrainConfig(epochs=config.vision_epochs, patience=3, batch_size=64),
-    )
+        "pretrain_vision": vision_pretrain_config(
+            root / "pretrain_vision", root / "data", epochs=config.vision_epochs, patience=3, **world
+        ),
+    }
     checkpoints = dict(
-        audio_checkpoint=str(root / "pretrain_audio" / "best.pt"),
-        vision_checkpoint=str(root / "pretrain_vision" / "best.pt"),
+        audio_checkpoint=str(Path(out["pretrain_audio"].out_dir) / "best.pt"),
+        vision_checkpoint=str(Path(out["pretrain_vision"].out_dir) / "best.pt"),
     )
-    out = {"pretrain_audio": audio, "pretrain_vision": vision}
     for variant in config.variants:
-        ppo = dict(
-            eval_every=0, checkpoint_every=5, frames_per_batch=config.frames_per_batch
-        )  # the quickstart evaluates at the end, on the test splits
-        stage0 = root / variant / "stage0" / "last.pt"
-        if config.stage0_frames:
-            out[variant, 0] = Stage0Config(
-                out_dir=str(stage0.parent),
-                variant=variant,
-                num_envs=config.num_envs,
-                imitation=ImitationConfig(
-                    total_frames=config.stage0_frames,
-                    frames_per_batch=config.frames_per_batch,
-                    **({"epochs": config.stage0_epochs} if config.stage0_epochs else {}),
-                ),
-                **checkpoints,
-                **world,
-            )
-        if config.stage1_frames:
-            out[variant, 1] = Stage1Config(
-                out_dir=str(root / variant / "stage1"),
-                variant=variant,
-                num_envs=config.num_envs,
-                ppo=small_ppo(config.stage1_frames, SMALL_CURRICULUM, **ppo),
-                **checkpoints,
-                init_checkpoint=str(stage0) if config.stage0_frames else "",
-                **world,
-            )
-        start = root / variant / "stage1" / "last.pt" if (variant, 1) in out else stage0  # stage 2 from stage 0
-        if not config.stage2_frames:
-            continue
-        out[variant, 2] = Stage2Config(
-            out_dir=str(root / variant / "stage2"),
-            variant=variant,
+        stages = stage_configs(
+            root / variant,
+            variant,
+            {0: config.stage0_frames, 1: config.stage1_frames, 2: config.stage2_frames},
             num_envs=config.num_envs,
+            frames_per_batch=config.frames_per_batch,
             memory_size=config.memory_size,
-            stage1_checkpoint=str(start),
-            ppo=PPOConfig(total_frames=config.stage2_frames, **ppo),
+            ppo=dict(eval_every=0, checkpoint_every=5),  # the quickstart evaluates at the end, on the test splits
+            stage1_ppo={**SMALL_PPO, "curriculum": SMALL_CURRICULUM},
+            imitation={"epochs": config.stage0_epochs} if config.stage0_epochs else {},
             **checkpoints,
             **world,
         )
+        out.update({(variant, stage): step for stage, step in stages.items()})
     return out
 
 
-def _trained_frames(path: Path) -> int:
-    from ksaven.checkpoints import load_checkpoint
-
-    return int(load_checkpoint(path, "ppo")["frames"]) if path.exists() else 0
-
-
 def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
-    """Run the quickstart (see the module docstring); returns ``{"table": ..., "out_dir": ..., "seconds": ...}``."""
-    from ksaven.train.ppo import print_summary
-    from ksaven.train.stage0 import run_stage0
-    from ksaven.train.stage1 import run_stage1
-    from ksaven.train.stage2 import run_stage2
+    """Run the quickstart (see the module docstring); returns ``{"table": ..., "out_dir": ..., "seconds": ...}``,
+    or, when a training run was stopped (SIGTERM, Ctrl-C), ``{"interrupted": why, ...}`` without a table: rerun
+    to continue. The steps' code is imported here, not with the module, because it imports torch, kept off
+    ``ksaven --help``."""
+    from ksaven.pipelines.runner import pretrain_classifiers, train_cells
     from ksaven.world import World, load_or_build_episode_set
 
     for v in config.variants:
@@ -171,7 +135,7 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
         raise ValueError("stage0_frames and stage1_frames are both 0: stage 2 starts from a stage 0 or a stage 1")
     frames = (config.stage0_frames, config.stage1_frames, config.stage2_frames)
     stages = tuple(s for s, n in enumerate(frames) if n)
-    steps = StepTimer(3 + (4 + len(stages) * len(config.variants) if config.train else 0))
+    steps = StepTimer(3 + (4 + len(config.variants) if config.train else 0))
     world = World(seed=config.world_seed, num_houses=config.num_houses)
     seen, unseen = world.house_indices("seen"), world.house_indices("unseen")
     print(
@@ -213,24 +177,21 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
             write_triples(triples, root / "kg" / f"kg_paper.{suffix}")
         steps.done(f"{len(triples)} triples -> {root / 'kg'}")
 
-        for recipe in ("pretrain_audio", "pretrain_vision"):
-            step = configs[recipe]
-            steps.start(f"{recipe.removeprefix('pretrain_')} classifier (recipes/{recipe}.py) -> {step.out_dir}")
-            steps.done("" if pretrain_unless_done(step, progress=progress) else "already trained")
-
-        for variant in config.variants:
-            for stage in stages:
-                run = {0: run_stage0, 1: run_stage1, 2: run_stage2}[stage]
-                step = configs[variant, stage]
-                last = Path(step.out_dir) / "last.pt"
-                total = step.imitation.total_frames if stage == 0 else step.ppo.total_frames
-                steps.start(f"{variant} stage {stage} (recipes/stage{stage}.py), {total:,} frames -> {step.out_dir}")
-                if _trained_frames(last) >= total:
-                    steps.done("already trained")
-                    continue
-                print_summary(run(step, resume="auto", progress=progress))
-                steps.done()
-            agents.append(str(root / variant / f"stage{stages[-1]}" / "last.pt"))  # the last stage trained
+        classifiers = {
+            f"{recipe.removeprefix('pretrain_')} classifier (recipes/{recipe}.py)": configs[recipe]
+            for recipe in ("pretrain_audio", "pretrain_vision")
+        }
+        pretrain_classifiers(classifiers, steps, progress=progress)
+        planned = ", then ".join(f"stage {s} (recipes/stage{s}.py) for {frames[s]:,} frames" for s in stages)
+        cells = {variant: f"{variant}: {planned} -> {root / variant}" for variant in config.variants}
+        trained = train_cells(configs, cells, steps, progress=progress)
+        if trained.interrupted:
+            return {
+                "interrupted": trained.interrupted,
+                "out_dir": str(root),
+                "seconds": time.perf_counter() - steps.started,
+            }
+        agents += [str(Path(configs[v, stages[-1]].out_dir) / "last.pt") for v in config.variants]  # the last stage
 
     steps.start("evaluation on the four test splits")
     from ksaven.evaluate.recipe import evaluate_agents, print_evaluation

@@ -51,19 +51,18 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
-import shutil
 import time
 from pathlib import Path
 
 from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
-from ksaven.config import config_dict, dump_config
+from ksaven.config import dump_config
 from ksaven.evaluate.recipe import evaluate_agents
 from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
 from ksaven.modules.encoders import EARS, ENCODERS, VIEWS
 from ksaven.modules.variants import VARIANTS
 from ksaven.pipelines.configs import audio_pretrain_config, stage_configs, vision_pretrain_config
-from ksaven.pipelines.runner import pretrain_classifiers, train_cells
+from ksaven.pipelines.runner import check_same_run, drop_stale_evaluation, pretrain_classifiers, train_cells
 from ksaven.progress import StepTimer
 from ksaven.quickstart import QuickstartConfig as _Quickstart
 from ksaven.sensors.sounds import FAMILY_MODES
@@ -305,45 +304,10 @@ def grid_configs(config: ExperimentsConfig) -> dict:
 
 
 # ------------------------------------------------------------------------------------------------ checks
-#: Config keys a stage's checkpoint may differ in from the grid's run: its paths (the grid may be moved)
-#: and what only changes how long or how it is logged.
-_FREE = {
-    "out_dir",
-    "audio_checkpoint",
-    "vision_checkpoint",
-    "stage1_checkpoint",
-    "ppo.total_frames",
-    "ppo.checkpoint_every",
-    "ppo.eval_every",
-    "ppo.eval_episodes",
-    "ppo.logger",
-    "ppo.device",
-}
-
-
-def _flat(data: dict, prefix: str = "") -> dict:
-    out = {}
-    for key, value in data.items():
-        if isinstance(value, dict):
-            out.update(_flat(value, f"{prefix}{key}."))
-        else:
-            out[prefix + key] = value
-    return out
-
-
-def _check_same_run(step, path: Path, state: dict) -> None:
-    """Refuse to continue (or reuse) ``path`` when it was trained with another config than ``step``."""
-    have, want = _flat(state.get("config") or {}), _flat(config_dict(step))
-    differ = {k: (have[k], v) for k, v in want.items() if k not in _FREE and k in have and have[k] != v}
-    if differ:
-        raise ValueError(
-            f"{path} was trained with another config than this grid's (differs in {differ}, as "
-            "(there, asked)); choose another out_dir, or delete that run to train it again"
-        )
-
-
-def _plan(config: ExperimentsConfig, configs: dict) -> dict:
-    """``{(cell, stage): frames already trained}``, every existing checkpoint checked against its step."""
+def _check_existing_runs(config: ExperimentsConfig, configs: dict) -> None:
+    """Every checkpoint already under the grid's ``out_dir`` checked against the step that would continue it: a
+    ValueError names the first of another variant, stage or config, and a stage 1 asked for more frames after
+    its stage 2 was trained from it."""
     have = {}
     for cell in cells(config):
         for stage in cell.stages:
@@ -358,7 +322,7 @@ def _plan(config: ExperimentsConfig, configs: dict) -> dict:
                     f"{path} is a stage-{state.get('stage', 1)} {state.get('variant')!r} run, not stage "
                     f"{stage} of {cell.variant!r}; choose another out_dir"
                 )
-            _check_same_run(step, path, state)
+            check_same_run(step, path, state)
             have[cell, stage] = int(state["frames"])
         if 2 in cell.stages and have[cell, 2] and have[cell, 1] < configs[cell, 1].ppo.total_frames:
             raise ValueError(
@@ -367,21 +331,9 @@ def _plan(config: ExperimentsConfig, configs: dict) -> dict:
                 "was already trained from it; keep stage1_frames, or delete that stage 2 to train it "
                 "again"
             )
-    return have
 
 
 # ------------------------------------------------------------------------------------------------ running
-def _drop_stale_evaluation(folder: Path, checkpoint: Path, frames: int) -> bool:
-    """Delete ``folder`` (an agent's per-episode results) when they are of another checkpoint than
-    ``checkpoint`` at ``frames``; True when it did."""
-    for meta in folder.glob("*.meta.json"):
-        tag = json.loads(meta.read_text()).get("tag", {})
-        if tag.get("frames") != frames or tag.get("checkpoint") != str(checkpoint):
-            shutil.rmtree(folder)
-            return True
-    return False
-
-
 def _evaluate_cell(
     cell: Cell, frames: dict[int, int], *, config: ExperimentsConfig, configs: dict, results: dict, evaluation: dict
 ) -> list[str]:
@@ -393,7 +345,7 @@ def _evaluate_cell(
     agents = {}
     for stage in evaluated:
         checkpoint = Path(configs[cell, stage].out_dir) / "last.pt"
-        if _drop_stale_evaluation(directory / "evaluation" / f"stage{stage}", checkpoint, frames[stage]):
+        if drop_stale_evaluation(directory / "evaluation" / f"stage{stage}", checkpoint, frames[stage]):
             did.append(f"stage {stage}'s results of an earlier checkpoint dropped")
         agents[stage] = f"stage{stage}={checkpoint}"
     done = evaluate_agents(list(agents.values()), out=directory / "evaluation", agent_seeds=[cell.seed], **evaluation)
@@ -415,7 +367,7 @@ def run_experiments(config: ExperimentsConfig, *, resume: bool = False, progress
     check_config(config)
     configs = grid_configs(config)
     grid = cells(config)
-    _plan(config, configs)  # every check before anything runs
+    _check_existing_runs(config, configs)  # every check before anything runs
     root = Path(config.out_dir)
     steps = StepTimer()
     classifiers = [k for k in configs if k[0] in ("pretrain_audio", "pretrain_vision")]

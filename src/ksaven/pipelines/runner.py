@@ -10,10 +10,13 @@ Ctrl-C) ends the loop, to be continued by running the pipeline again.
 from __future__ import annotations
 
 import dataclasses
+import json
+import shutil
 from collections.abc import Callable, Hashable
 from pathlib import Path
 
 from ksaven.checkpoints import load_checkpoint
+from ksaven.config import config_dict
 from ksaven.pipelines.configs import STAGES
 from ksaven.pretrain import pretrain_unless_done
 from ksaven.progress import StepTimer
@@ -34,6 +37,59 @@ def stage_frames(config, stage: int) -> int:
 def trained_frames(path: str | Path) -> int:
     """The frames the training checkpoint ``path`` holds; 0 when there is none."""
     return int(load_checkpoint(path, "ppo")["frames"]) if Path(path).exists() else 0
+
+
+#: Config keys a stage's checkpoint may differ in from the run a pipeline asks for: its paths (the pipeline's
+#: folder may be moved) and what only changes how long the run trains or how it is logged.
+FREE_KEYS = {
+    "out_dir",
+    "audio_checkpoint",
+    "vision_checkpoint",
+    "init_checkpoint",
+    "stage1_checkpoint",
+    "ppo.total_frames",
+    "ppo.checkpoint_every",
+    "ppo.eval_every",
+    "ppo.eval_episodes",
+    "ppo.logger",
+    "ppo.device",
+    "imitation.total_frames",
+    "imitation.logger",
+    "imitation.device",
+}
+
+
+def _flat(data: dict, prefix: str = "") -> dict:
+    out = {}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = value
+    return out
+
+
+def check_same_run(config, path: Path, state: dict) -> None:
+    """Refuse to continue (or reuse) the checkpoint ``path`` (its ``state``) when it was trained with another
+    config than ``config`` in a key outside :data:`FREE_KEYS`."""
+    have, want = _flat(state.get("config") or {}), _flat(config_dict(config))
+    differ = {k: (have[k], v) for k, v in want.items() if k not in FREE_KEYS and k in have and have[k] != v}
+    if differ:
+        raise ValueError(
+            f"{path} was trained with another config than this run asks for (differs in {differ}, as "
+            "(there, asked)); choose another out_dir, or delete that run to train it again"
+        )
+
+
+def drop_stale_evaluation(folder: Path, checkpoint: Path, frames: int) -> bool:
+    """Delete ``folder`` (an agent's per-episode results) when they are of another checkpoint than
+    ``checkpoint`` at ``frames``; True when it did."""
+    for meta in folder.glob("*.meta.json"):
+        tag = json.loads(meta.read_text()).get("tag", {})
+        if tag.get("frames") != frames or tag.get("checkpoint") != str(checkpoint):
+            shutil.rmtree(folder)
+            return True
+    return False
 
 
 def pretrain_classifiers(classifiers: dict[str, object], steps: StepTimer, *, progress: bool = True) -> None:

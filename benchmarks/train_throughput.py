@@ -20,7 +20,7 @@ each step read), which lives until GAE has run. Target: under 100 KB stored per 
 classifier checkpoints stand in for the pretrained ones (the cost is the same).
 
     python benchmarks/train_throughput.py [--variants savi ksaven] [--stages 1 2] [--envs 16] [--frames 1600]
-                                          [--d-model 64] [--memory 150] [--workers 1]
+                                          [--d-model 64] [--heads 4] [--memory 150] [--workers 1] [--device cpu]
                                           [--vision-scores per_view per_step]
 """
 
@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 
 import torch
+from torchrl.collectors import Collector
 
 from ksaven import keys
 from ksaven.checkpoints import save_checkpoint
@@ -67,6 +68,13 @@ def checkpoints(root: Path) -> tuple[Path, Path]:
     return tuple(out)
 
 
+def clock() -> float:
+    """``time.perf_counter()`` after the GPU's queued work, if there is a GPU (its kernels run asynchronously)."""
+    if torch.cuda.is_available():
+        torch.cuda.synchronize()
+    return time.perf_counter()
+
+
 def model_only(net, batch, n: int, memory: int) -> float:
     """Forward + backward frames/s of ``net``'s step (the keyed parts the PPO loss runs) on ``n`` frames of a
     collected batch (a PPO minibatch), with a scene memory of ``memory`` entries when ``memory`` > 1."""
@@ -75,13 +83,13 @@ def model_only(net, batch, n: int, memory: int) -> float:
     opt = torch.optim.Adam([p for p in net.parameters() if p.requires_grad])
     best = float("inf")
     for _ in range(3):
-        start = time.perf_counter()
+        start = clock()
         out = step(frames.clone())
         loss = out.get(keys.LOGITS).logsumexp(-1).mean() + out.get(keys.VALUE_ESTIMATE).mean()
         (loss + out.get(keys.LOCATION_ESTIMATE).mean()).backward()
         opt.step()
         opt.zero_grad()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return n / best
 
 
@@ -90,11 +98,11 @@ def env_rate(make_env, steps: int) -> float:
     env = make_env()
     td = env.reset()
     n = env.batch_size[0]
-    start = time.perf_counter()
+    start = clock()
     for _ in range(steps):
         td.set(keys.ACTION, torch.randint(0, 4, (n,)))
         _, td = env.step_and_maybe_reset(td)
-    return steps * n / (time.perf_counter() - start)
+    return steps * n / (clock() - start)
 
 
 def perception_seconds_per_frame(make_env, repeats: int = 5) -> float:
@@ -106,11 +114,13 @@ def perception_seconds_per_frame(make_env, repeats: int = 5) -> float:
     best = float("inf")
     for _ in range(repeats):
         td = observed.clone()
-        td.set(keys.AUDIO, 0.1 * torch.randn(td.get(keys.AUDIO).shape, generator=generator))
+        td.set(
+            keys.AUDIO, 0.1 * torch.randn(td.get(keys.AUDIO).shape, generator=generator)
+        )  # on the CPU, as the task's
         td.set(keys.RGB, torch.randint(0, 256, td.get(keys.RGB).shape, dtype=torch.uint8, generator=generator))
-        start = time.perf_counter()
+        start = clock()
         env.transform._reset(td.empty(), td)  # each transform as it runs on a reset's observations
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return best / env.batch_size[0]
 
 
@@ -118,20 +128,26 @@ def view_tables(make_env, world) -> float:
     """Compute the per-view feature tables of the training houses (as the views are rendered before timing);
     returns the seconds it took (0 when the env has none, or they were on disk)."""
     sensors = [s for s in make_env().base_env.task.sensors if isinstance(s, ViewFeatureSensor)]
-    start = time.perf_counter()
+    start = clock()
     for sensor in sensors:
         for index in world.house_indices("seen"):
             sensor.table(world.house(index))
-    return time.perf_counter() - start
+    return clock() - start
 
 
 def collected_batch(make_env, net, memory_size: int, frames: int):
-    """One batch of ``frames`` frames (an update's) collected by ``net``'s policy, and that policy."""
-    from torchrl.collectors import Collector
-
+    """One batch of ``frames`` frames (an update's) collected by ``net``'s policy (on the device ``net`` is on),
+    and that policy."""
     modules = make_actor_critic(net, memory_size)
+    device = next(net.parameters()).device
+    devices = {} if device.type == "cpu" else dict(policy_device=device, storing_device=device)
     collector = Collector(
-        make_env(), modules.policy, frames_per_batch=frames, total_frames=frames, auto_register_policy_transforms=False
+        make_env(),
+        modules.policy,
+        frames_per_batch=frames,
+        total_frames=frames,
+        auto_register_policy_transforms=False,
+        **devices,
     )
     batch = next(iter(collector))
     collector.shutdown()
@@ -148,15 +164,15 @@ def policy_seconds_per_frame(batch, policy) -> float:
     """Inference time of ``policy`` per frame, replayed on the root observations of a collected batch."""
     inputs = [batch[:, t].exclude(keys.NEXT).clone() for t in range(batch.shape[1])]
     with torch.no_grad():
-        start = time.perf_counter()
+        start = clock()
         for td in inputs:
             policy(td)
-    return (time.perf_counter() - start) / batch.numel()
+    return (clock() - start) / batch.numel()
 
 
 def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world, root: Path) -> dict:
     memory = args.memory if stage == 2 else 1
-    net = build_network(variant, d_model=args.d_model, heads=4)
+    net = build_network(variant, d_model=args.d_model, heads=args.heads)
     entry = net.spec.entry_dim
     if stage == 2:
         freeze_for_stage2(net)
@@ -171,6 +187,7 @@ def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world
         memory=(memory, entry) if stage == 2 else None,
         gen_v=frozen_copy(net.entry.gen_v) if stage == 2 else None,
         vision_scores=vision_scores,
+        device=args.device,
     )
     tables_s = view_tables(make_env, world)
     sensors = functools.partial(agent_sensors, vision_checkpoint=vision, vision_scores=vision_scores)
@@ -183,6 +200,7 @@ def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world
         minibatches=args.minibatches,
         eval_every=0,
         logger="",
+        device=args.device,
         collector_workers=args.workers,
     )
     summary = train_ppo(
@@ -195,9 +213,8 @@ def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world
         stage=stage,
     )
     per_frame = {k: summary[f"time/{k}_s"] / args.frames for k in ("collect", "gae", "update")}
-    batch, policy = collected_batch(
-        make_env, build_network(variant, d_model=args.d_model, heads=4), memory, args.frames // args.workers
-    )
+    fresh = build_network(variant, d_model=args.d_model, heads=args.heads).to(args.device)
+    batch, policy = collected_batch(make_env, fresh, memory, args.frames // args.workers)
     model = model_only(net, batch, args.frames // args.minibatches, memory)
     floor = {
         "env": 1 / env_rate(base, steps),
@@ -250,7 +267,9 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=3)
     parser.add_argument("--epochs", type=int, default=2)
     parser.add_argument("--minibatches", type=int, default=2)
-    parser.add_argument("--d-model", type=int, default=64)
+    parser.add_argument("--d-model", type=int, default=64, help="the SMT's width (the paper: 256)")
+    parser.add_argument("--heads", type=int, default=4, help="attention heads (the paper: 8)")
+    parser.add_argument("--device", default="cpu", help="where the network trains and the transforms run (cuda)")
     parser.add_argument("--houses", type=int, default=12)
     parser.add_argument("--memory", type=int, default=150, help="the stage-2 memory size")
     parser.add_argument("--workers", type=int, default=1, help="collector processes (ppo.collector_workers)")
@@ -266,8 +285,8 @@ def main() -> None:
     torch.manual_seed(0)
     print(
         f"{args.envs} envs, {args.frames} frames an update, {args.epochs} epochs x {args.minibatches} minibatches, "
-        f"d_model {args.d_model}, stage-2 memory {args.memory}, {torch.get_num_threads()} threads, "
-        f"{args.workers} collector worker(s)"
+        f"d_model {args.d_model}, {args.heads} heads, stage-2 memory {args.memory}, {torch.get_num_threads()} "
+        f"threads, {args.workers} collector worker(s), device {args.device}"
     )
     with tempfile.TemporaryDirectory() as tmp:
         audio, vision = checkpoints(Path(tmp))
@@ -281,6 +300,15 @@ def main() -> None:
                 for vision_scores in args.vision_scores if variant_spec(variant).gen_v else args.vision_scores[:1]:
                     results.append(run(args, variant, stage, vision_scores, audio, vision, world, Path(tmp)))
                     report(results[-1])
+        print(
+            "\n| variant | stage | vision scores | whole loop frames/s | floor frames/s | fraction | "
+            "model only frames/s | KB stored / frame |\n|---|---:|---|---:|---:|---:|---:|---:|"
+        )
+        for r in results:
+            print(
+                f"| {r['variant']} | {r['stage']} | {r['vision_scores'] or '-'} | {r['pipeline']:.0f} | "
+                f"{1 / sum(r['floor'].values()):.0f} | {r['fraction']:.2f} | {r['model']:.0f} | {r['bytes'] / 1024:.0f} |"
+            )
         for stage in args.stages:  # the two vision-score paths of a variant, side by side
             for variant in args.variants:
                 rates = {

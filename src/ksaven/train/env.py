@@ -24,7 +24,8 @@ from __future__ import annotations
 import copy
 import os
 
-from torchrl.envs import Compose, ExcludeTransform, ObservationNorm, TransformedEnv
+import torch
+from torchrl.envs import Compose, DeviceCastTransform, ExcludeTransform, ObservationNorm, TransformedEnv
 
 from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
@@ -75,7 +76,13 @@ def agent_sensors(
     return sensors + ([OracleSensor()] if oracle else [])
 
 
-def agent_transforms(
+def agent_transforms(num_envs: int, **options) -> Compose:
+    """The transforms above, for an env of batch ``[num_envs]`` with the default sensors (the evaluator puts
+    them behind its own env); ``options`` are :func:`agent_transform_list`'s."""
+    return Compose(*agent_transform_list(num_envs, **options))
+
+
+def agent_transform_list(
     num_envs: int,
     *,
     audio_checkpoint: str | os.PathLike,
@@ -86,9 +93,8 @@ def agent_transforms(
     mute: bool = False,
     view: str = "resize",
     vision_scores: str = "per_view",
-) -> Compose:
-    """The transforms above, for an env of batch ``[num_envs]`` with the default sensors (the evaluator puts
-    them behind its own env); ``recurrent_size`` primes the GRU state of the seq2seq baselines,
+) -> list:
+    """The transforms above, in order, for an env of batch ``[num_envs]``; ``recurrent_size`` primes the GRU state of the seq2seq baselines,
     ``memory = (S, E)`` the stage-2 memory; ``gen_v`` (stage 2, the stage-1 network's frozen GEN^v) adds
     ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores.
     ``mute`` zeroes the waveform first (``MuteAudio``: the control of an agent that hears nothing); ``view`` is
@@ -115,7 +121,7 @@ def agent_transforms(
     )
     transforms.append(AreaResize() if view == "resize" else CentreCrop())
     transforms.append(policy_primers(num_envs, recurrent_size, memory))
-    return Compose(*transforms)
+    return transforms
 
 
 def make_agent_env(
@@ -134,29 +140,37 @@ def make_agent_env(
     view: str = "resize",
     oracle: bool = False,
     vision_scores: str = "per_view",
+    device: str | torch.device | None = None,
 ) -> TransformedEnv:
     """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split);
     ``families`` is the sound library's (``"shuffled"``: the sound-family control, heard through an audio
     classifier trained on the same sounds); ``oracle`` adds the privileged ``OracleSensor`` (stage 0's
-    teacher); ``vision_scores`` is where the vision scores are computed (:data:`VISION_SCORES`); the other
-    arguments are :func:`agent_transforms`'."""
+    teacher); ``vision_scores`` is where the vision scores are computed (:data:`VISION_SCORES`); ``device``
+    (the training device, e.g. ``cuda``) moves the env's outputs there once, as they leave the numpy task
+    (``DeviceCastTransform``), and runs every transform there: the spectrogram, the frozen classifiers and GEN^v
+    on the GPU; ``None`` or ``cpu`` moves nothing. The other arguments are :func:`agent_transforms`'."""
     sensors = agent_sensors(families, vision_checkpoint=vision_checkpoint, vision_scores=vision_scores, oracle=oracle)
     base = SemanticAudioVisualNavEnv(
         num_envs, world=world, episodes=episodes, seed=seed, sensors=sensors, max_steps=max_steps
     )
-    return TransformedEnv(
-        base,
-        agent_transforms(
-            num_envs,
-            audio_checkpoint=audio_checkpoint,
-            vision_checkpoint=vision_checkpoint,
-            recurrent_size=recurrent_size,
-            memory=memory,
-            gen_v=gen_v,
-            view=view,
-            vision_scores=vision_scores,
-        ),
+    transforms = agent_transform_list(
+        num_envs,
+        audio_checkpoint=audio_checkpoint,
+        vision_checkpoint=vision_checkpoint,
+        recurrent_size=recurrent_size,
+        memory=memory,
+        gen_v=gen_v,
+        view=view,
+        vision_scores=vision_scores,
     )
+    device = torch.device("cpu" if device is None else device)
+    if device.type == "cpu":
+        return TransformedEnv(base, Compose(*transforms))
+    # the cast comes first; append_transform then moves each transform to the device the env reports after it
+    env = TransformedEnv(base, Compose(DeviceCastTransform(device)))
+    for transform in transforms:
+        env.append_transform(transform)
+    return env
 
 
 def frozen_copy(module):

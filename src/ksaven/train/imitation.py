@@ -228,7 +228,9 @@ def train_imitation(
     env = make_env()
     env.set_seed(config.seed + done_rounds)
     mix = TeacherMix()
-    devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
+    devices = (
+        {} if device.type == "cpu" else dict(policy_device=device, storing_device=device)
+    )  # the env says where it is
     bar = tqdm(
         total=per_round * rounds, initial=frames, unit="frame", desc=f"stage {stage} imitation", disable=not progress
     )

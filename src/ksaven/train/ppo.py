@@ -33,8 +33,10 @@ uninterrupted run would have, losing at most the updates since the last checkpoi
 the envs live in the workers' processes and their episodes in progress are not saved: a resumed run restarts
 them (and warns), so it is not the uninterrupted run exactly.
 
-``device`` places the network, the rollouts, GAE and the update (``cpu`` or ``cuda``); the env and its
-transforms step on the CPU and the collector moves their outputs to the policy.
+``device`` places the network, the rollouts, GAE and the update (``cpu`` or ``cuda``). The stage recipes
+build their envs with the same device (``make_agent_env(device=...)``): the task steps on the CPU, its
+outputs move to the device once, and the transforms run there; an env that stays on the CPU has its outputs
+moved to the policy by the collector.
 
 Stage 1 (memory S = 1) and stage 2 (``memory_size`` S, ``ksaven.train.stage2``) of the SMT agents, and the
 whole of training for the seq2seq baselines. Under ``torchrun`` the run is data parallel, DD-PPO style
@@ -242,7 +244,9 @@ class PPORun:
         config, device = self.config, self.device
         batches = -(-(config.total_frames - self.frames) // self.per_update)
         # the env steps on the CPU; on a GPU the collector moves its outputs to the policy and stores rollouts there
-        devices = {} if device.type == "cpu" else dict(env_device="cpu", policy_device=device, storing_device=device)
+        devices = (
+            {} if device.type == "cpu" else dict(policy_device=device, storing_device=device)
+        )  # the env says where it is
         self.cap = start_distance_limit(config.curriculum, self.frames, config.total_frames)
         self.collector = make_collector(
             make_env,

@@ -63,6 +63,7 @@ def run_stage0(
         max_steps=config.max_steps,
         families=config.families,
         view=config.model.view,
+        device=config.imitation.device,
         oracle=True,
     )
     resume = start_run(config, resume, overwrite)

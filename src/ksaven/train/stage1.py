@@ -167,6 +167,7 @@ def run_stage1(
         recurrent_size=config.model.hidden if spec.policy == "gru" else 0,
         families=config.families,
         view=config.model.view,
+        device=config.ppo.device,
     )
     resume = start_run(config, resume, overwrite)
     return train_ppo(

@@ -135,6 +135,7 @@ def run_stage2(
         gen_v=frozen_copy(net.entry.gen_v),
         families=config.families,
         view=config.model.view,
+        device=(config.imitation if imitation else config.ppo).device,
         oracle=imitation,
     )  # the imitation's teacher
     if imitation:

@@ -2,11 +2,12 @@
 (collection + GAE + update) on the real env pipeline against the floor of a frame's work measured in the
 same run, where the time goes, and the bytes stored per collected frame.
 
-The floor is the sum of four costs per frame, each measured alone: the env stepped with random actions (its
-sensors, the per-view vision scores among them), the frozen perception (the pipeline's transforms:
-spectrogram, classifiers, GEN^v, norms) on synthetic observations of the env's batch (new waveforms and
-views, so no score cache helps), policy inference (a collected batch replayed through the policy), and the
-update at the network's model-only rate (forward + backward on synthetic inputs, ``epochs`` passes). The
+The floor is the sum of four costs per frame, each measured alone: the env stepped with random actions of a
+fixed seed (its sensors, the per-view vision scores among them; warmed up for an update's steps first), the
+frozen perception (the pipeline's transforms: spectrogram, classifiers, GEN^v, norms: the same actions and
+episodes through the whole pipeline, less the env alone), policy inference (a collected batch replayed
+through the policy), and the update at the network's model-only rate (forward + backward on a minibatch of
+the collected frames, ``epochs`` passes). The
 fraction is the whole loop's rate over 1 / floor: what is left is glue (TorchRL's collector and
 tensordicts, GAE, the loss's bookkeeping, logging). Target: at least 0.8 in both stages.
 
@@ -93,35 +94,18 @@ def model_only(net, batch, n: int, memory: int) -> float:
     return n / best
 
 
-def env_rate(make_env, steps: int) -> float:
-    """Frames/s of ``make_env()`` stepped with uniformly random actions (no policy)."""
-    env = make_env()
+def seconds_per_frame(env, steps: int, warmup: int) -> float:
+    """Seconds per frame of ``env`` stepped with uniformly random actions of a fixed seed (no policy), after
+    ``warmup`` steps that fill its sound and impulse-response caches as a run's first batches do."""
+    generator = torch.Generator().manual_seed(0)
     td = env.reset()
     n = env.batch_size[0]
-    start = clock()
-    for _ in range(steps):
-        td.set(keys.ACTION, torch.randint(0, 4, (n,)))
+    for i in range(warmup + steps):
+        if i == warmup:
+            start = clock()
+        td.set(keys.ACTION, torch.randint(0, 4, (n,), generator=generator).to(td.device))
         _, td = env.step_and_maybe_reset(td)
-    return steps * n / (clock() - start)
-
-
-def perception_seconds_per_frame(make_env, repeats: int = 5) -> float:
-    """The env pipeline's transforms alone, per frame: applied to a reset's observations with new random
-    waveforms and views each time (best of ``repeats``)."""
-    env = make_env()
-    observed = env.base_env.reset()
-    generator = torch.Generator().manual_seed(0)
-    best = float("inf")
-    for _ in range(repeats):
-        td = observed.clone()
-        td.set(
-            keys.AUDIO, 0.1 * torch.randn(td.get(keys.AUDIO).shape, generator=generator)
-        )  # on the CPU, as the task's
-        td.set(keys.RGB, torch.randint(0, 256, td.get(keys.RGB).shape, dtype=torch.uint8, generator=generator))
-        start = clock()
-        env.transform._reset(td.empty(), td)  # each transform as it runs on a reset's observations
-        best = min(best, clock() - start)
-    return best / env.batch_size[0]
+    return (clock() - start) / (steps * n)
 
 
 def view_tables(make_env, world) -> float:
@@ -192,7 +176,7 @@ def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world
     tables_s = view_tables(make_env, world)
     sensors = functools.partial(agent_sensors, vision_checkpoint=vision, vision_scores=vision_scores)
     base = functools.partial(SemanticAudioVisualNavEnv, args.envs, world=world, sensors=sensors())
-    steps = max(20, args.frames // args.envs // 2)
+    steps = max(20, args.frames // args.envs)  # an update's steps
     config = PPOConfig(
         total_frames=args.frames * args.updates,
         frames_per_batch=args.frames,
@@ -217,8 +201,9 @@ def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world
     batch, policy = collected_batch(make_env, fresh, memory, args.frames // args.workers)
     model = model_only(net, batch, args.frames // args.minibatches, memory)
     floor = {
-        "env": 1 / env_rate(base, steps),
-        "perception": perception_seconds_per_frame(make_env),
+        "env": (env_s := seconds_per_frame(base(), steps, warmup=steps)),
+        # the same actions and episodes through the whole pipeline: the difference is the transforms' work
+        "perception": max(seconds_per_frame(make_env(), steps, warmup=steps) - env_s, 0.0),
         "policy inference": policy_seconds_per_frame(batch, policy),
         "update": args.epochs / model,
     }

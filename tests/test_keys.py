@@ -8,9 +8,18 @@ from ksaven import keys
 
 SRC = Path(ksaven.__file__).parent
 KEY_VALUES = {v for k, v in vars(keys).items() if k.isupper() and isinstance(v, str)} - {keys.METRICS}
-#: Files whose strings may coincide with a key without being one: SoundSpaces' episode-file field names
-#: and the CLI's ``pretrain audio|vision`` sub-command names.
-NOT_KEYS = {("world/episodes.py", "episode_id"), ("cli.py", "audio")}
+#: Files whose strings may coincide with a key without being one: SoundSpaces' episode-file and observation-file
+#: field names and the CLI's ``pretrain audio|vision`` sub-command names.
+NOT_KEYS = {
+    ("world/episodes.py", "episode_id"),
+    ("cli.py", "audio"),
+    ("soundspaces/episodes.py", "episode_id"),
+    ("soundspaces/fixture.py", "episode_id"),
+    ("soundspaces/fixture.py", "rgb"),
+    ("soundspaces/fixture.py", "depth"),
+    ("soundspaces/observations.py", "rgb"),
+    ("soundspaces/observations.py", "depth"),
+}
 
 
 def test_no_key_is_spelled_outside_keys_py():

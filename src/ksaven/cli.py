@@ -5,7 +5,8 @@
     ksaven episodes build                  build the val and test episode sets
     ksaven evaluate --agent random         evaluate agents on the four test splits (or --split ...): random,
                                            oracle, or a checkpoint (--agent ksaven_runs/stage2/last.pt); several
-                                           --agent-seed: mean over seeds; --compare A B: paired differences
+                                           --agent-seed: mean over seeds; --compare A B: paired differences;
+                                           --data soundspaces:ROOT: on a SoundSpaces data root
     ksaven kg build --houses seen          build the knowledge graph from co-occurrence counts
     ksaven kg export | kg plot             the paper's graph as triples; its ISOMAP views as PNG
     ksaven views build                     render every view of the world's houses into the cache
@@ -47,6 +48,10 @@ from ksaven.runtime import tune_allocator
 
 
 def _world(args):
+    if getattr(args, "data", None):
+        from ksaven.soundspaces.world import open_data
+
+        return open_data(args.data)
     from ksaven.world import World
 
     return World(seed=args.world_seed, num_houses=args.num_houses)
@@ -103,7 +108,7 @@ def cmd_evaluate(args) -> int:
         args.agent or ["random", "oracle"],
         world=_world(args),
         out=args.out,
-        splits=_splits(args),
+        splits=args.split,
         num_episodes=args.num_episodes,
         object_split=args.object_split,
         episode_seed=args.episode_seed,
@@ -466,7 +471,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="the audio classifier of trained agents (default: the one their training config names)",
     )
     p.add_argument("--vision-checkpoint", default=None, help="the vision classifier of trained agents (likewise)")
-    p.add_argument("--split", action="append", help="SH/HS, SH/US, UH/HS or UH/US (repeatable; default all four)")
+    p.add_argument(
+        "--split",
+        action="append",
+        help="SH/HS, SH/US, UH/HS or UH/US (repeatable; default all four); with --data, the root's splits "
+        "(train, val, ...; default all)",
+    )
+    p.add_argument(
+        "--data",
+        default=None,
+        help="soundspaces:ROOT (or soundspaces/mp3d:ROOT, soundspaces/replica:ROOT): evaluate on a SoundSpaces 1 "
+        "data root instead of ksaven's houses (docs/soundspaces.md)",
+    )
     p.add_argument(
         "--compare",
         nargs=2,

@@ -6,6 +6,7 @@ Registered as ``ksaven/SemanticAudioNav-v0`` (``max_episode_steps=500``) when ``
     env = gymnasium.make("ksaven/SemanticAudioNav-v0")                   # training episodes
     env = gymnasium.make("ksaven/SemanticAudioNav-v0", episodes="UH/US")  # a test split
     env = gymnasium.make("ksaven/SemanticAudioNav-v0", privileged=True)   # oracle and diagnostic agents
+    env = gymnasium.make("ksaven/SemanticAudioNav-v0", data="soundspaces:/path/to/sound-spaces/data")
 
 **Observation**: a ``Dict`` of what an agent may read: ``rgb`` uint8 [3, 128, 128], ``depth`` float32
 [1, 128, 128] in [0, 1], ``audio`` float32 [2, 16000] in [-1, 1], ``pose`` float32 [4] (x, y in metres and
@@ -55,6 +56,7 @@ from ksaven.envs.nav_env import episode_source
 from ksaven.envs.task import NavTask
 from ksaven.sensors import Sensor, default_sensors
 from ksaven.sensors.base import Field
+from ksaven.soundspaces.world import open_data
 from ksaven.world.episodes import MAX_STEPS
 from ksaven.world.navigation import NUM_ACTIONS
 from ksaven.world.world import World
@@ -104,6 +106,8 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
         world: the houses (the default world of 85 if None).
         num_houses, world_seed: the world to build when ``world`` is None (85 houses, seed 0 by default); the
             same spelling as the configs and the ``ksaven`` command line.
+        data: ``soundspaces:ROOT`` (or ``soundspaces/mp3d:ROOT``, ``soundspaces/replica:ROOT``): a SoundSpaces data
+            root as the world (``ksaven.soundspaces``; its ``train`` episodes unless ``episodes`` names a split).
         episodes: ``None``/``"train"`` (sampled training episodes), a split name, an ``EpisodeSet`` or an
             ``EpisodeSource`` (then reseeded like the sampled stream, see ``seed``).
         object_split: which objects are heard.
@@ -131,6 +135,7 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
         world: World | None = None,
         num_houses: int | None = None,
         world_seed: int | None = None,
+        data: str | None = None,
         episodes=None,
         object_split: str = "default",
         seed: int | None = None,
@@ -143,13 +148,16 @@ class SemanticAudioNavGymEnv(gymnasium.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not supported; expected None or 'rgb_array'")
         _one_thread_if_forked()
-        if world is not None and (num_houses is not None or world_seed is not None):
-            raise ValueError("pass world= or num_houses= / world_seed=, not both")
+        if sum((world is not None, num_houses is not None or world_seed is not None, data is not None)) > 1:
+            raise ValueError("pass one of world=, num_houses= / world_seed= and data=")
+        if data is not None:
+            world = open_data(data)
         if world is None:
             world = World(seed=world_seed or 0, **({} if num_houses is None else {"num_houses": num_houses}))
         self.world = world
         source = episode_source(self.world, episodes, object_split=object_split)
-        self.task = NavTask(1, self.world, source, default_sensors() if sensors is None else sensors, max_steps)
+        sensors = default_sensors(world=self.world) if sensors is None else sensors
+        self.task = NavTask(1, self.world, source, sensors, max_steps)
         self._stream_seeded = seed is not None
         if seed is not None:
             self.task.reseed(seed)

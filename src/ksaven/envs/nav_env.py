@@ -30,7 +30,7 @@ from ksaven.envs.sources import EpisodeSource, FixedEpisodes, SampledEpisodes
 from ksaven.envs.task import METRIC_FIELDS, NavTask
 from ksaven.sensors import Sensor, default_sensors
 from ksaven.sensors.base import Field
-from ksaven.world.episodes import MAX_STEPS, EpisodeSampler, EpisodeSet, load_or_build_episode_set
+from ksaven.world.episodes import MAX_STEPS, EpisodeFiles, EpisodeSampler, EpisodeSet, load_or_build_episode_set
 from ksaven.world.navigation import NUM_ACTIONS
 from ksaven.world.world import World
 
@@ -45,8 +45,12 @@ def episode_source(
 
     ``None`` or ``"train"``: training episodes sampled on the fly from ``seed``; a split name (``val``,
     ``SH/HS``, ``SH/US``, ``UH/HS``, ``UH/US``): that episode set, loaded from the world's cache or built;
-    an ``EpisodeSet`` or an ``EpisodeSource``: as given.
+    an ``EpisodeSet`` or an ``EpisodeSource``: as given. A world whose episodes are files
+    (:class:`~ksaven.world.episodes.EpisodeFiles`, a SoundSpaces root) plays its split's episodes in order, ``train``
+    for None.
     """
+    if isinstance(world, EpisodeFiles) and (episodes is None or isinstance(episodes, str)):
+        return FixedEpisodes(world.episode_set(episodes or "train"))
     if episodes is None or episodes == "train":
         return SampledEpisodes(EpisodeSampler(world, "train", object_split=object_split, seed=seed))
     if isinstance(episodes, str):
@@ -80,7 +84,7 @@ class SemanticAudioVisualNavEnv(EnvBase):
         episodes: what to run (see :func:`episode_source`); training episodes if None.
         object_split: which objects are heard, when episodes are given by split name.
         seed: seed of sampled training episodes; :meth:`set_seed` changes it.
-        sensors: observation providers; :func:`ksaven.sensors.default_sensors` if None.
+        sensors: observation providers; :func:`ksaven.sensors.default_sensors` (of the world) if None.
         max_steps: actions before an episode is truncated (500).
         device: where the tensors go (the simulation itself runs on the CPU).
     """
@@ -104,7 +108,11 @@ class SemanticAudioVisualNavEnv(EnvBase):
         self._object_split = object_split
         source = episode_source(self.world, episodes, object_split=object_split, seed=seed)
         self.task = NavTask(
-            int(num_envs), self.world, source, default_sensors() if sensors is None else sensors, max_steps
+            int(num_envs),
+            self.world,
+            source,
+            default_sensors(world=self.world) if sensors is None else sensors,
+            max_steps,
         )
         self._make_specs()
 

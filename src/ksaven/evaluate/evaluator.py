@@ -166,11 +166,13 @@ def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict, max_step
     return {}
 
 
-def _agent_sensors(agent) -> list[Sensor]:
-    """The sensors an agent declares it reads (``agent.sensors``, classes), else the default ones, playing the
-    sound families it declares (``agent.families``, default ``"default"``)."""
+def _agent_sensors(agent, world) -> list[Sensor]:
+    """The sensors an agent declares it reads (``agent.sensors``, classes), else the world's default ones, playing
+    the sound families it declares (``agent.families``, default ``"default"``)."""
     wanted = getattr(agent, "sensors", None)
-    return default_sensors(getattr(agent, "families", "default")) if wanted is None else [cls() for cls in wanted]
+    if wanted is None:
+        return default_sensors(getattr(agent, "families", "default"), world=world)
+    return [cls() for cls in wanted]
 
 
 def evaluate(
@@ -214,7 +216,11 @@ def evaluate(
 
 def _run(agent, episodes: EpisodeSet, world, num_envs, jsonl, max_steps, progress, description, done) -> None:
     env = SemanticAudioVisualNavEnv(
-        num_envs, world=world, episodes=FixedEpisodes(episodes), sensors=_agent_sensors(agent), max_steps=max_steps
+        num_envs,
+        world=world,
+        episodes=FixedEpisodes(episodes),
+        sensors=_agent_sensors(agent, world),
+        max_steps=max_steps,
     )
     task = env.task
     if hasattr(agent, "transform"):

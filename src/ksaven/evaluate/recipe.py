@@ -36,6 +36,7 @@ from ksaven.evaluate.tables import compare as paired
 from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
 from ksaven.evaluate.trained import load_trained_agent
 from ksaven.world import World, load_or_build_episode_set
+from ksaven.world.episodes import check_split, default_splits
 
 
 @dataclasses.dataclass
@@ -210,14 +211,12 @@ def evaluate_agents(
     compare=(),
     progress: bool = True,
 ) -> Evaluation:
-    """Evaluate ``agents`` on ``splits`` (default: the four test splits) for each of ``agent_seeds``; writes the
+    """Evaluate ``agents`` on ``splits`` (default: the four test splits; a SoundSpaces root's: all its splits) for each of ``agent_seeds``; writes the
     per-episode results, the tables and the comparisons under ``out`` (see the module docstring) and resumes
     from the results already there. ``num_episodes`` is per split: one count for all, or ``{split: count}``
     with every split named. ``compare`` holds pairs of ``agents``."""
     agents = list(agents)
-    splits = list(splits or ontology.TEST_SPLITS)
-    for split in splits:
-        ontology.episode_split(split)
+    splits = [check_split(world, split) for split in splits or default_splits(world)]
     counts = _episode_counts(num_episodes, splits)
     seeds = _seed_list(agent_seeds)
     pairs = _pairs(compare, agents)  # every check before anything runs
@@ -269,7 +268,7 @@ def evaluate_agents(
                         num_envs=num_envs,
                         progress=progress,
                         tag=tag,
-                        jsonl=directory / f"{ontology.split_file_name(split)}.jsonl",
+                        jsonl=directory / f"{split.lower().replace('/', '_')}.jsonl",
                         description=description,
                     )
                 )

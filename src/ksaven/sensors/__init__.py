@@ -7,18 +7,21 @@ interface.
 """
 
 from ksaven.sensors.audio import AudioSensor
-from ksaven.sensors.base import Field, Sensor
+from ksaven.sensors.base import Field, Sensor, SensorWorld
 from ksaven.sensors.privileged import GoalSensor, OracleSensor
 from ksaven.sensors.sounds import SoundLibrary
 from ksaven.sensors.state import CategorySensor, EpisodeIdSensor, PoseSensor
 from ksaven.sensors.vision import ViewCache, VisionSensor
 
 
-def default_sensors(families: str = "default") -> list[Sensor]:
+def default_sensors(families: str = "default", world=None) -> list[Sensor]:
     """The sensors of the default env: pose, category, episode id, vision, audio, and the privileged goal.
 
     ``families`` is the procedural sound library's (:class:`~ksaven.sensors.sounds.SoundLibrary`):
-    ``"default"``, or ``"shuffled"`` for the sound-family control."""
+    ``"default"``, or ``"shuffled"`` for the sound-family control. A ``world`` that brings its own sensors
+    (:class:`~ksaven.sensors.base.SensorWorld`, a SoundSpaces root) gives those instead."""
+    if isinstance(world, SensorWorld):
+        return world.default_sensors(families)
     audio = AudioSensor(SoundLibrary(families=families))
     return [PoseSensor(), CategorySensor(), EpisodeIdSensor(), VisionSensor(), audio, GoalSensor()]
 
@@ -32,6 +35,7 @@ __all__ = [
     "OracleSensor",
     "PoseSensor",
     "Sensor",
+    "SensorWorld",
     "ViewCache",
     "VisionSensor",
     "default_sensors",

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -67,3 +68,11 @@ class Sensor(abc.ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({', '.join(f.key for f in self.fields)})"
+
+
+@runtime_checkable
+class SensorWorld(Protocol):
+    """A world that brings its own default sensors (a SoundSpaces root, ``ksaven.soundspaces``: its views and audio
+    come from files, not from ksaven's renderer and acoustic model)."""
+
+    def default_sensors(self, families: str = "default") -> list[Sensor]: ...

@@ -97,7 +97,7 @@ def make_agent_env(
     ``families`` is the sound library's (``"shuffled"``: the sound-family control, heard through an audio
     classifier trained on the same sounds); ``oracle`` adds the privileged ``OracleSensor`` (stage 0's
     teacher); the other arguments are :func:`agent_transforms`'."""
-    sensors = default_sensors(families) + ([OracleSensor()] if oracle else [])
+    sensors = default_sensors(families, world=world) + ([OracleSensor()] if oracle else [])
     base = SemanticAudioVisualNavEnv(
         num_envs, world=world, episodes=episodes, seed=seed, sensors=sensors, max_steps=max_steps
     )

@@ -5,6 +5,7 @@ Nothing here knows about any RL framework: it is plain numpy/scipy data that the
 
 from ksaven.world.episodes import (
     Episode,
+    EpisodeFiles,
     EpisodeSampler,
     EpisodeSet,
     build_episode_set,
@@ -18,6 +19,7 @@ from ksaven.world.world import World
 
 __all__ = [
     "Episode",
+    "EpisodeFiles",
     "EpisodeSampler",
     "EpisodeSet",
     "HouseWorld",

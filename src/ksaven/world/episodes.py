@@ -26,6 +26,7 @@ import os
 import warnings
 import zlib
 from pathlib import Path
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -368,6 +369,31 @@ def build_episode_set(
     )
 
 
+@runtime_checkable
+class EpisodeFiles(Protocol):
+    """A world whose episodes come as files with it (a SoundSpaces root, ``ksaven.soundspaces``), not from ksaven's
+    sampler: it names its splits, checks a split name, and reads a split's episode set."""
+
+    @property
+    def splits(self) -> tuple[str, ...]: ...
+
+    def check_split(self, split: str) -> str: ...
+
+    def episode_set(self, split: str, *, num_episodes: int | None = None) -> EpisodeSet: ...
+
+
+def check_split(world, split: str) -> str:
+    """``split`` if ``world`` has it (a split of :mod:`ksaven.ontology`, or of an :class:`EpisodeFiles` world's
+    files), else a ValueError naming the splits it has."""
+    return world.check_split(split) if isinstance(world, EpisodeFiles) else ontology.episode_split(split).name
+
+
+def default_splits(world) -> tuple[str, ...]:
+    """The splits evaluated when none is named: the four test splits, or every split of an :class:`EpisodeFiles`
+    world."""
+    return tuple(world.splits) if isinstance(world, EpisodeFiles) else ontology.TEST_SPLITS
+
+
 def load_or_build_episode_set(
     world: World,
     split: str,
@@ -378,7 +404,10 @@ def load_or_build_episode_set(
     force: bool = False,
     progress: bool = False,
 ) -> EpisodeSet:
-    """The episode set of ``split`` from the world's cache, built and written first if missing or stale."""
+    """The episode set of ``split`` from the world's cache, built and written first if missing or stale; an
+    :class:`EpisodeFiles` world's own episodes (its first ``num_episodes``) as they are."""
+    if isinstance(world, EpisodeFiles):
+        return world.episode_set(split, num_episodes=num_episodes)
     if world.directory is None:
         return build_episode_set(world, split, num_episodes=num_episodes, object_split=object_split, seed=seed)
     path = episode_set_path(world, split, object_split, seed)

@@ -7,7 +7,7 @@ node, source and azimuth the episodes can hear, four sounds (a 1 s float clip at
 22.05 kHz among them) and a distractor, both writers' observation pickles (``scene_a``: the old writer's plain dicts
 of RGBA and depth in metres, 128 x 128; ``scene_b``: habitat ``Observations`` of RGB and depth in [0, 1], 64 x 64),
 and the ``train`` and ``val`` splits as ``{split}.json.gz`` with ``content/{scene}.json.gz`` (one ``val`` episode
-with a distractor). ``info.num_action`` is written as the moves of a shortest path only (a count that leaves out
+a scene with a distractor). ``info.num_action`` is written as the moves of a shortest path only (a count that leaves out
 turns and Stop), ``info.geodesic_distance`` as its length.
 
 Views encode where they were taken: the red channel is the node's id, green the angle / 90, blue 7; depth is
@@ -92,8 +92,7 @@ def _write_json_gz(path: Path, data) -> None:
 def _write_graph(path: Path) -> None:
     """``graph.pkl`` as SoundSpaces' metadata script writes it: a ``networkx.Graph`` pickled with its views cached.
 
-    networkx is imported here, not at the top: only writing a real graph pickle needs it (torch depends on it), the
-    reader never does."""
+    networkx is imported only when a graph file is written (torch depends on it): the reader never needs it."""
     import networkx
 
     graph = networkx.Graph()

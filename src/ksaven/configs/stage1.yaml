@@ -10,6 +10,7 @@ num_envs: 16
 max_steps: 500
 world_seed: 0
 num_houses: 85
+data: ""  # "": ksaven's houses; soundspaces:ROOT (or soundspaces/mp3d:ROOT, soundspaces/replica:ROOT): a SoundSpaces 1 root
 families: default   # the env's sounds: default | shuffled (the control, heard through an audio classifier of those sounds)
 init_checkpoint: ""  # a stage-0 checkpoint (recipes/stage0.py) to start from; "": fresh weights
 model:

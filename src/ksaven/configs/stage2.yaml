@@ -11,6 +11,7 @@ num_envs: 16
 max_steps: 500
 world_seed: 0
 num_houses: 85
+data: ""  # "": ksaven's houses; soundspaces:ROOT (or soundspaces/mp3d:ROOT, soundspaces/replica:ROOT): a SoundSpaces 1 root
 families: default  # the env's sounds: the stage-1 run's
 model:
   d_model: 64

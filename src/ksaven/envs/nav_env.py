@@ -210,7 +210,8 @@ class SemanticAudioVisualNavEnv(EnvBase):
         if limit is None:
             raise ValueError(
                 f"this env runs {self.task.source!r}, a fixed episode set; only sampled training "
-                "episodes (episodes=None or 'train') can have their start distance capped"
+                "episodes (episodes=None or 'train') of ksaven's houses can have their start distance capped (on a "
+                "world whose episodes are files, a SoundSpaces root, train without a curriculum: ppo.curriculum=[])"
             )
         limit(max_geodesic)
 

@@ -27,6 +27,7 @@ from ksaven.soundspaces.episodes import read_episode_set
 from ksaven.soundspaces.layout import DATASETS, Layout
 from ksaven.soundspaces.observations import SceneViewCache
 from ksaven.soundspaces.scene import SoundSpacesScene
+from ksaven.world import World
 from ksaven.world.episodes import EpisodeSet
 
 DATA_PREFIX = "soundspaces"
@@ -152,3 +153,11 @@ def open_data(spec: str) -> SoundSpacesWorld:
             f"soundspaces/replica:ROOT"
         )
     return SoundSpacesWorld(*parsed)
+
+
+def make_world(data: str, world_seed: int = 0, num_houses: int | None = None) -> World | SoundSpacesWorld:
+    """The world a recipe's ``data`` option names: ``""`` (or ``"ksaven"``) ksaven's houses of ``world_seed`` and
+    ``num_houses``, ``soundspaces:ROOT`` a SoundSpaces root (see :func:`parse_data`)."""
+    if data in ("", "ksaven", None):
+        return World(world_seed, **({} if num_houses is None else {"num_houses": num_houses}))
+    return open_data(data)

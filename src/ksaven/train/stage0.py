@@ -17,11 +17,11 @@ from ksaven import ontology
 from ksaven.config import config_dict, start_run
 from ksaven.modules.variants import variant
 from ksaven.sensors.sounds import family_assignment
+from ksaven.soundspaces.world import make_world
 from ksaven.train.env import make_agent_env
 from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
 from ksaven.train.policy import build_network
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint
-from ksaven.world import World
 
 
 @dataclasses.dataclass
@@ -34,6 +34,7 @@ class Stage0Config:
     max_steps: int = 500
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
+    data: str = ""  # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces 1 data root (docs/soundspaces.md)
     families: str = "default"
     model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)
     imitation: ImitationConfig = dataclasses.field(default_factory=ImitationConfig)
@@ -52,7 +53,7 @@ def run_stage0(
     net = build_network(config.variant, **config_dict(config.model))
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
-    world = World(config.world_seed, config.num_houses)
+    world = make_world(config.data, config.world_seed, config.num_houses)
     make_env = functools.partial(
         make_agent_env,
         config.num_envs,

@@ -20,10 +20,11 @@ from ksaven.config import config_dict, start_run
 from ksaven.evaluate.trained import PeriodicEvaluation
 from ksaven.modules.variants import variant
 from ksaven.sensors.sounds import family_assignment
+from ksaven.soundspaces.world import make_world
 from ksaven.train.env import make_agent_env, worker_num_envs
 from ksaven.train.policy import build_network
 from ksaven.train.ppo import PPOConfig, train_ppo
-from ksaven.world import World, build_episode_set
+from ksaven.world import build_episode_set
 
 
 @dataclasses.dataclass
@@ -76,6 +77,7 @@ class Stage1Config:
     max_steps: int = 500
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
+    data: str = ""  # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces 1 data root (docs/soundspaces.md)
     families: str = "default"  # the env's sounds: default, or shuffled (the control; its audio classifier too)
     #: a stage-0 checkpoint (recipes/stage0.py, the oracle imitated) whose weights stage 1 starts from; "": fresh
     init_checkpoint: str = ""
@@ -154,7 +156,7 @@ def run_stage1(
         load_stage0(net, config)
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
-    world = World(config.world_seed, config.num_houses)
+    world = make_world(config.data, config.world_seed, config.num_houses)
     slots = worker_num_envs(config.num_envs, config.ppo.collector_workers, config.ppo.frames_per_batch)
     make_env = functools.partial(
         make_agent_env,

@@ -27,12 +27,12 @@ from ksaven import ontology
 from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict, start_run
 from ksaven.modules.variants import variant
+from ksaven.soundspaces.world import make_world
 from ksaven.train.env import frozen_copy, make_agent_env, worker_num_envs
 from ksaven.train.imitation import ImitationConfig, check_imitation, train_imitation
 from ksaven.train.policy import build_network
 from ksaven.train.ppo import PPOConfig, train_ppo
 from ksaven.train.stage1 import AgentModelConfig, _checkpoint, periodic_evaluation
-from ksaven.world import World
 
 FREEZE = ("entry", "vision")
 TRAINERS = ("ppo", "imitation")
@@ -52,6 +52,7 @@ class Stage2Config:
     max_steps: int = 500
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
+    data: str = ""  # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces 1 data root (docs/soundspaces.md)
     families: str = "default"  # the env's sounds: must be the stage-1 run's
     model: AgentModelConfig = dataclasses.field(default_factory=AgentModelConfig)  # must match stage 1's
     #: SAVi's PPO (2 epochs of 2 minibatches at 2.5e-4): the small config's 4 x 4 at 5e-4 moved the stage-1 policy
@@ -114,7 +115,7 @@ def run_stage2(
     freeze_for_stage2(net, config.freeze)
     audio = _checkpoint(config.audio_checkpoint, "audio_checkpoint", "pretrain_audio")
     vision = _checkpoint(config.vision_checkpoint, "vision_checkpoint", "pretrain_vision") if spec.gen_v else None
-    world = World(config.world_seed, config.num_houses)
+    world = make_world(config.data, config.world_seed, config.num_houses)
     imitation = config.trainer == "imitation"
     if imitation:
         check_imitation(config.imitation, config.num_envs)

@@ -359,9 +359,12 @@ def build_episode_set(
     seed: int = 0,
     progress: bool = False,
 ) -> EpisodeSet:
-    """Draw ``num_episodes`` episodes (ids 0 .. n-1) of ``split``."""
+    """Draw ``num_episodes`` episodes (ids 0 .. n-1) of ``split``; an :class:`EpisodeFiles` world's first
+    ``num_episodes`` are read from its files instead."""
     if num_episodes < 1:
         raise ValueError(f"num_episodes must be at least 1, got {num_episodes}")
+    if isinstance(world, EpisodeFiles):
+        return world.episode_set(split, num_episodes=num_episodes)
     sampler = EpisodeSampler(world, split, object_split=object_split, seed=seed)
     episodes = sampler.episodes(num_episodes, progress=progress)
     return EpisodeSet(

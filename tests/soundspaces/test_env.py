@@ -49,8 +49,8 @@ def test_ksaven_evaluate_on_a_root_prints_the_usual_table(ss_root, tmp_path, cap
     assert "| Method | train SR | train SPL | train SNA | train DTG | train SWS |" in text
     assert "| oracle | 100.0 | 100.0 | 100.0 | 0.00 |" in text and "| random |" in text
     assert (out / "oracle" / "train.jsonl").read_text().count("\n") == 8
-    assert cli.main([*argv, "--split", "test", "--out", str(out)]) == 2
-    assert "unknown split 'test'" in capsys.readouterr().err
+    assert cli.main([*argv, "--split", "SH/HS", "--out", str(out)]) == 2
+    assert "unknown split 'SH/HS'" in capsys.readouterr().err
 
 
 def test_actions_move_on_the_graph(ss_world):

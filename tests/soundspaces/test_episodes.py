@@ -57,8 +57,8 @@ def test_a_view_point_that_is_no_node_is_named_too(fresh_root):
 
 def test_unknown_split_and_bad_rotation_are_named(fresh_root):
     world = SoundSpacesWorld(fresh_root)
-    with pytest.raises(ValueError, match="unknown split 'test'.*train, val"):
-        world.episode_set("test")
+    with pytest.raises(ValueError, match="unknown split 'SH/HS'.*test, train, val"):
+        world.episode_set("SH/HS")
     _rewrite(fresh_root, "val", "scene_a", lambda e: e.update(start_rotation=[0, 0.3, 0, 0.95]))
     with pytest.raises(ValueError, match="episode 1: start_rotation"):
         SoundSpacesWorld(fresh_root).episode_set("val")

@@ -15,6 +15,7 @@ data:
   seed: 0
   world_seed: 0
   num_houses: 85
+  world: ""            # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces root's sounds and RIRs
 model:
   channels: 3           # 3 = log-mel L, R + GCC-PHAT; 2 = log-mel only
   width: 32

@@ -15,6 +15,7 @@ data:
   seed: 1               # other draws than the audio classifier's (seed 0)
   world_seed: 0
   num_houses: 85
+  world: ""            # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces root's sounds and RIRs
 model:
   width: 16             # the agents' model.location_width
   ears: mid-side        # the agents' model.ears

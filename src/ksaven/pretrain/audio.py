@@ -17,6 +17,10 @@ Data
     unheard    unseen                        unheard                             test
     ========== ============================= =================================== ===========
 
+    With ``data.world=soundspaces:ROOT`` the samples are a SoundSpaces root's instead
+    (:mod:`ksaven.soundspaces.samples`): each set draws from the root's episode split of its name (``unheard``:
+    ``test``), its scenes, sources and sounds, and hears them through the root's RIR files.
+
     Under ``strict`` the five unheard outputs are never a target, so the ``unheard`` set measures where the
     probability of a never-heard sound goes (:func:`~ksaven.pretrain.metrics.family_mass`).
 
@@ -69,6 +73,8 @@ from ksaven.pretrain.loop import TrainConfig, fit, predict
 from ksaven.sensors.audio import AudioSensor
 from ksaven.sensors.sounds import SoundLibrary, family_assignment
 from ksaven.sensors.state import to_frame
+from ksaven.soundspaces.samples import SoundSpacesAudioSamples
+from ksaven.soundspaces.world import parse_data
 from ksaven.world import World
 
 SETS = ("train", "val", "test", "unheard")
@@ -94,6 +100,7 @@ class AudioDataConfig:
     seed: int = 0  # seeds every sample
     world_seed: int = 0  # the world the houses come from
     num_houses: int = ontology.NUM_HOUSES
+    world: str = ""  # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces root's sounds and RIRs (set = its split)
 
 
 @dataclasses.dataclass
@@ -141,6 +148,11 @@ def _check(data: AudioDataConfig) -> None:
             )
     if data.workers < 0:
         raise ValueError(f"data.workers={data.workers} must be >= 0 (0 generates in this process)")
+    if data.world and (parse_data(data.world) is None or data.families != "default"):
+        raise ValueError(
+            f"data.world={data.world!r}, data.families={data.families!r}: the world is '' (ksaven's houses) or "
+            f"soundspaces:ROOT, whose own sounds play (families must be 'default' there)"
+        )
 
 
 class _Generator:
@@ -177,34 +189,58 @@ class _Generator:
         second = int(rng.integers(self.sounds.clip_seconds(category, clip)))
         return house_index, obj, node, heading, clip, second, ontology.OBJECTS.index(category)
 
-    def shard(self, start: int, stop: int) -> dict[str, np.ndarray]:
-        """The arrays of samples ``start`` to ``stop`` (see the module docstring's Storage). The spectrogram
-        function is imported here, only when a shard is made, because its package (``ksaven.transforms``)
-        imports torchrl, whose import takes seconds and sets the multiprocessing start method, which importing
-        this module (as ``ksaven pretrain`` does before it reads its arguments) should not do."""
-        from ksaven.transforms.functional import binaural_spectrogram
-
-        sensor = AudioSensor(self.sounds)  # one per shard: its caches stay bounded by the shard
-        info = np.array([self.draw(i) for i in range(start, stop)], dtype=np.int32).reshape(-1, len(_INFO))
-        spectrogram = np.empty((len(info), *SHAPE), dtype=np.float16)
+    def render(self, info: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(audio float32 [n, 2, 16000], targets float32 [n, 3]: the object's (ahead, left) offset and the DRR)
+        of the samples ``info`` [n, 7] (rows of :meth:`draw`)."""
+        sensor = self._sensor
+        audio, ratio = sensor.render_many(
+            [
+                (int(h), self.world.house(int(h)), int(o), int(n), int(d), ontology.OBJECTS[c], int(k), int(s))
+                for h, o, n, d, k, s, c in info
+            ]
+        )
         targets = np.empty((len(info), 3), dtype=np.float32)
-        for block in range(0, len(info), 64):
-            audio, ratio = sensor.render_many(
-                [
-                    (int(h), self.world.house(int(h)), int(o), int(n), int(d), ontology.OBJECTS[c], int(k), int(s))
-                    for h, o, n, d, k, s, c in info[block : block + 64]
-                ]
-            )
-            spectrogram[block : block + 64] = binaural_spectrogram(torch.from_numpy(audio))[0].numpy()
-            targets[block : block + 64, 2] = ratio
+        targets[:, 2] = ratio
         for row, (h, o, n, d, *_) in enumerate(info):
             house = self.world.house(int(h))
             offset = house.objects[int(o)].center[:2] - house.nav.positions[int(n)]
             targets[row, :2] = to_frame(offset[None], np.array([int(d)]))[0]
-        return {"spectrograms": spectrogram, "labels": info[:, -1].astype(np.int64), "info": info, "targets": targets}
+        return audio, targets
+
+    def begin_shard(self) -> None:
+        """A fresh sensor for each shard, so its caches stay bounded by the shard."""
+        self._sensor = AudioSensor(self.sounds)
 
 
-_WORKER: dict[str, _Generator] = {}
+def make_shard_arrays(generator, start: int, stop: int) -> dict[str, np.ndarray]:
+    """The arrays of samples ``start`` to ``stop`` of ``generator`` (a ``_Generator`` or, on a SoundSpaces root,
+    :class:`~ksaven.soundspaces.samples.SoundSpacesAudioSamples`; see the module docstring's Storage). The
+    spectrogram function is imported here, only when a shard is made, because its package (``ksaven.transforms``)
+    imports torchrl, whose import takes seconds and sets the multiprocessing start method, which importing this
+    module (as ``ksaven pretrain`` does before it reads its arguments) should not do."""
+    from ksaven.transforms.functional import binaural_spectrogram
+
+    generator.begin_shard()
+    info = np.array([generator.draw(i) for i in range(start, stop)], dtype=np.int32).reshape(-1, len(_INFO))
+    spectrogram = np.empty((len(info), *SHAPE), dtype=np.float16)
+    targets = np.empty((len(info), 3), dtype=np.float32)
+    for block in range(0, len(info), 64):
+        audio, targets[block : block + 64] = generator.render(info[block : block + 64])
+        spectrogram[block : block + 64] = binaural_spectrogram(torch.from_numpy(audio))[0].numpy()
+    return {"spectrograms": spectrogram, "labels": info[:, -1].astype(np.int64), "info": info, "targets": targets}
+
+
+def _generator(data: AudioDataConfig, name: str):
+    """Set ``name``'s sample source: ksaven's houses, or the SoundSpaces root ``data.world`` names (its split of the
+    set's name; ``unheard`` draws from ``test``)."""
+    if not data.world:
+        return _Generator(data, name)
+    _, categories, _ = set_plan(name, data.protocol, data.object_split)
+    split = "test" if name == "unheard" else name
+    return SoundSpacesAudioSamples(data.world, split, categories, data.seed, _SET_CODE[name])
+
+
+_WORKER: dict[str, object] = {}
 
 
 def _worker_init() -> None:
@@ -215,8 +251,8 @@ def _make_shard(data: AudioDataConfig, name: str, start: int, stop: int, directo
     key = json.dumps([name, config_dict(data)], sort_keys=True)
     if key not in _WORKER:
         _WORKER.clear()
-        _WORKER[key] = _Generator(data, name)
-    arrays = _WORKER[key].shard(start, stop)
+        _WORKER[key] = _generator(data, name)
+    arrays = make_shard_arrays(_WORKER[key], start, stop)
     final = Path(directory)
     tmp = final.with_name(f".{final.name}.tmp{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)

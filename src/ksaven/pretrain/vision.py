@@ -59,6 +59,7 @@ class VisionDataConfig:
     jitter: float = 0.2  # colour jitter: each channel scaled by up to ±jitter, brightness moved by up to ±jitter/2
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
+    world: str = ""  # "": ksaven's houses; a SoundSpaces root is refused (its views carry no labels)
 
 
 @dataclasses.dataclass
@@ -355,6 +356,12 @@ def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool | str 
     start = time.perf_counter()
     if not 0.0 < config.model.threshold < 1.0:
         raise ValueError(f"model.threshold={config.model.threshold} must lie strictly between 0 and 1")
+    if config.data.world:
+        raise ValueError(
+            f"data.world={config.data.world!r}: the vision classifier cannot be trained on a SoundSpaces root: its "
+            "cached observations carry no object or region labels, and ksaven does not derive them from the scenes' "
+            ".house semantics; train it on ksaven's houses (data.world='') and use that checkpoint on the root"
+        )
     out, data_dir = Path(config.out_dir), Path(config.data_dir)
     world = World(config.data.world_seed, config.data.num_houses)
     train_data = load_or_build(

@@ -159,41 +159,51 @@ class SoundSpacesAudioSensor(Sensor):
             self.clip_spectra.put(key, hit, nbytes=(n // 2 + 1) * 8)
         return hit
 
-    def sources(self, task, row: int) -> list[tuple[Path, Path]]:
-        """(clip file, RIR file) of each source the agent in ``row`` hears now: the goal, then any distractor."""
+    def sources(self, task, row: int) -> list[tuple[Path, int]]:
+        """(clip file, source node id) of each source the agent in ``row`` hears: the goal, then any distractor."""
         scene, episode = task.house(row), task.episodes[row]
-        layout, ids = scene.layout, scene.node_ids
-        receiver, azimuth = int(ids[task.node[row]]), int(rir_azimuth(task.heading[row]))
-        out = [
-            (
-                layout.sound_file(episode.sound_id),
-                layout.rir_file(scene.house_id, azimuth, receiver, int(ids[episode.goal_object])),
-            )
-        ]
+        out = [(scene.layout.sound_file(episode.sound_id), int(scene.node_ids[episode.goal_object]))]
         if episode.distractor_sound_id is not None:
-            out.append(
-                (
-                    layout.distractor_file(episode.distractor_sound_id),
-                    layout.rir_file(scene.house_id, azimuth, receiver, episode.distractor_node_id),
-                )
-            )
+            out.append((scene.layout.distractor_file(episode.distractor_sound_id), episode.distractor_node_id))
         return out
+
+    def render_many(self, requests: list[tuple]) -> tuple[np.ndarray, np.ndarray]:
+        """What receivers hear: ``requests`` are ``(scene, node, heading, sources, t)`` with ``sources`` the
+        (clip file, source node id) pairs of :meth:`sources` and ``t`` the step (the clip's second ``t`` mod its
+        length). Returns audio float32 [R, 2, 16000] and the first source's RIR DRR float32 [R]; one inverse FFT
+        call per FFT size."""
+        audio = np.zeros((len(requests), 2, SAMPLE_RATE), dtype=np.float32)
+        ratio = np.zeros(len(requests), dtype=np.float32)
+        groups: dict[int, list[tuple[int, torch.Tensor]]] = {}  # FFT size -> (output row, product spectrum)
+        for i, (scene, node, heading, sources, t) in enumerate(requests):
+            receiver, azimuth = int(scene.node_ids[node]), int(rir_azimuth(heading))
+            for k, (clip, source) in enumerate(sources):
+                spectrum, n, rir_drr = self._rir(scene.layout.rir_file(scene.house_id, azimuth, receiver, source))
+                if k == 0:
+                    ratio[i] = rir_drr
+                groups.setdefault(n, []).append((i, spectrum * self._window(clip, int(t), n)))
+        for n, products in groups.items():
+            heard = torch.fft.irfft(torch.stack([p for _, p in products]), n=n)[..., n - SAMPLE_RATE :].numpy()
+            for (i, _), second in zip(products, heard):
+                audio[i] += second
+        return audio, ratio
 
     def observe(self, task, rows):
         rows = np.asarray(rows)
         audio = np.zeros((len(rows), 2, SAMPLE_RATE), dtype=np.float32)
         ratio = np.zeros((len(rows), 1), dtype=np.float32)
-        groups: dict[int, list[tuple[int, torch.Tensor]]] = {}  # FFT size -> (output row, product spectrum)
-        for i, row in enumerate(rows.tolist()):
-            if task.t[row] > task.duration[row]:  # SoundSpaces: silent once the step count exceeds the duration
-                continue
-            for k, (clip, rir) in enumerate(self.sources(task, row)):
-                spectrum, n, rir_drr = self._rir(rir)
-                if k == 0:
-                    ratio[i, 0] = rir_drr
-                groups.setdefault(n, []).append((i, spectrum * self._window(clip, int(task.t[row]), n)))
-        for n, products in groups.items():
-            heard = torch.fft.irfft(torch.stack([p for _, p in products]), n=n)[..., n - SAMPLE_RATE :].numpy()
-            for (i, _), second in zip(products, heard):
-                audio[i] += second
+        # SoundSpaces: silent once the step count exceeds the duration
+        sounding = [i for i, row in enumerate(rows.tolist()) if task.t[row] <= task.duration[row]]
+        if sounding:
+            requests = [
+                (
+                    task.house(row),
+                    int(task.node[row]),
+                    int(task.heading[row]),
+                    self.sources(task, row),
+                    int(task.t[row]),
+                )
+                for row in rows[sounding].tolist()
+            ]
+            audio[sounding], ratio[sounding, 0] = self.render_many(requests)
         return {keys.AUDIO: audio, keys.DRR: ratio}

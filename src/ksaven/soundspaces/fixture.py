@@ -6,7 +6,7 @@ and a sofa) and their view points, binaural RIRs of a few hundred samples (lengt
 node, source and azimuth the episodes can hear, four sounds (a 1 s float clip at 16 kHz and a 3.2 s int16 clip at
 22.05 kHz among them) and a distractor, both writers' observation pickles (``scene_a``: the old writer's plain dicts
 of RGBA and depth in metres, 128 x 128; ``scene_b``: habitat ``Observations`` of RGB and depth in [0, 1], 64 x 64),
-and the ``train`` and ``val`` splits as ``{split}.json.gz`` with ``content/{scene}.json.gz`` (one ``val`` episode
+and the ``train``, ``val`` and ``test`` splits as ``{split}.json.gz`` with ``content/{scene}.json.gz`` (one ``val`` episode
 a scene with a distractor). ``info.num_action`` is written as the moves of a shortest path only (a count that leaves out
 turns and Stop), ``info.geodesic_distance`` as its length.
 
@@ -138,7 +138,7 @@ def _write_rirs(folder: Path, sources: list[tuple[int, int]], seed: int) -> None
 def _write_sounds(sounds: Path) -> None:
     rng = np.random.default_rng(5)
     t = np.arange(16000) / 16000
-    for split in ("train", "val"):
+    for split in ("train", "val", "test"):
         folder = sounds / "semantic_splits" / split
         folder.mkdir(parents=True, exist_ok=True)
         chair = (0.3 * np.sin(2 * np.pi * 440 * t) + 0.05 * rng.standard_normal(16000)).astype(np.float32)
@@ -252,7 +252,7 @@ def write_fixture(root, dataset: str = "mp3d") -> Path:
         raw = scene == "scene_a"
         _write_observations(data / "scene_observations" / dataset / f"{scene}.pkl", raw=raw, size=128 if raw else 64)
     _write_sounds(data / "sounds")
-    for split in ("train", "val"):
+    for split in ("train", "val", "test"):
         folder = data / "datasets" / "semantic_audionav" / dataset / "v1" / split
         _write_json_gz(folder / f"{split}.json.gz", {"episodes": []})
         for index, scene in enumerate(SCENES):

@@ -12,7 +12,7 @@ Examples:
     >>> from ksaven.soundspaces import SoundSpacesWorld, write_fixture
     >>> world = SoundSpacesWorld(write_fixture(tempfile.mkdtemp()))
     >>> len(world), world.splits, world.house(0).nav.num_nodes
-    (2, ('train', 'val'), 12)
+    (2, ('test', 'train', 'val'), 12)
 """
 
 from __future__ import annotations

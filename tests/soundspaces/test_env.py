@@ -63,3 +63,16 @@ def test_actions_move_on_the_graph(ss_world):
         assert int(env.task.node[0]) == (node if ahead < 0 else ahead)
         td = env.step(td.set(keys.ACTION, torch.tensor([TURN_LEFT])))["next"]
         assert int(env.task.heading[0]) == (heading + 1) % 4
+
+
+def test_snapshot_and_restore_resume_exactly(ss_world):
+    env = SemanticAudioVisualNavEnv(2, world=ss_world, episodes="val")
+    td = env.reset()
+    actions = [torch.tensor([a, b]) for a, b in ((1, 2), (2, 1), (1, 1), (3, 1))]
+    td = env.step(td.set(keys.ACTION, actions[0]))["next"]
+    state = env.snapshot()
+    after = [env.step(td.set(keys.ACTION, a))["next"][keys.AUDIO].clone() for a in actions[1:]]
+    other = SemanticAudioVisualNavEnv(2, world=ss_world, episodes="val")
+    td = other.restore(state)
+    again = [other.step(td.set(keys.ACTION, a))["next"][keys.AUDIO].clone() for a in actions[1:]]
+    assert all(torch.equal(x, y) for x, y in zip(after, again))

@@ -90,3 +90,15 @@ def test_graph_nodes_outside_points_are_refused(tmp_path, ss_root):
     points.write_text("0\t0\t0\t1.5\n")
     with pytest.raises(ValueError, match="outside the 1 rows"):
         read_graph(points, ss_root / "metadata" / "mp3d" / "scene_a" / "graph.pkl")
+
+
+def test_points_rows_with_or_without_an_index_column(tmp_path):
+    from ksaven.soundspaces.metadata import read_points
+
+    (tmp_path / "a.txt").write_text("0\t1.0\t2.0\t1.5\n1\t3.0\t4.0\t1.5\n")
+    (tmp_path / "b.txt").write_text("1.0, 2.0, 1.5\n3.0, 4.0, 1.5\n")
+    expected = [[1.0, 0.0, -2.0], [3.0, 0.0, -4.0]]  # habitat (X, Z - 1.5, -Y)
+    assert np.allclose(read_points(tmp_path / "a.txt"), expected) and np.allclose(
+        read_points(tmp_path / "b.txt"), expected
+    )
+    assert np.allclose(read_points(tmp_path / "a.txt", "replica")[:, 1], 1.5 - 1.5528907)

@@ -17,6 +17,11 @@ class EpisodeSource(Protocol):
 
     def episode(self, k: int) -> Episode: ...
 
+    @property
+    def episode_type(self) -> type[Episode]:
+        """The class of its episodes (an :class:`Episode` subclass may carry more fields), for exact resume."""
+        ...
+
     def with_seed(self, seed: int) -> EpisodeSource:
         """The same source drawing from ``seed`` (a fixed set ignores it)."""
         ...
@@ -43,6 +48,10 @@ class SampledEpisodes:
 
     def episode(self, k: int) -> Episode:
         return self.sampler.episode(k)
+
+    @property
+    def episode_type(self) -> type[Episode]:
+        return Episode
 
     def with_seed(self, seed: int) -> SampledEpisodes:
         s = self.sampler
@@ -80,6 +89,11 @@ class FixedEpisodes:
 
     def episode(self, k: int) -> Episode:
         return self.episodes[k % len(self.episodes)]
+
+    @property
+    def episode_type(self) -> type[Episode]:
+        """The class of the set's episodes (``SoundSpacesEpisode`` on a SoundSpaces root)."""
+        return type(self.episodes[0])
 
     def with_seed(self, seed: int) -> FixedEpisodes:
         return self

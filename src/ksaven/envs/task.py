@@ -271,7 +271,7 @@ class NavTask:
             raise ValueError(f"snapshot is of {len(state['episodes'])} envs, this task has {self.num_envs}")
         for row, e in enumerate(state["episodes"]):
             if e is not None:
-                self._load_episode(row, Episode(**{**e, "view_points": tuple(e["view_points"])}))
+                self._load_episode(row, self.source.episode_type(**{**e, "view_points": tuple(e["view_points"])}))
         for name, value in state["arrays"].items():
             setattr(self, name, np.array(value, copy=True))
         for row, g in enumerate(state["rng"]):

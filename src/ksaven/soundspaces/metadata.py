@@ -1,7 +1,7 @@
 """A SoundSpaces scene's navigation graph from ``points.txt`` and ``graph.pkl``, and SoundSpaces' pose conventions.
 
-* ``points.txt``: whitespace- (SoundSpaces: tab-) separated rows ``index X Y Z`` in the mesh frame (Z up, ear
-  height); row ``i`` is node ``i``; habitat's point is ``(X, Z - 1.5, -Y)`` (``1.5528907`` for Replica).
+* ``points.txt``: tab- (or space- or comma-) separated rows ``index X Y Z`` (or ``X Y Z``) in the mesh frame (Z up,
+  ear height); row ``i`` is node ``i``; habitat's point is ``(X, Z - 1.5, -Y)`` (``1.5528907`` for Replica).
 * ``graph.pkl``: a pickled ``networkx.Graph`` (read by :mod:`ksaven.soundspaces.unpickle`, no networkx needed)
   whose nodes are row indices with the attribute ``point``, habitat's (x, y, z) at floor height.
 * Positions map to nodes by the key ``'%.2f_%.2f_%.2f'`` of the graph's points, as SoundSpaces'
@@ -98,13 +98,16 @@ def read_points(path: str | os.PathLike, dataset: str = "mp3d") -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing")
-    try:
-        table = np.loadtxt(path, dtype=np.float64, ndmin=2)
+    try:  # tabs (SoundSpaces), spaces or commas between the numbers
+        table = np.loadtxt(path.read_text().replace(",", " ").splitlines(), dtype=np.float64, ndmin=2)
     except ValueError as exc:
         raise FileFormatError(f"{path} is not a table of 'index X Y Z' rows: {exc}") from exc
-    if table.shape[1] != 4:
-        raise FileFormatError(f"{path} has {table.shape[1]} columns per row; expected 4 (index, X, Y, Z)")
-    return np.stack([table[:, 1], table[:, 3] - MESH_TO_FLOOR[dataset], -table[:, 2]], axis=1)
+    if table.shape[1] not in (3, 4):
+        raise FileFormatError(
+            f"{path} has {table.shape[1]} columns per row; expected 4 (index, X, Y, Z) or 3 (X, Y, Z)"
+        )
+    x, y, z = table[:, -3:].T  # the row is the node: a leading index column, int or float, is not needed
+    return np.stack([x, z - MESH_TO_FLOOR[dataset], -y], axis=1)
 
 
 def _graph_tables(graph, path: Path) -> tuple[dict, dict]:

@@ -76,3 +76,14 @@ def test_snapshot_and_restore_resume_exactly(ss_world):
     td = other.restore(state)
     again = [other.step(td.set(keys.ACTION, a))["next"][keys.AUDIO].clone() for a in actions[1:]]
     assert all(torch.equal(x, y) for x, y in zip(after, again))
+
+
+def test_the_evaluate_recipe_takes_data(ss_root, tmp_path):
+    from ksaven.evaluate.recipe import EvaluateConfig, run_evaluate
+
+    config = EvaluateConfig(
+        out_dir=str(tmp_path), agents=["oracle"], splits=["val"], num_envs=2, data=f"soundspaces:{ss_root}"
+    )
+    evaluation = run_evaluate(config, progress=False)
+    cell = evaluation.table["oracle"]["val"]
+    assert (cell["SR"], cell["SPL"], cell["SNA"], cell["n"]) == (100.0, 100.0, 100.0, 4)

@@ -14,6 +14,7 @@ audio_checkpoint: null
 vision_checkpoint: null
 world_seed: 0
 num_houses: 85
+data: ""  # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces 1 root (then splits: its own, e.g. [val])
 episode_seed: 0
 object_split: default
 compare: []

@@ -35,7 +35,8 @@ from ksaven.evaluate.failures import FAILURES_NOTE, format_failures, summarize_f
 from ksaven.evaluate.tables import compare as paired
 from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
 from ksaven.evaluate.trained import load_trained_agent
-from ksaven.world import World, load_or_build_episode_set
+from ksaven.soundspaces.world import make_world
+from ksaven.world import load_or_build_episode_set
 from ksaven.world.episodes import check_split, default_splits
 
 
@@ -52,6 +53,7 @@ class EvaluateConfig:
     vision_checkpoint: str | None = None
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
+    data: str = ""  # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces root (splits: its own, e.g. [val])
     episode_seed: int = 0
     object_split: str = "default"
     compare: list[str] = dataclasses.field(default_factory=list)  # two of `agents`: their paired difference
@@ -350,7 +352,7 @@ def run_evaluate(config: EvaluateConfig, *, resume: bool = False, progress: bool
     from, as by ``ksaven evaluate``; ``resume`` is accepted for the recipes' common command line."""
     if config.compare and len(config.compare) != 2:
         raise ValueError(f"compare takes two of the agents, or none ([]), got {config.compare}")
-    world = World(seed=config.world_seed, num_houses=config.num_houses)
+    world = make_world(config.data, config.world_seed, config.num_houses)
     evaluation = evaluate_agents(
         config.agents,
         world=world,

@@ -166,7 +166,7 @@ def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict, max_step
     return {}
 
 
-def _agent_sensors(agent, world) -> list[Sensor]:
+def _agent_sensors(agent, world=None) -> list[Sensor]:
     """The sensors an agent declares it reads (``agent.sensors``, classes), else the world's default ones, playing
     the sound families it declares (``agent.families``, default ``"default"``)."""
     wanted = getattr(agent, "sensors", None)

@@ -167,12 +167,14 @@ def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict, max_step
 
 
 def _agent_sensors(agent, world=None) -> list[Sensor]:
-    """The sensors an agent declares it reads (``agent.sensors``, classes), else the world's default ones, playing
-    the sound families it declares (``agent.families``, default ``"default"``)."""
-    wanted = getattr(agent, "sensors", None)
+    """The sensors an agent declares it reads for ``world`` (``agent.sensors_for(world)``), else those it declares
+    (``agent.sensors``: sensors, or classes built with no arguments), else the world's default ones, playing the
+    sound families it declares (``agent.families``, default ``"default"``)."""
+    sensors_for = getattr(agent, "sensors_for", None)
+    wanted = sensors_for(world) if sensors_for is not None else getattr(agent, "sensors", None)
     if wanted is None:
         return default_sensors(getattr(agent, "families", "default"), world=world)
-    return [cls() for cls in wanted]
+    return [s if isinstance(s, Sensor) else s() for s in wanted]
 
 
 def evaluate(
@@ -191,7 +193,7 @@ def evaluate(
 
     Args:
         agent: writes ``"action"`` into the tensordict it is given (see the module docstring). If it has a
-            ``sensors`` attribute (sensor classes), the env observes exactly those; else the default ones (with
+            ``sensors`` attribute (sensors or sensor classes), the env observes exactly those; else the default ones (with
             the sound library's ``families`` the agent names, if it does). If it
             has a ``transform`` method, the env is wrapped in ``transform(num_envs)``.
         episodes: the episode set.

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ksaven.cache import cache_root
 from ksaven.files import FileFormatError
 from ksaven.soundspaces.unpickle import CachedObservations, load_pickle
 from ksaven.world.navigation import NUM_HEADINGS
@@ -43,7 +44,19 @@ class SceneViews:
 
 class SceneViewCache:
     """A :class:`~ksaven.sensors.vision.VisionSensor` cache over SoundSpaces scenes: ``views(scene)`` is
-    ``scene.views()``, the scene's observation file read once."""
+    ``scene.views()``, the scene's observation file read once. ``directory(scene)`` names a folder under the cache
+    root for what is computed from a scene's views (the vision classifier's per-view scores,
+    :class:`~ksaven.sensors.view_features.ViewFeatureSensor`), keyed by the scene's ``content_hash``.
+
+    Args:
+        root: the cache root's ``views`` folder by default.
+    """
+
+    def __init__(self, root: str | os.PathLike | None = None):
+        self.root = cache_root() / "views" if root is None else Path(root)
+
+    def directory(self, scene) -> Path:
+        return self.root / "soundspaces" / f"{scene.house_id}-{scene.content_hash[:16]}"
 
     def views(self, scene) -> SceneViews:
         return scene.views()

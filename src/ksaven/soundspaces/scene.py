@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import hashlib
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -24,6 +25,7 @@ from ksaven.soundspaces.observations import SceneViews, read_views
 from ksaven.world.navigation import NavGraph
 
 GRID_SIZE = 1.0  # metres per graph hop (SoundSpaces' GRID_SIZE)
+EAR_HEIGHT = 1.5  # metres above the node: points.txt's rows are at ear height
 
 
 class SoundSpacesGraph(NavGraph):
@@ -82,9 +84,6 @@ class _SourcesAtNodes:
         return SoundSource(int(k), (float(x), float(y), self._height))
 
 
-EAR_HEIGHT = 1.5  # metres above the node: points.txt's rows are at ear height
-
-
 class SoundSpacesScene:
     """One scene of a SoundSpaces root (see the module docstring); metadata read on construction, views lazily.
 
@@ -107,6 +106,15 @@ class SoundSpacesScene:
     def node_ids(self) -> np.ndarray:
         """int64 [N]: the SoundSpaces node id of each node (RIR file names and observation keys use them)."""
         return self.graph.node_ids
+
+    @functools.cached_property
+    def content_hash(self) -> str:
+        """sha256 naming the scene's observation file (its absolute path, size and modification time), what tables
+        computed from its views are keyed by: a rewritten file is never served another's."""
+        path = self.layout.observations_file(self.house_id).resolve()
+        stat = path.stat() if path.exists() else None
+        ident = f"{path}|{stat.st_size}|{stat.st_mtime_ns}" if stat else f"{path}|missing"
+        return hashlib.sha256(ident.encode()).hexdigest()
 
     def views(self) -> SceneViews:
         """The scene's cached observations, read from ``scene_observations/{scene}.pkl`` on first use."""

@@ -18,8 +18,11 @@ import numpy as np
 
 
 def spl(success, d0, path_length) -> np.ndarray:
+    """S * d0 / max(d0, p); an episode that starts on a viewpoint (d0 = 0, which ksaven's sampler and SoundSpaces'
+    files never draw) and is won without a step scores S, the limit of a shortest path."""
     success, d0, path_length = (np.asarray(a, dtype=np.float64) for a in (success, d0, path_length))
-    return success * d0 / np.maximum(np.maximum(d0, path_length), 1e-9)
+    longest = np.maximum(d0, path_length)
+    return np.where(longest > 0, success * d0 / np.maximum(longest, 1e-9), success)
 
 
 def sna(success, n_star, num_actions) -> np.ndarray:

@@ -87,3 +87,20 @@ def test_the_evaluate_recipe_takes_data(ss_root, tmp_path):
     evaluation = run_evaluate(config, progress=False)
     cell = evaluation.table["oracle"]["val"]
     assert (cell["SR"], cell["SPL"], cell["SNA"], cell["n"]) == (100.0, 100.0, 100.0, 4)
+
+
+def test_an_episode_starting_on_a_view_point_is_a_perfect_oracle_episode(fresh_root):
+    import gzip
+    import json
+
+    from ksaven.soundspaces import SoundSpacesWorld
+
+    path = fresh_root / "datasets" / "semantic_audionav" / "mp3d" / "v1" / "val" / "content" / "scene_a.json.gz"
+    data = json.loads(gzip.decompress(path.read_bytes()))
+    data["episodes"][0]["start_position"] = data["episodes"][0]["goals"][0]["view_points"][0]
+    path.write_bytes(gzip.compress(json.dumps(data).encode()))
+    world = SoundSpacesWorld(fresh_root)
+    episodes = world.episode_set("val")
+    assert episodes[0].geodesic_distance == 0.0
+    results = evaluate(make_agent("oracle"), episodes, world=world, num_envs=2, progress=False)
+    assert [(r.success, r.spl, r.sna) for r in results] == [(1.0, 1.0, 1.0)] * len(episodes)

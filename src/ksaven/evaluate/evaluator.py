@@ -166,12 +166,14 @@ def _resume(jsonl: Path, episodes: EpisodeSet, world: World, tag: dict, max_step
     return {}
 
 
-def _agent_sensors(agent) -> list[Sensor]:
-    """The sensors an agent declares it reads (``agent.sensors``: sensors, or classes built with no arguments),
-    else the default ones, playing the sound families it declares (``agent.families``, default ``"default"``)."""
-    wanted = getattr(agent, "sensors", None)
+def _agent_sensors(agent, world=None) -> list[Sensor]:
+    """The sensors an agent declares it reads for ``world`` (``agent.sensors_for(world)``), else those it declares
+    (``agent.sensors``: sensors, or classes built with no arguments), else the world's default ones, playing the
+    sound families it declares (``agent.families``, default ``"default"``)."""
+    sensors_for = getattr(agent, "sensors_for", None)
+    wanted = sensors_for(world) if sensors_for is not None else getattr(agent, "sensors", None)
     if wanted is None:
-        return default_sensors(getattr(agent, "families", "default"))
+        return default_sensors(getattr(agent, "families", "default"), world=world)
     return [s if isinstance(s, Sensor) else s() for s in wanted]
 
 
@@ -216,7 +218,11 @@ def evaluate(
 
 def _run(agent, episodes: EpisodeSet, world, num_envs, jsonl, max_steps, progress, description, done) -> None:
     env = SemanticAudioVisualNavEnv(
-        num_envs, world=world, episodes=FixedEpisodes(episodes), sensors=_agent_sensors(agent), max_steps=max_steps
+        num_envs,
+        world=world,
+        episodes=FixedEpisodes(episodes),
+        sensors=_agent_sensors(agent, world),
+        max_steps=max_steps,
     )
     task = env.task
     if hasattr(agent, "transform"):

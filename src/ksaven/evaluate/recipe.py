@@ -35,7 +35,9 @@ from ksaven.evaluate.failures import FAILURES_NOTE, format_failures, summarize_f
 from ksaven.evaluate.tables import compare as paired
 from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
 from ksaven.evaluate.trained import load_trained_agent
-from ksaven.world import World, load_or_build_episode_set
+from ksaven.soundspaces.world import make_world
+from ksaven.world import load_or_build_episode_set
+from ksaven.world.episodes import check_split, default_splits
 
 
 @dataclasses.dataclass
@@ -51,6 +53,7 @@ class EvaluateConfig:
     vision_checkpoint: str | None = None
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
+    data: str = ""  # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces root (splits: its own, e.g. [val])
     episode_seed: int = 0
     object_split: str = "default"
     compare: list[str] = dataclasses.field(default_factory=list)  # two of `agents`: their paired difference
@@ -210,14 +213,12 @@ def evaluate_agents(
     compare=(),
     progress: bool = True,
 ) -> Evaluation:
-    """Evaluate ``agents`` on ``splits`` (default: the four test splits) for each of ``agent_seeds``; writes the
+    """Evaluate ``agents`` on ``splits`` (default: the four test splits; a SoundSpaces root's: all its splits) for each of ``agent_seeds``; writes the
     per-episode results, the tables and the comparisons under ``out`` (see the module docstring) and resumes
     from the results already there. ``num_episodes`` is per split: one count for all, or ``{split: count}``
     with every split named. ``compare`` holds pairs of ``agents``."""
     agents = list(agents)
-    splits = list(splits or ontology.TEST_SPLITS)
-    for split in splits:
-        ontology.episode_split(split)
+    splits = [check_split(world, split) for split in splits or default_splits(world)]
     counts = _episode_counts(num_episodes, splits)
     seeds = _seed_list(agent_seeds)
     pairs = _pairs(compare, agents)  # every check before anything runs
@@ -269,7 +270,7 @@ def evaluate_agents(
                         num_envs=num_envs,
                         progress=progress,
                         tag=tag,
-                        jsonl=directory / f"{ontology.split_file_name(split)}.jsonl",
+                        jsonl=directory / f"{split.lower().replace('/', '_')}.jsonl",
                         description=description,
                     )
                 )
@@ -351,7 +352,7 @@ def run_evaluate(config: EvaluateConfig, *, resume: bool = False, progress: bool
     from, as by ``ksaven evaluate``; ``resume`` is accepted for the recipes' common command line."""
     if config.compare and len(config.compare) != 2:
         raise ValueError(f"compare takes two of the agents, or none ([]), got {config.compare}")
-    world = World(seed=config.world_seed, num_houses=config.num_houses)
+    world = make_world(config.data, config.world_seed, config.num_houses)
     evaluation = evaluate_agents(
         config.agents,
         world=world,

@@ -100,9 +100,13 @@ class TrainedAgent(TensorDictModuleBase):
 
     @property
     def sensors(self) -> list:
-        """The sensors of its training env: the default ones (playing its ``families``) and, for the GEN^v
-        variants, the vision classifier's per-view scores."""
-        return agent_sensors(self.families, vision_checkpoint=self.vision_checkpoint)
+        """The sensors of its training env on ksaven's houses (see :meth:`sensors_for`)."""
+        return self.sensors_for(None)
+
+    def sensors_for(self, world) -> list:
+        """The sensors of its training env on ``world``: the world's default ones (playing its ``families``) and,
+        for the GEN^v variants, the vision classifier's per-view scores."""
+        return agent_sensors(self.families, world=world, vision_checkpoint=self.vision_checkpoint)
 
     def transform(self, num_envs: int):
         """The env transforms this agent reads through, for a batch of ``num_envs``."""

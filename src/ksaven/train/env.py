@@ -30,7 +30,7 @@ from torchrl.envs import Compose, DeviceCastTransform, ExcludeTransform, Observa
 from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
 from ksaven.modules.encoders import VIEWS
-from ksaven.sensors import OracleSensor, Sensor, default_sensors
+from ksaven.sensors import OracleSensor, Sensor, VisionSensor, default_sensors
 from ksaven.sensors.view_features import ViewFeatureSensor
 from ksaven.train.policy import policy_primers
 from ksaven.transforms import (
@@ -57,20 +57,29 @@ def _check_vision_scores(vision_scores: str) -> None:
 def agent_sensors(
     families: str = "default",
     *,
+    world=None,
     vision_checkpoint: str | os.PathLike | None = None,
     vision_scores: str = "per_view",
     oracle: bool = False,
 ) -> list[Sensor]:
-    """The sensors of an agent's env: the default ones playing ``families``, the frozen vision classifier's
-    per-view scores (``vision_scores="per_view"`` with a ``vision_checkpoint``) and, with ``oracle``, the
-    privileged ``OracleSensor`` (stage 0's teacher)."""
+    """The sensors of an agent's env: the default ones of ``world`` (ksaven's houses when None) playing
+    ``families``, the frozen vision classifier's per-view scores (``vision_scores="per_view"`` with a
+    ``vision_checkpoint``, over the views the vision sensor serves) and, with ``oracle``, the privileged
+    ``OracleSensor`` (stage 0's teacher)."""
     _check_vision_scores(vision_scores)
-    sensors = default_sensors(families)
+    sensors = default_sensors(families, world=world)
     if vision_checkpoint is not None and vision_scores == "per_view":
         classifier = FrozenClassifier(vision_checkpoint)
+        cache = next((s.cache for s in sensors if isinstance(s, VisionSensor)), None)
         sensors.append(
             ViewFeatureSensor(
-                keys.VISION_SCORES, classifier, classifier.num_outputs, classifier.digest, low=0.0, high=1.0
+                keys.VISION_SCORES,
+                classifier,
+                classifier.num_outputs,
+                classifier.digest,
+                cache=cache,
+                low=0.0,
+                high=1.0,
             )
         )
     return sensors + ([OracleSensor()] if oracle else [])
@@ -149,7 +158,9 @@ def make_agent_env(
     (the training device, e.g. ``cuda``) moves the env's outputs there once, as they leave the numpy task
     (``DeviceCastTransform``), and runs every transform there: the spectrogram, the frozen classifiers and GEN^v
     on the GPU; ``None`` or ``cpu`` moves nothing. The other arguments are :func:`agent_transforms`'."""
-    sensors = agent_sensors(families, vision_checkpoint=vision_checkpoint, vision_scores=vision_scores, oracle=oracle)
+    sensors = agent_sensors(
+        families, world=world, vision_checkpoint=vision_checkpoint, vision_scores=vision_scores, oracle=oracle
+    )
     base = SemanticAudioVisualNavEnv(
         num_envs, world=world, episodes=episodes, seed=seed, sensors=sensors, max_steps=max_steps
     )

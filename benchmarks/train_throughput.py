@@ -8,7 +8,8 @@ frozen perception (the pipeline's transforms: spectrogram, classifiers, GEN^v, n
 episodes through the whole pipeline, less the env alone), policy inference (a collected batch replayed
 through the policy), and the update at the network's model-only rate (forward + backward on a minibatch of
 the collected frames, ``epochs`` passes). The
-fraction is the whole loop's rate over 1 / floor: what is left is glue (TorchRL's collector and
+fraction is the whole loop's rate (its last update's collection, GAE and update: the steady state, after
+the first batches have filled the sound caches) over 1 / floor: what is left is glue (TorchRL's collector and
 tensordicts, GAE, the loss's bookkeeping, logging). Target: at least 0.8 in both stages.
 
 ``--vision-scores per_view per_step`` measures the GEN^v variants both ways side by side: the vision
@@ -207,13 +208,14 @@ def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world
         "policy inference": policy_seconds_per_frame(batch, policy),
         "update": args.epochs / model,
     }
-    pipeline = summary["time/frames_per_s"]
+    pipeline = 1 / sum(per_frame.values())  # the last update's collection, GAE and update: the steady state
     return {
         "variant": variant,
         "stage": stage,
         "vision_scores": vision_scores if spec.gen_v else "",
         "memory": memory,
         "pipeline": pipeline,
+        "run": summary["time/frames_per_s"],
         "model": model,
         "floor": floor,
         "fraction": pipeline * sum(floor.values()),
@@ -234,7 +236,10 @@ def report(r: dict) -> None:
         f"fraction {r['fraction']:.2f} (target >= 0.8)"
     )
     loop = ", ".join(f"{k} {1e3 * v:.2f}" for k, v in r["loop"].items())
-    print(f"  the loop's time: {loop} ms/frame; model only (forward + backward) {r['model']:.0f} frames/s")
+    print(
+        f"  the loop's time: {loop} ms/frame (the last update); the whole run, start-up included, "
+        f"{r['run']:.0f} frames/s; model only (forward + backward) {r['model']:.0f} frames/s"
+    )
     if r["tables_s"]:
         print(f"  per-view tables of the training houses computed before timing in {r['tables_s']:.1f} s")
     print(

@@ -121,6 +121,7 @@ class TrainedAgent(TensorDictModuleBase):
             gen_v=self.net.entry.gen_v if memory is not None else None,
             mute=self.mute,
             view=self.net.entry.vision.view,
+            vision_scores="per_view",  # from its sensors (sensors_for)
         )
 
     @torch.no_grad()

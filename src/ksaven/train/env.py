@@ -101,14 +101,16 @@ def agent_transform_list(
     gen_v=None,
     mute: bool = False,
     view: str = "resize",
-    vision_scores: str = "per_view",
+    vision_scores: str = "per_step",
 ) -> list:
     """The transforms above, in order, for an env of batch ``[num_envs]``; ``recurrent_size`` primes the GRU state of the seq2seq baselines,
     ``memory = (S, E)`` the stage-2 memory; ``gen_v`` (stage 2, the stage-1 network's frozen GEN^v) adds
     ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores.
     ``mute`` zeroes the waveform first (``MuteAudio``: the control of an agent that hears nothing); ``view`` is
-    how the frames become the policy's 64 x 64 (``resize`` or ``crop``, the network's ``model.view``);
-    ``vision_scores="per_view"`` leaves the vision scores to the env's sensors (:func:`agent_sensors`)."""
+    how the frames become the policy's 64 x 64 (``resize`` or ``crop``, the network's ``model.view``).
+    With a ``vision_checkpoint`` the transforms score each step's rgb (``vision_scores="per_step"``, so that
+    they work behind any env with the default sensors); ``"per_view"`` leaves the scores to the env, which
+    must carry :func:`agent_sensors`' per-view sensor (:func:`make_agent_env` does)."""
     if view not in VIEWS:
         raise ValueError(f"view={view!r}; expected one of {VIEWS}")
     _check_vision_scores(vision_scores)

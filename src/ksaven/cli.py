@@ -25,6 +25,9 @@ Every command that builds a world takes ``--num-houses`` and ``--world-seed`` (`
 training and pretraining recipes included (they set the config's ``num_houses`` and ``world_seed``), and every
 command that reads or writes the cache takes ``--cache DIR`` (default: $KSAVEN_CACHE, else ~/.cache/ksaven).
 
+The file is a little over 600 lines because every subcommand's parser is declared here, beside the help it
+prints, while what the commands run lives in the packages they call.
+
 Each command imports what it runs inside its function, because the modules behind the commands import torch,
 torchrl or scipy, which take seconds to load, and ``ksaven --help``, ``--version`` and a mistyped argument should
 answer without them; the top of this module imports only modules free of them.

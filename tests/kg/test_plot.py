@@ -9,7 +9,7 @@ import pytest
 
 from ksaven.kg import KnowledgeGraph, plot
 from ksaven.kg.embeddings import NodeEmbeddings, load_node_embeddings
-from ksaven.kg.plot import classical_mds, force_layout, isomap, knn_graph
+from ksaven.kg.layout import classical_mds, force_layout, isomap, knn_graph
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

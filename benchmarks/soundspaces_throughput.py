@@ -12,12 +12,10 @@ any RIR. Both envs run the TorchRL stepping loop collectors use, with the same r
 from __future__ import annotations
 
 import argparse
-import pickle
 import tempfile
 import time
 from pathlib import Path
 
-import networkx
 import numpy as np
 import torch
 
@@ -26,6 +24,7 @@ from ksaven.envs import SemanticAudioVisualNavEnv
 from ksaven.runtime import tune_allocator
 from ksaven.sensors.vision import ViewCache
 from ksaven.soundspaces import Layout, SoundSpacesScene, SoundSpacesWorld, write_fixture
+from ksaven.soundspaces.fixture import write_grid_scene
 from ksaven.world import World
 
 
@@ -46,22 +45,7 @@ def steps_per_second(env: SemanticAudioVisualNavEnv, batched_steps: int, seed: i
 
 def big_scene_seconds(folder: Path, cols: int = 50, rows: int = 40) -> float:
     """Write a cols x rows grid scene (2,000 nodes by default), then time reading it and planning one episode."""
-    scene_dir = folder / "data" / "metadata" / "mp3d" / "big"
-    scene_dir.mkdir(parents=True)
-    graph = networkx.Graph()
-    lines = []
-    for r in range(rows):
-        for c in range(cols):
-            i = r * cols + c
-            graph.add_node(i, point=(float(c), 0.0, -float(r)))
-            lines.append(f"{i}\t{c:.6f}\t{r:.6f}\t1.500000\n")
-            if c:
-                graph.add_edge(i, i - 1)
-            if r:
-                graph.add_edge(i, i - cols)
-    _ = graph.nodes, graph.adj
-    (scene_dir / "points.txt").write_text("".join(lines))
-    (scene_dir / "graph.pkl").write_bytes(pickle.dumps(graph))
+    write_grid_scene(folder / "data", "big", cols, rows)
     start = time.perf_counter()
     scene = SoundSpacesScene(Layout(folder), "big")
     goals = np.array([scene.nav.num_nodes - 1])

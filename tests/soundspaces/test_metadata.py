@@ -1,13 +1,12 @@
 """Scene graphs from points.txt and graph.pkl, SoundSpaces' pose conventions, and the root's layout errors."""
 
 import math
-import pickle
 
 import numpy as np
 import pytest
 
 from ksaven.soundspaces import Layout, SoundSpacesScene, SoundSpacesWorld
-from ksaven.soundspaces.fixture import GRID, ID_OFFSET, REMOVED_EDGE
+from ksaven.soundspaces.fixture import GRID, ID_OFFSET, REMOVED_EDGE, write_grid_scene
 from ksaven.soundspaces.metadata import heading_from_rotation, position_key, read_graph, rir_azimuth
 
 
@@ -47,26 +46,12 @@ def test_graph_nodes_positions_and_forward_moves(ss_world):
 
 
 def test_a_scene_of_2000_nodes_reads_without_touching_rirs(tmp_path):
-    import networkx
-
-    folder = tmp_path / "data" / "metadata" / "mp3d" / "big"
-    folder.mkdir(parents=True)
     cols, rows = 50, 40
-    graph = networkx.Graph()
-    lines = []
-    for r in range(rows):
-        for c in range(cols):
-            i = r * cols + c
-            graph.add_node(i, point=(float(c), 0.0, -float(r)))
-            lines.append(f"{i}\t{c}\t{r}\t1.5\n")
-            if c:
-                graph.add_edge(i, i - 1)
-            if r:
-                graph.add_edge(i, i - cols)
-    (folder / "points.txt").write_text("".join(lines))
-    (folder / "graph.pkl").write_bytes(pickle.dumps(graph))
+    write_grid_scene(tmp_path / "data", "big", cols, rows)
     scene = SoundSpacesScene(Layout(tmp_path), "big")  # no binaural_rirs/ at all: nothing is read before it is heard
-    assert scene.nav.num_nodes == 2000 and (scene.nav.neighbors >= 0).sum() == 2 * graph.number_of_edges()
+    assert scene.nav.num_nodes == 2000 and (scene.nav.neighbors >= 0).sum() == 2 * (
+        (cols - 1) * rows + cols * (rows - 1)
+    )
     assert scene.nav.distance_to([0])[-1] == cols - 1 + rows - 1
 
 

@@ -112,6 +112,33 @@ def _write_points(path: Path) -> None:
     path.write_text("".join(f"{i}\t{x:.6f}\t{y:.6f}\t{z:.6f}\n" for i, x, y, z in rows))
 
 
+def write_grid_scene(root, scene: str = "big", cols: int = 50, rows: int = 40, dataset: str = "mp3d") -> Path:
+    """A scene of ``cols`` x ``rows`` nodes 1 m apart, every neighbour joined (2,000 nodes by default), written
+    as ``points.txt`` and ``graph.pkl`` under ``<root>/metadata/<dataset>/<scene>`` (no RIRs, views or episodes):
+    the size check of reading a scene. Returns the scene's folder.
+
+    networkx is imported only when a graph file is written (torch depends on it): the reader never needs it."""
+    import networkx
+
+    folder = Path(root) / "metadata" / dataset / scene
+    folder.mkdir(parents=True, exist_ok=True)
+    graph = networkx.Graph()
+    lines = []
+    for r in range(rows):
+        for c in range(cols):
+            i = r * cols + c
+            graph.add_node(i, point=(float(c), 0.0, -float(r)))
+            lines.append(f"{i}\t{c:.6f}\t{r:.6f}\t1.500000\n")  # mesh frame: habitat (x, y, z) = (X, Z - 1.5, -Y)
+            if c:
+                graph.add_edge(i, i - 1)
+            if r:
+                graph.add_edge(i, i - cols)
+    _ = graph.nodes, graph.adj  # networkx caches these views in the graph's __dict__, as in real files
+    (folder / "points.txt").write_text("".join(lines))
+    (folder / "graph.pkl").write_bytes(pickle.dumps(graph))
+    return folder
+
+
 def _rir(rng: np.random.Generator, distance: float) -> np.ndarray:
     """float32 [L, 2]: a direct sound after ``distance`` / c, then a decaying tail; L varies between files."""
     length = int(rng.integers(160, 480))

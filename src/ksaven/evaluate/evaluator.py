@@ -193,8 +193,9 @@ def evaluate(
 
     Args:
         agent: writes ``"action"`` into the tensordict it is given (see the module docstring). If it has a
-            ``sensors`` attribute (sensors or sensor classes), the env observes exactly those; else the default ones (with
-            the sound library's ``families`` the agent names, if it does). If it
+            ``sensors_for(world)`` method or a ``sensors`` attribute (sensors or sensor classes), the env observes
+            exactly those; else the world's default ones (with the sound library's ``families`` the agent names, if
+            it does). If it
             has a ``transform`` method, the env is wrapped in ``transform(num_envs)``.
         episodes: the episode set.
         world: the world the episodes were drawn from.

@@ -27,7 +27,8 @@ ksaven's own fixture shows up here. Where sound-spaces has code that writes or r
   (the simulator hears 1 s of zeros through it).
 - ``sounds/semantic_splits/{split}/{category}.wav`` and ``sounds/1s_all_distractor/``: int16 and float32 files,
   mono and stereo, at 16, 22.05 and 44.1 kHz, one second and longer (``librosa.load`` reads every one of them).
-- ``scene_datasets/mp3d/{scene}/``: the folder the dataset loader insists on.
+- ``scene_datasets/mp3d/{scene}/{scene}.house``: Matterport3D's semantics (regions, categories, object boxes) in
+  niessner/Matterport's ASCII layout (``data_organization.md``), in the folder the dataset loader insists on.
 
 The two scenes are small but not trivial: ``twin_rooms`` is two rooms joined by one door, a bed's cells and a
 closet off the navmesh (the closet is a component of three nodes that ``adjust_graph`` drops) and the points
@@ -609,6 +610,75 @@ def write_observations(spec: SceneSpec, graph: nx.Graph, data: Path) -> None:
             pickle.dump(scene_obs, fo)
 
 
+# ---------------------------------------------------------------------------------------------------- .house
+
+
+def _fields(*values) -> str:
+    return " ".join(f"{v:.6f}" if isinstance(v, float) else str(v) for v in values)
+
+
+def write_house(spec: SceneSpec, data: Path) -> Path:
+    """``scene_datasets/mp3d/{scene}/{scene}.house`` in niessner/Matterport's ASCII layout (data_organization.md,
+    mpview's ``ReadAsciiFile`` order: H, L, R, P, S, V, P, I, C, O, E), in the mesh frame (Z up, floor at the
+    nodes' height). Each region has a floor surface of four counter-clockwise vertices, except ``twin_rooms``'
+    closet (its extent is then its box); besides the scene's things there are a wall and a floor object (which
+    label nothing) and an unlabelled box (category -1)."""
+    x0, y0, z = spec.x0, spec.y0, spec.floor
+    top = z + 2.6
+    structure = [
+        Thing("wall", 0, (spec.cols / 2 - 0.5, -0.55, 1.3), 0.0, (spec.cols / 2, 0.05, 1.3)),
+        Thing("floor", 0, (spec.cols / 2 - 0.5, 1.0, -0.02), 0.0, (spec.cols / 2, 1.5, 0.02)),
+        Thing("", 0, (0.0, 0.0, 2.0), 0.0, (0.1, 0.1, 0.1)),
+    ]
+    things = list(spec.things) + structure
+    names = sorted({t.category for t in things if t.category})
+    mpcat40 = {**MPCAT40, "wall": 1, "floor": 2}
+    surfaces = [k for k, r in enumerate(spec.regions) if r.label != "c"]
+    lines = ["ASCII 1.1"]
+    xs = [x0 + r.lo[0] for r in spec.regions] + [x0 + r.hi[0] for r in spec.regions]
+    ys = [y0 + r.lo[1] for r in spec.regions] + [y0 + r.hi[1] for r in spec.regions]
+    box = (min(xs), min(ys), z, max(xs), max(ys), top)
+    counts = (0, 0, 4 * len(surfaces), len(surfaces), len(things), len(things), len(names), len(spec.regions), 1, 1)
+    lines.append(_fields("H", spec.name, "-", *counts, 0, 0, 0, 0, 0, *map(float, box), 0, 0, 0, 0, 0))
+    centre = ((box[0] + box[3]) / 2, (box[1] + box[4]) / 2, z)
+    lines.append(_fields("L", 0, len(spec.regions), "-", *centre, *map(float, box), 0, 0, 0, 0, 0))
+    for k, r in enumerate(spec.regions):
+        lo, hi = (x0 + r.lo[0], y0 + r.lo[1], z), (x0 + r.hi[0], y0 + r.hi[1], top)
+        mid = ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, z)
+        lines.append(_fields("R", k, 0, 0, 0, r.label, *mid, *lo, *hi, 2.6, 0, 0, 0, 0))
+    lines.append(_fields("P", 0, 0, 1, "-", x0 + 3.5, y0 + 0.5, z, x0 + 3.5, y0 + 1.5, z + 2.0, 0, 0, 0, 0))
+    for s, k in enumerate(surfaces):
+        r = spec.regions[k]
+        lo, hi = (x0 + r.lo[0], y0 + r.lo[1], z), (x0 + r.hi[0], y0 + r.hi[1], z)
+        mid = ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, z)
+        lines.append(_fields("S", s, k, 0, "floor", *mid, 0.0, 0.0, 1.0, *lo, *hi, 0, 0, 0, 0, 0))
+    v = 0
+    for s, k in enumerate(surfaces):
+        r = spec.regions[k]
+        for cx, cy in ((r.lo[0], r.lo[1]), (r.hi[0], r.lo[1]), (r.hi[0], r.hi[1]), (r.lo[0], r.hi[1])):
+            lines.append(_fields("V", v, s, "-", x0 + cx, y0 + cy, z, 0.0, 0.0, 1.0, 0, 0, 0))
+            v += 1
+    index = {name: i for i, name in enumerate(names)}
+    for name in names:
+        raw = next((t.raw_name for t in things if t.category == name and t.raw_name), name)
+        lines.append(_fields("C", index[name], 100 + mpcat40[name], raw, mpcat40[name], name, 0, 0, 0, 0, 0))
+    for k, t in enumerate(things):
+        a = math.radians(t.angle)
+        axes = (math.cos(a), math.sin(a), 0.0, -math.sin(a), math.cos(a), 0.0)
+        centre = (x0 + t.centre[0], y0 + t.centre[1], z + t.centre[2])
+        category = index[t.category] if t.category else -1
+        lines.append(_fields("O", k, t.region, category, *centre, *axes, *map(float, t.radii), *[0] * 8))
+    for k, t in enumerate(things):
+        centre = (x0 + t.centre[0], y0 + t.centre[1], z + t.centre[2])
+        lo = tuple(c - r for c, r in zip(centre, t.radii))
+        hi = tuple(c + r for c, r in zip(centre, t.radii))
+        lines.append(_fields("E", k, k, 1000 + k, 0.5, *centre, *lo, *hi, 0, 0, 0, 0, 0))
+    path = data / "scene_datasets" / DATASET / spec.name / f"{spec.name}.house"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 # ---------------------------------------------------------------------------------------------------- the root
 
 
@@ -620,7 +690,7 @@ def write_root(root: Path, seed: int = 0) -> Path:
     graphs = []
     for spec in specs:
         graphs.append(write_metadata(spec, data, rng))
-        (data / "scene_datasets" / DATASET / spec.name).mkdir(parents=True, exist_ok=True)
+        write_house(spec, data)
         write_observations(spec, graphs[-1], data)
         write_rirs(spec, graphs[-1], data, rng)
     write_episodes(specs, graphs, data)

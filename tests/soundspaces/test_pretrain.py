@@ -1,4 +1,4 @@
-"""The classifiers on a SoundSpaces root: audio sets drawn from its sounds and RIRs (and a tiny run), vision refused."""
+"""The classifiers on a SoundSpaces root: audio sets drawn from its sounds and RIRs (and a tiny run); vision without\n.house files refused, naming the file (tests/soundspaces/test_house_labels.py trains it where they are)."""
 
 import numpy as np
 import pytest
@@ -48,9 +48,10 @@ def test_bad_world_options_are_named(ss_root, tmp_path):
         audio.generate_audio_data(_data(ss_root, families="shuffled"), tmp_path)
 
 
-def test_the_vision_classifier_says_why_it_cannot_train_on_a_root(ss_root, tmp_path):
+def test_the_vision_classifier_names_the_missing_house_file(ss_root, tmp_path):
     from ksaven.pretrain.vision import VisionDataConfig, VisionPretrainConfig, train_vision_classifier
 
     config = VisionPretrainConfig(out_dir=str(tmp_path), data=VisionDataConfig(world=f"soundspaces:{ss_root}"))
-    with pytest.raises(ValueError, match="cannot be trained on a SoundSpaces root.*no object or region labels"):
+    missing = ss_root / "scene_datasets" / "mp3d" / "scene_a" / "scene_a.house"  # the fixture writes no .house
+    with pytest.raises(FileNotFoundError, match=f"{missing} is missing: the vision classifier cannot be trained"):
         train_vision_classifier(config, progress=False)

@@ -12,7 +12,7 @@ data:
   split_seed: 0
   world_seed: 0
   num_houses: 85
-  world: ""             # '': ksaven's houses (a SoundSpaces root has no labels to train on)
+  world: ""             # '': ksaven's houses; soundspaces:ROOT: a root whose scenes have .house files
 model:
   width: 16
   stem: image

@@ -22,6 +22,13 @@ Report (``report.md``, ``report.json``, ``hamming.png``)
     rate). Per class, it counts the true and false positives and the training and test views (and houses)
     that show the class: few houses teach the rare regions. Under ``paper`` the unseen houses are also
     training houses, as in the paper's random split.
+
+On a SoundSpaces root (``data.world=soundspaces:ROOT``)
+    The training set is the views of the scenes the root's ``train`` episodes use and the test set those of its
+    ``test`` split's scenes (``val``'s where it has no ``test``), labelled from each scene's Matterport3D ``.house``
+    file (``scene_datasets/mp3d/{scene}/{scene}.house``; :mod:`ksaven.soundspaces.labels`); without one the
+    classifier cannot be trained there and the error names the missing file. The sets are built into
+    ``<data_dir>/vision_soundspaces_<split>.npz``; ``protocol`` does not choose scenes there.
 """
 
 from __future__ import annotations
@@ -43,7 +50,8 @@ from ksaven.modules.resnet import resnet18
 from ksaven.plots import pyplot, save_figure
 from ksaven.pretrain import metrics
 from ksaven.pretrain.loop import TrainConfig, fit, predict
-from ksaven.pretrain.vision_dataset import VisionDataset, build_vision_dataset
+from ksaven.pretrain.vision_dataset import VisionDataset, build_root_vision_dataset, build_vision_dataset
+from ksaven.soundspaces.world import SoundSpacesWorld, open_data
 from ksaven.world import World
 
 NUM_LABELS = ontology.NUM_OBJECTS + ontology.NUM_REGIONS
@@ -59,7 +67,7 @@ class VisionDataConfig:
     jitter: float = 0.2  # colour jitter: each channel scaled by up to ±jitter, brightness moved by up to ±jitter/2
     world_seed: int = 0
     num_houses: int = ontology.NUM_HOUSES
-    world: str = ""  # "": ksaven's houses; a SoundSpaces root is refused (its views carry no labels)
+    world: str = ""  # "": ksaven's houses; soundspaces:ROOT: a root whose scenes have .house files (labels)
 
 
 @dataclasses.dataclass
@@ -282,11 +290,11 @@ def plot_hamming(report: dict, path: str | os.PathLike) -> Path:
     return save_figure(fig, path, dpi=110)
 
 
-def _markdown(report: dict, seconds: float, protocol: str) -> str:
+def _markdown(report: dict, seconds: float, protocol: str, test_set: str = "unseen houses") -> str:
     lines = [
         f"# Vision classifier ({protocol} protocol)",
         "",
-        f"{report['test_images']} test views of unseen houses, threshold {report['threshold']}; time {seconds:.0f} s",
+        f"{report['test_images']} test views of {test_set}, threshold {report['threshold']}; time {seconds:.0f} s",
         "",
         "| | objects | regions |",
         "|---|---|---|",
@@ -332,7 +340,8 @@ def _markdown(report: dict, seconds: float, protocol: str) -> str:
 
 
 def load_or_build(world, protocol: str, houses: str | None, path: Path, progress: bool) -> VisionDataset:
-    """The data set at ``path``, built (and saved) first when it does not exist."""
+    """The data set at ``path``, built (and saved) first when it does not exist. On a SoundSpaces root ``houses``
+    is the episode split whose scenes it holds."""
     if path.exists():
         data = VisionDataset.load(path)
         expected = houses or ontology.protocol(protocol)["houses"]
@@ -346,9 +355,36 @@ def load_or_build(world, protocol: str, houses: str | None, path: Path, progress
             )
         return data
 
-    data = build_vision_dataset(world, protocol, houses=houses, progress=progress)
+    if isinstance(world, SoundSpacesWorld):
+        data = build_root_vision_dataset(world, houses, protocol, progress=progress)
+    else:
+        data = build_vision_dataset(world, protocol, houses=houses, progress=progress)
     data.save(path)
     return data
+
+
+def root_splits(world: SoundSpacesWorld) -> tuple[str, str]:
+    """``(train, test)`` episode splits of a root whose scenes the vision sets hold, every scene's ``.house`` file
+    checked first: a missing one is named, with why it is needed."""
+    splits = world.splits
+    if "train" not in splits:
+        raise ValueError(
+            f"the SoundSpaces root {world.layout.data} has no train split (it holds {', '.join(splits) or 'none'}); "
+            "the vision classifier trains on the scenes of its train episodes"
+        )
+    test = "test" if "test" in splits else "val" if "val" in splits else "train"
+    for split in sorted({"train", test}):
+        for index in sorted({int(e.house) for e in world.episode_set(split).episodes}):
+            path = world.layout.house_file(world.house_id(index))
+            if not path.is_file():
+                raise FileNotFoundError(
+                    f"{path} is missing: the vision classifier cannot be trained on the SoundSpaces root "
+                    f"{world.layout.data} without it, because the cached observations carry no object or region "
+                    f"labels and ksaven derives them from each scene's Matterport3D .house file (its "
+                    f"house_segmentations/{world.house_id(index)}.house, placed there); add it, or train the "
+                    "classifier on ksaven's houses (data.world='') and use that checkpoint on the root"
+                )
+    return "train", test
 
 
 def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool | str = False, progress: bool = True) -> dict:
@@ -356,18 +392,24 @@ def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool | str 
     start = time.perf_counter()
     if not 0.0 < config.model.threshold < 1.0:
         raise ValueError(f"model.threshold={config.model.threshold} must lie strictly between 0 and 1")
-    if config.data.world:
-        raise ValueError(
-            f"data.world={config.data.world!r}: the vision classifier cannot be trained on a SoundSpaces root: its "
-            "cached observations carry no object or region labels, and ksaven does not derive them from the scenes' "
-            ".house semantics; train it on ksaven's houses (data.world='') and use that checkpoint on the root"
-        )
     out, data_dir = Path(config.out_dir), Path(config.data_dir)
-    world = World(config.data.world_seed, config.data.num_houses)
-    train_data = load_or_build(
-        world, config.data.protocol, None, data_dir / f"vision_{config.data.protocol}.npz", progress
-    )
-    test_data = load_or_build(world, config.data.protocol, "unseen", data_dir / "vision_unseen.npz", progress)
+    if config.data.world:
+        world = open_data(config.data.world)
+        train_split, test_split = root_splits(world)
+        train_data = load_or_build(
+            world, config.data.protocol, train_split, data_dir / f"vision_soundspaces_{train_split}.npz", progress
+        )
+        test_data = load_or_build(
+            world, config.data.protocol, test_split, data_dir / f"vision_soundspaces_{test_split}.npz", progress
+        )
+        test_set_name = f"the scenes of the root's {test_split} split"
+    else:
+        world = World(config.data.world_seed, config.data.num_houses)
+        train_data = load_or_build(
+            world, config.data.protocol, None, data_dir / f"vision_{config.data.protocol}.npz", progress
+        )
+        test_data = load_or_build(world, config.data.protocol, "unseen", data_dir / "vision_unseen.npz", progress)
+        test_set_name = "unseen houses"
     train_rows, val_rows = split_houses(train_data.house, config.data.val_share, config.data.split_seed)
     mean, std = channel_stats(train_data.rgb[train_rows])
     train_set = ViewSet(
@@ -432,6 +474,6 @@ def train_vision_classifier(config: VisionPretrainConfig, *, resume: bool | str 
         checkpoint=str(out / "best.pt"),
     )
     (out / "report.json").write_text(json.dumps(report, indent=1))
-    (out / "report.md").write_text(_markdown(report, seconds, config.data.protocol))
+    (out / "report.md").write_text(_markdown(report, seconds, config.data.protocol, test_set_name))
     plot_hamming(report, out / "hamming.png")
     return report

@@ -10,7 +10,9 @@ the appendix's filters, in order:
 4. drop a label whose pixel share is below 0.18 (objects) or 0.2 (regions) of the share of the image's most
    frequent label of its kind.
 
-Seeing an object is not hearing it: the targets cover all 21 objects under either protocol. The set is one
+Seeing an object is not hearing it: the targets cover all 21 objects under either protocol. On a SoundSpaces root
+(:func:`build_root_vision_dataset`) the views are its cached observations and the label maps come from the scenes'
+``.house`` files (:mod:`ksaven.soundspaces.labels`), through the same filters. The set is one
 compressed ``.npz``: ``rgb`` uint8 [M, 3, 128, 128], ``targets`` uint8 [M, 45] (objects, then regions),
 ``house``, ``node``, ``heading`` int [M], and ``meta`` (JSON: protocol, world, the count each filter
 removed).
@@ -28,6 +30,7 @@ from tqdm.auto import tqdm
 
 from ksaven import keys, ontology
 from ksaven.sensors.vision import ViewCache
+from ksaven.soundspaces.labels import scene_label_maps
 from ksaven.world.world import World
 
 BLACK_SHARE = 0.75  # filter 1
@@ -112,43 +115,59 @@ def build_vision_dataset(
     split = ontology.protocol(protocol)["houses"] if houses is None else houses
     houses = world.house_indices(split)
     cache = ViewCache() if cache is None else cache
-    removed = dict.fromkeys(FILTERS, 0)
-    rgb, targets, house_ids, nodes, headings = [], [], [], [], []
-    total = 0
+    collected = _Collected()
     for index in tqdm(houses, desc="vision data", unit="house", disable=not progress, leave=False):
         views = cache.views(world.house(index))
-        labels = views.labels()
-        for node in range(views.num_nodes):
+        collected.add(index, views.rgb, views.labels())
+    return collected.dataset({"protocol": protocol, "house_split": split, "world": world.describe()}, houses)
+
+
+def build_root_vision_dataset(world, split: str, protocol: str = "strict", *, progress: bool = True) -> VisionDataset:
+    """Views of the scenes that a SoundSpaces root's episode split ``split`` uses, labelled from their ``.house``
+    files (:func:`ksaven.soundspaces.labels.scene_label_maps`; a missing one is named), through the same filters.
+    ``house`` is the scene's index in the root; ``meta["house_split"]`` is ``split``."""
+    houses = sorted({int(e.house) for e in world.episode_set(split).episodes})
+    collected = _Collected()
+    for index in tqdm(houses, desc="vision data", unit="scene", disable=not progress, leave=False):
+        scene = world.house(index)
+        collected.add(index, scene.views().rgb, scene_label_maps(scene))
+    return collected.dataset({"protocol": protocol, "house_split": split, "world": world.describe()}, houses)
+
+
+class _Collected:
+    """The views kept so far through the filters, and the count each filter removed."""
+
+    def __init__(self):
+        self.removed = dict.fromkeys(FILTERS, 0)
+        self.total = 0
+        self.rgb, self.targets, self.house, self.node, self.heading = [], [], [], [], []
+
+    def add(self, index: int, rgb: np.ndarray, labels: dict[str, np.ndarray]) -> None:
+        """Filter the views ``rgb`` [N, 4, 3, H, W] of house ``index`` by their label maps [N, 4, h, w]."""
+        for node in range(rgb.shape[0]):
             for heading in range(4):
-                total += 1
-                image = views.rgb[node, heading]
+                self.total += 1
+                image = rgb[node, heading]
                 if (image.max(axis=0) == 0).mean() >= BLACK_SHARE:
-                    removed[FILTERS[0]] += 1
+                    self.removed[FILTERS[0]] += 1
                     continue
                 target, dropped = label_targets(labels["objects"][node, heading], labels["regions"][node, heading])
                 if dropped:
-                    removed[dropped] += 1
+                    self.removed[dropped] += 1
                     continue
-                rgb.append(np.asarray(image))
-                targets.append(target)
-                house_ids.append(index)
-                nodes.append(node)
-                headings.append(heading)
-    meta = {
-        "protocol": protocol,
-        "house_split": split,
-        "world": world.describe(),
-        "houses": list(houses),
-        "views": total,
-        "kept": len(targets),
-        "removed": removed,
-    }
-    shape = (0, 3, 128, 128)
-    return VisionDataset(
-        rgb=np.stack(rgb) if rgb else np.zeros(shape, dtype=np.uint8),
-        targets=np.stack(targets) if targets else np.zeros((0, 45), dtype=np.uint8),
-        house=np.array(house_ids, dtype=np.int64),
-        node=np.array(nodes, dtype=np.int64),
-        heading=np.array(headings, dtype=np.int64),
-        meta=meta,
-    )
+                self.rgb.append(np.asarray(image))
+                self.targets.append(target)
+                self.house.append(index)
+                self.node.append(node)
+                self.heading.append(heading)
+
+    def dataset(self, meta: dict, houses) -> VisionDataset:
+        meta = {**meta, "houses": list(houses), "views": self.total, "kept": len(self.targets), "removed": self.removed}
+        return VisionDataset(
+            rgb=np.stack(self.rgb) if self.rgb else np.zeros((0, 3, 128, 128), dtype=np.uint8),
+            targets=np.stack(self.targets) if self.targets else np.zeros((0, 45), dtype=np.uint8),
+            house=np.array(self.house, dtype=np.int64),
+            node=np.array(self.node, dtype=np.int64),
+            heading=np.array(self.heading, dtype=np.int64),
+            meta=meta,
+        )

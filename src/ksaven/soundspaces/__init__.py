@@ -4,7 +4,8 @@
 (``ksaven evaluate --data soundspaces:ROOT``); docs/soundspaces.md says what a root holds. One module a job:
 ``layout`` (paths), ``unpickle`` (the restricted unpickler), ``metadata`` (graph and pose conventions),
 ``scene`` (one scene as a house), ``observations`` (cached views), ``audio`` (what the agent hears), ``episodes``,
-``world``, and ``fixture`` (a tiny root in the exact formats).
+``world``, ``house_file`` (Matterport3D's ``.house`` semantics), ``labels`` (per-view object and region labels from
+them, for the vision classifier), and ``fixture`` (a tiny root in the exact formats).
 """
 
 from ksaven.soundspaces.audio import SoundSpacesAudioSensor

@@ -167,7 +167,7 @@ def _scenes() -> tuple[SceneSpec, SceneSpec]:
             Episode("4", "train", (0, 0), 270, (3,), "train/sofa.wav", 12, offset=3),
             Episode("23", "val", (6, 0), 180, (0,), "val/bed.wav", 9),
             Episode("5", "val", (1, 1), 0, (4,), "val/tv_monitor.wav", 20),
-            Episode("8", "val_distractor", (3, 3), 90, (2, 1), "val/chair.wav", 6, distractor=("fan.wav", (0, 0))),
+            Episode("8", "val_distractor", (0, 1), 90, (2, 1), "val/chair.wav", 6, distractor=("fan.wav", (0, 0))),
         ),
         resolution=64,
     )

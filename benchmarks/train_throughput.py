@@ -13,8 +13,9 @@ the first batches have filled the sound caches) over 1 / floor: what is left is 
 tensordicts, GAE, the loss's bookkeeping, logging). Target: at least 0.8 in both stages.
 
 ``--vision-scores per_view per_step`` measures the GEN^v variants both ways side by side: the vision
-classifier's scores computed once per view of a house (a sensor, the default; its tables are computed
-before timing, like the views) or per step in the pipeline (``ClassifierScores``).
+classifier's scores (and in stage 2 the frozen GEN^v's output) computed once per view of a house (sensors, the
+default; their tables are computed before timing, like the views) or per step in the pipeline
+(``ClassifierScores`` and ``GraphEmbedding``).
 
 Bytes per frame: what the PPO epochs keep (``ksaven.train.rollout.compact_rollout``: the root keys, the
 stage-2 memory as one entry a step), and the collector's batch before it (root and "next", the whole memory
@@ -163,6 +164,7 @@ def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world
         freeze_for_stage2(net)
     spec = variant_spec(variant)
     vision = vision if spec.gen_v else None
+    gen_v = frozen_copy(net.entry.gen_v) if stage == 2 else None
     make_env = functools.partial(
         make_agent_env,
         args.envs // args.workers,
@@ -170,12 +172,12 @@ def run(args, variant: str, stage: int, vision_scores: str, audio, vision, world
         vision_checkpoint=vision,
         world=world,
         memory=(memory, entry) if stage == 2 else None,
-        gen_v=frozen_copy(net.entry.gen_v) if stage == 2 else None,
+        gen_v=gen_v,
         vision_scores=vision_scores,
         device=args.device,
     )
     tables_s = view_tables(make_env, world)
-    sensors = functools.partial(agent_sensors, vision_checkpoint=vision, vision_scores=vision_scores)
+    sensors = functools.partial(agent_sensors, vision_checkpoint=vision, vision_scores=vision_scores, gen_v=gen_v)
     base = functools.partial(SemanticAudioVisualNavEnv, args.envs, world=world, sensors=sensors())
     steps = max(20, args.frames // args.envs)  # an update's steps
     config = PPOConfig(

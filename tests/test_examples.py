@@ -32,6 +32,7 @@ MODULES = [
     "ksaven.modules.actor_critic",
     "ksaven.train.policy",
     "ksaven.modules.seq2seq",
+    "ksaven.checkpoints",
 ]  # kg.embeddings, kg.plot, sensors.sounds and the spectrogram modules run theirs in their own tests
 
 

@@ -8,6 +8,7 @@ runs code when loaded.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import zipfile
 from pathlib import Path
@@ -96,3 +97,22 @@ def from_checkpoint_data(obj):
     if isinstance(obj, (list, tuple)):
         return type(obj)(from_checkpoint_data(v) for v in obj)
     return obj
+
+
+def weights_digest(module: torch.nn.Module) -> str:
+    """The BLAKE2b-128 hex digest of ``module``'s state (every ``state_dict`` entry's name, dtype, shape and
+    bytes): what a function of those weights may be cached under, as a checkpoint's content hash is for a file.
+
+    Examples:
+        >>> a, b = torch.nn.Linear(2, 2), torch.nn.Linear(2, 2)
+        >>> b.load_state_dict(a.state_dict())
+        <All keys matched successfully>
+        >>> weights_digest(a) == weights_digest(b), len(weights_digest(a))
+        (True, 32)
+    """
+    digest = hashlib.blake2b(digest_size=16)
+    for name, tensor in module.state_dict().items():
+        tensor = tensor.detach().cpu().contiguous()
+        digest.update(f"{name}:{tensor.dtype}:{tuple(tensor.shape)};".encode())
+        digest.update(tensor.reshape(-1).view(torch.uint8).numpy().tobytes())
+    return digest.hexdigest()

@@ -87,6 +87,44 @@ def test_a_corrupt_table_is_recomputed_with_a_warning(house, views):
         ViewFeatureSensor(keys.VISION_SCORES, ChannelMeans(), 3, "means-corrupt", cache=views).table(house)
 
 
+class Doubled:
+    """A feature of another feature (as GEN^v's embedding is of the scores) that counts its calls."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, values):
+        self.calls += 1
+        assert values.dtype == torch.float32 and values.shape[-1] == 3  # the source's rows, not views
+        return torch.cat([values, 2 * values], dim=-1)
+
+
+def test_a_sensor_with_a_source_computes_its_table_from_the_sources(house, views):
+    means = ChannelMeans()
+    source = ViewFeatureSensor(keys.VISION_SCORES, means, 3, "means-source", cache=views)
+    doubled = Doubled()
+    derived = ViewFeatureSensor(keys.VISION_GEN, doubled, 6, "doubled", source=source, batch_size=9)
+    assert derived.cache is views
+    table = derived.table(house)
+    scores = source.table(house)
+    np.testing.assert_array_equal(table, np.concatenate([scores, 2 * scores], axis=-1))
+    assert doubled.calls == -(-house.nav.num_nodes * 4 // 9) and means.calls > 0
+    out = derived.observe(task_at(house, [1, 2], [3, 0]), np.arange(2))[keys.VISION_GEN]
+    np.testing.assert_array_equal(out, table[[1, 2], [3, 0]])
+    # its disk key names both functions: another source (or another function of the same one) is another table
+    other_source = ViewFeatureSensor(keys.VISION_SCORES, ChannelMeans(), 3, "means-source-2", cache=views)
+    paths = {
+        derived.path(house),
+        ViewFeatureSensor(keys.VISION_GEN, Doubled(), 6, "doubled", source=other_source).path(house),
+        ViewFeatureSensor(keys.VISION_GEN, Doubled(), 6, "tripled", source=source).path(house),
+        ViewFeatureSensor(keys.VISION_GEN, Doubled(), 6, "doubled", cache=views).path(house),
+    }
+    assert len(paths) == 4
+    again = Doubled()
+    ViewFeatureSensor(keys.VISION_GEN, again, 6, "doubled", source=source).table(house)
+    assert again.calls == 0  # the same two functions: read back from disk
+
+
 def test_a_feature_of_the_wrong_size_is_named(house, views):
     sensor = ViewFeatureSensor(keys.VISION_SCORES, ChannelMeans(), 5, "means-size", cache=views)
     with pytest.raises(ValueError, match=r"vision_scores.*returned shape \(64, 3\).*expected \(64, 5\)"):

@@ -105,8 +105,15 @@ class TrainedAgent(TensorDictModuleBase):
 
     def sensors_for(self, world) -> list:
         """The sensors of its training env on ``world``: the world's default ones (playing its ``families``) and,
-        for the GEN^v variants, the vision classifier's per-view scores."""
-        return agent_sensors(self.families, world=world, vision_checkpoint=self.vision_checkpoint)
+        for the GEN^v variants, the vision classifier's per-view scores and, after stage 2 (a memory), the
+        frozen GEN^v's per-view ``vision_gen``."""
+        return agent_sensors(
+            self.families, world=world, vision_checkpoint=self.vision_checkpoint, gen_v=self._frozen_gen_v()
+        )
+
+    def _frozen_gen_v(self):
+        """Stage 2's frozen GEN^v (in the env, not the network), or None."""
+        return self.net.entry.gen_v if self.memory_size > 1 else None
 
     def transform(self, num_envs: int):
         """The env transforms this agent reads through, for a batch of ``num_envs``."""
@@ -118,10 +125,10 @@ class TrainedAgent(TensorDictModuleBase):
             vision_checkpoint=self.vision_checkpoint,
             recurrent_size=recurrent,
             memory=memory,
-            gen_v=self.net.entry.gen_v if memory is not None else None,
+            gen_v=self._frozen_gen_v(),
             mute=self.mute,
             view=self.net.entry.vision.view,
-            vision_scores="per_view",  # from its sensors (sensors_for)
+            vision_scores="per_view",  # the scores and vision_gen from its sensors (sensors_for)
         )
 
     @torch.no_grad()

@@ -1,20 +1,27 @@
 """``ViewFeatureSensor``: a fixed function of the view, computed once for every view of a house and gathered.
 
 An agent sees one of a house's node x heading views, so anything computed from the view alone — a frozen
-classifier's scores — is a table of ``[nodes, 4, K]`` per house. The sensor computes a house's table the
-first time an episode enters it, in batches of ``batch_size`` views in node order (so the numbers do not
-depend on which episodes came first), keeps it in memory and writes it beside the view cache, under
+classifier's scores, and in stage 2 the frozen GEN^v's embedding of those scores — is a table of
+``[nodes, 4, K]`` per house. The sensor computes a house's table the first time an episode enters it, in
+batches of ``batch_size`` views in node order (so the numbers do not depend on which episodes came first),
+keeps it in memory and writes it beside the view cache, under
 ``<view cache root>/features/r<renderer version>/<digest>/<house id>-<house hash>.npy``, where ``digest``
 names the function (for a classifier, its checkpoint's content hash): a new checkpoint, house or renderer
 never reads another's table. Each step then costs a gather, where computing the function per step costs a
 forward pass of the new views (``ksaven.transforms.ClassifierScores`` does that for images of any env).
 
-The function is given, not built here: sensors know no networks (``ksaven.train.env.agent_sensors`` pairs
-this sensor with a ``ksaven.transforms.FrozenClassifier``).
+A sensor with a ``source`` (another ViewFeatureSensor) computes its table from the source's table instead of
+from the views: GEN^v's embedding is a function of the classifier's scores, so its table costs one GEN pass
+over the scores table, and the classifier runs once per view for both. Its digest names both functions (the
+source's digest and its own, hashed together), so a table of one classifier and GEN is never read for another.
+
+The functions are given, not built here: sensors know no networks (``ksaven.train.env.agent_sensors`` pairs
+these sensors with a ``ksaven.transforms.FrozenClassifier`` and stage 2's frozen GEN^v).
 """
 
 from __future__ import annotations
 
+import hashlib
 import warnings
 from collections import OrderedDict
 from collections.abc import Callable
@@ -34,10 +41,14 @@ class ViewFeatureSensor(Sensor):
 
     Args:
         key: the observation key (from ``ksaven.keys``).
-        feature: views uint8 [B, 3, 128, 128] (a tensor) -> float [B, size]; called without gradients.
+        feature: views uint8 [B, 3, 128, 128] (a tensor) -> float [B, size]; called without gradients. With a
+            ``source``: the source's feature float32 [B, source.size] -> float [B, size].
         size: the feature's length.
-        digest: a string naming ``feature`` exactly (a checkpoint's content hash): the tables' disk key.
-        cache: where the views come from (and beside which the tables are written); the default ViewCache.
+        digest: a string naming ``feature`` exactly (a checkpoint's content hash): the tables' disk key. With a
+            ``source`` the key is this digest and the source's hashed together (``self.digest``).
+        source: a sensor whose table this one's is computed from, view by view (``feature`` of its rows).
+        cache: where the views come from (and beside which the tables are written); the default ViewCache, or
+            the source's.
         batch_size: views per call of ``feature`` when a table is computed.
         low, high: bounds of the feature's values (scores: 0 and 1), for its spec.
         max_houses: tables kept in memory (least recently used dropped first).
@@ -50,6 +61,7 @@ class ViewFeatureSensor(Sensor):
         size: int,
         digest: str,
         *,
+        source: ViewFeatureSensor | None = None,
         cache: ViewCache | None = None,
         batch_size: int = 64,
         low: float | None = None,
@@ -60,7 +72,11 @@ class ViewFeatureSensor(Sensor):
             raise ValueError(f"batch_size={batch_size}; it must be at least 1")
         if not digest:
             raise ValueError("digest is empty: name the feature (e.g. its checkpoint's content hash)")
-        self.feature, self.digest, self.size = feature, str(digest), int(size)
+        digest = str(digest)
+        if source is not None:
+            digest = hashlib.blake2b(f"{source.digest}/{digest}".encode(), digest_size=16).hexdigest()
+            cache = source.cache if cache is None else cache
+        self.feature, self.digest, self.size, self.source = feature, digest, int(size), source
         self.cache = ViewCache() if cache is None else cache
         self.batch_size, self.max_houses = int(batch_size), int(max_houses)
         self.fields = (Field(key, (self.size,), np.float32, low=low, high=high),)
@@ -87,9 +103,9 @@ class ViewFeatureSensor(Sensor):
         return table
 
     def compute(self, house: HouseWorld) -> np.ndarray:
-        """The table of ``house``, computed from its views (not cached)."""
-        rgb = self.cache.views(house).rgb
-        flat = rgb.reshape(-1, *rgb.shape[2:])
+        """The table of ``house``, computed from its views or its source's table (not cached)."""
+        inputs = self.cache.views(house).rgb if self.source is None else self.source.table(house)
+        flat = inputs.reshape(-1, *inputs.shape[2:])
         out = np.empty((len(flat), self.size), dtype=np.float32)
         with torch.no_grad():
             for start in range(0, len(flat), self.batch_size):
@@ -101,7 +117,7 @@ class ViewFeatureSensor(Sensor):
                         f"{len(batch)} views; expected ({len(batch)}, {self.size})"
                     )
                 out[start : start + len(batch)] = values.float().cpu().numpy()
-        return out.reshape(*rgb.shape[:2], self.size)
+        return out.reshape(*inputs.shape[:2], self.size)
 
     def _load(self, house: HouseWorld) -> np.ndarray | None:
         path = self.path(house)

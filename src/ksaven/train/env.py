@@ -5,8 +5,8 @@
       -> ExcludeTransform(audio)        the raw waveform (128 KB a frame) stays out of rollouts
       -> ClassifierScores (audio)       spectrogram -> audio_scores      (a checkpoint of recipes/pretrain_audio.py)
       -> ScoreBelief                    audio_scores -> audio_belief
-      -> ClassifierScores (vision)      rgb -> vision_scores              (``vision_scores="per_step"`` only)
-      -> GraphEmbedding (stage 2)       vision_scores -> vision_gen           (the frozen GEN^v of stage 1)
+      -> ClassifierScores (vision)      rgb -> vision_scores             (``vision_scores="per_step"`` only)
+      -> GraphEmbedding (stage 2)       vision_scores -> vision_gen       (stage 1's frozen GEN^v, ``per_step`` only)
       -> ObservationNorm                spectrogram standardised per channel (the audio classifier's statistics)
       -> AreaResize (or CentreCrop)     rgb, depth -> 64 x 64, all the policy reads (``view``: resize or crop)
       -> InitTracker + TensorDictPrimer the policy's state keys (``ksaven.train.policy.policy_primers``)
@@ -14,7 +14,11 @@
 With a ``vision_checkpoint`` the frozen vision classifier's scores come by default from the env itself
 (``vision_scores="per_view"``: :func:`agent_sensors` adds a ``ViewFeatureSensor`` that scores every view of a
 house once and gathers the scores like the views); ``"per_step"`` scores each step's rgb in the pipeline
-instead (``ClassifierScores``, for checking that the two agree, and what other envs' images need).
+instead (``ClassifierScores``, for checking that the two agree, and what other envs' images need). In stage 2
+(a ``gen_v``) the frozen GEN^v's output goes the same way: per view, a second ``ViewFeatureSensor`` computes
+``vision_gen`` from the scores table once per house (keyed by the classifier checkpoint's content and the
+GEN's weights) and there is no ``GraphEmbedding`` transform; per step, ``GraphEmbedding`` runs on each step's
+scores.
 
 It lives in ``train`` (not ``envs``) because it adds the policy's state primers: imports run envs -> train.
 """
@@ -28,6 +32,7 @@ import torch
 from torchrl.envs import Compose, DeviceCastTransform, ExcludeTransform, ObservationNorm, TransformedEnv
 
 from ksaven import keys
+from ksaven.checkpoints import weights_digest
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
 from ksaven.modules.encoders import VIEWS
 from ksaven.sensors import OracleSensor, Sensor, VisionSensor, default_sensors
@@ -61,28 +66,39 @@ def agent_sensors(
     vision_checkpoint: str | os.PathLike | None = None,
     vision_scores: str = "per_view",
     oracle: bool = False,
+    gen_v=None,
 ) -> list[Sensor]:
     """The sensors of an agent's env: the default ones of ``world`` (ksaven's houses when None) playing
     ``families``, the frozen vision classifier's per-view scores (``vision_scores="per_view"`` with a
-    ``vision_checkpoint``, over the views the vision sensor serves) and, with ``oracle``, the privileged
+    ``vision_checkpoint``, over the views the vision sensor serves), with ``gen_v`` (stage 2's frozen GEN^v)
+    its per-view ``vision_gen`` (:func:`gen_view_sensor`) and, with ``oracle``, the privileged
     ``OracleSensor`` (stage 0's teacher)."""
     _check_vision_scores(vision_scores)
     sensors = default_sensors(families, world=world)
     if vision_checkpoint is not None and vision_scores == "per_view":
         classifier = FrozenClassifier(vision_checkpoint)
         cache = next((s.cache for s in sensors if isinstance(s, VisionSensor)), None)
-        sensors.append(
-            ViewFeatureSensor(
-                keys.VISION_SCORES,
-                classifier,
-                classifier.num_outputs,
-                classifier.digest,
-                cache=cache,
-                low=0.0,
-                high=1.0,
-            )
+        scores = ViewFeatureSensor(
+            keys.VISION_SCORES,
+            classifier,
+            classifier.num_outputs,
+            classifier.digest,
+            cache=cache,
+            low=0.0,
+            high=1.0,
         )
+        sensors.append(scores)
+        if gen_v is not None:
+            sensors.append(gen_view_sensor(gen_v, scores))
     return sensors + ([OracleSensor()] if oracle else [])
+
+
+def gen_view_sensor(gen_v, scores: ViewFeatureSensor) -> ViewFeatureSensor:
+    """``vision_gen`` per view: the pooled output of (a frozen CPU copy of) ``gen_v`` on each row of the
+    ``scores`` sensor's table, what ``GraphEmbedding`` computes per step. Its tables are keyed by the
+    classifier's digest and the GEN's weights (``weights_digest``), so another stage-1 GEN^v never reads them."""
+    gen = copy.deepcopy(gen_v).cpu().eval().requires_grad_(False)  # the tables are numpy, computed on the CPU
+    return ViewFeatureSensor(keys.VISION_GEN, gen.pooled, gen.out_features, f"gen-{weights_digest(gen)}", source=scores)
 
 
 def agent_transforms(num_envs: int, **options) -> Compose:
@@ -105,12 +121,13 @@ def agent_transform_list(
 ) -> list:
     """The transforms above, in order, for an env of batch ``[num_envs]``; ``recurrent_size`` primes the GRU state of the seq2seq baselines,
     ``memory = (S, E)`` the stage-2 memory; ``gen_v`` (stage 2, the stage-1 network's frozen GEN^v) adds
-    ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores.
+    ``GraphEmbedding``: vision_scores -> vision_gen, which the stage-2 network reads instead of the scores
+    (``"per_step"`` only: per view, the env's sensors serve ``vision_gen``).
     ``mute`` zeroes the waveform first (``MuteAudio``: the control of an agent that hears nothing); ``view`` is
     how the frames become the policy's 64 x 64 (``resize`` or ``crop``, the network's ``model.view``).
     With a ``vision_checkpoint`` the transforms score each step's rgb (``vision_scores="per_step"``, so that
-    they work behind any env with the default sensors); ``"per_view"`` leaves the scores to the env, which
-    must carry :func:`agent_sensors`' per-view sensor (:func:`make_agent_env` does)."""
+    they work behind any env with the default sensors); ``"per_view"`` leaves the scores (and ``vision_gen``)
+    to the env, which must carry :func:`agent_sensors`' per-view sensors (:func:`make_agent_env` does)."""
     if view not in VIEWS:
         raise ValueError(f"view={view!r}; expected one of {VIEWS}")
     _check_vision_scores(vision_scores)
@@ -121,8 +138,8 @@ def agent_transform_list(
     if vision_checkpoint is not None:
         if vision_scores == "per_step":
             transforms.append(ClassifierScores(vision_checkpoint, keys.RGB, keys.VISION_SCORES))
-        if gen_v is not None:
-            transforms.append(GraphEmbedding(copy.deepcopy(gen_v)))  # its own frozen copy
+            if gen_v is not None:
+                transforms.append(GraphEmbedding(copy.deepcopy(gen_v)))  # its own frozen copy
     # the policy's spectrogram, standardised per channel with the audio classifier's training statistics (the
     # GCC-PHAT channel's scale is ~0.04, the log-mel channels' ~5: raw, the encoders would not hear direction)
     transforms.append(
@@ -158,10 +175,16 @@ def make_agent_env(
     classifier trained on the same sounds); ``oracle`` adds the privileged ``OracleSensor`` (stage 0's
     teacher); ``vision_scores`` is where the vision scores are computed (:data:`VISION_SCORES`); ``device``
     (the training device, e.g. ``cuda``) moves the env's outputs there once, as they leave the numpy task
-    (``DeviceCastTransform``), and runs every transform there: the spectrogram, the frozen classifiers and GEN^v
-    on the GPU; ``None`` or ``cpu`` moves nothing. The other arguments are :func:`agent_transforms`'."""
+    (``DeviceCastTransform``), and runs every transform there: the spectrogram, the audio classifier and, per
+    step, the vision classifier and GEN^v on the GPU (per view, their tables are computed on the CPU once per
+    house and only gathered); ``None`` or ``cpu`` moves nothing. The other arguments are :func:`agent_transforms`'."""
     sensors = agent_sensors(
-        families, world=world, vision_checkpoint=vision_checkpoint, vision_scores=vision_scores, oracle=oracle
+        families,
+        world=world,
+        vision_checkpoint=vision_checkpoint,
+        vision_scores=vision_scores,
+        oracle=oracle,
+        gen_v=gen_v,
     )
     base = SemanticAudioVisualNavEnv(
         num_envs, world=world, episodes=episodes, seed=seed, sensors=sensors, max_steps=max_steps

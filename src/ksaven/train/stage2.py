@@ -6,9 +6,11 @@ vision encoder, GEN^v, the audio encoder and the action embedding — so the ent
 ones the network would compute again, exactly. ``freeze="vision"`` is the paper's literal reading (only
 f_e^v and GEN^v frozen); the audio encoder and action embedding then go on training, and stored entries are
 stale by construction (the policy attends over entries an older network made). GEN^b, the location
-predictor, the SMT and the heads train in both. GEN^v, frozen in both, moves into the env pipeline (a
-``GraphEmbedding`` transform holding a copy of the stage-1 GEN^v): rollouts store its 64 features and the
-PPO epochs do not run it again.
+predictor, the SMT and the heads train in both. GEN^v, frozen in both, moves into the env (a copy of the
+stage-1 GEN^v): its 64 features are a function of the view, so a sensor computes them once per view of a
+house from the vision classifier's per-view scores and gathers them (``ksaven.train.env.gen_view_sensor``;
+``vision_scores="per_step"`` runs a ``GraphEmbedding`` transform on each step's scores instead). Rollouts
+store the 64 features and the PPO epochs do not run GEN^v again.
 
 ``trainer="imitation"`` trains the same stage by DAgger on the oracle's labels (``ksaven.train.imitation``,
 stage 0's trainer) instead of PPO: each stored frame keeps the memory it read, so the policy learns to attend

@@ -60,6 +60,7 @@ from ksaven.config import dump_config
 from ksaven.evaluate.recipe import evaluate_agents
 from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
 from ksaven.modules.encoders import EARS, ENCODERS, VIEWS
+from ksaven.modules.entries import check_heard
 from ksaven.modules.variants import VARIANTS
 from ksaven.pipelines.configs import audio_pretrain_config, stage_configs, vision_pretrain_config
 from ksaven.pipelines.runner import check_same_run, drop_stale_evaluation, pretrain_classifiers, train_cells
@@ -229,6 +230,7 @@ def check_config(config: ExperimentsConfig) -> None:
         raise ValueError(f"model.ears={model.ears!r}; expected one of {EARS}")
     if model.view not in VIEWS:
         raise ValueError(f"model.view={model.view!r}; expected one of {VIEWS}")
+    check_heard(model.heard)
 
 
 def settings(config: ExperimentsConfig) -> list[tuple[str, str]]:

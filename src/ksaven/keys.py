@@ -40,6 +40,8 @@ AUDIO = "audio"  # float32 [2, 16000]: 1 s of binaural sound at 16 kHz
 # --- hearing ---
 SPECTROGRAM = "spectrogram"  # float32 [3, 65, 26]: log-mel left, log-mel right, GCC-PHAT
 SILENT = "silent"  # bool [1]: the audio is all zeros (read from the waveform; what beliefs hold on)
+HEARD_POSE = "heard_pose"  # float32 [4]: the pose of the last step that sounded (HoldLastSound)
+HEARD_OFFSET = "heard_offset"  # float32 [5]: that pose seen from now: (ahead, left) m, cos, sin of the turn, steps / 10
 
 # --- perception (classifier scores, beliefs and graph embeddings) ---
 VISION_SCORES = "vision_scores"  # float32 [45]: scores of the 21 objects then the 24 regions

@@ -121,6 +121,7 @@ class TrainedAgent(TensorDictModuleBase):
             gen_v=self.net.entry.gen_v if memory is not None else None,
             mute=self.mute,
             view=self.net.entry.vision.view,
+            heard=self.net.heard,
             vision_scores="per_view",  # from its sensors (sensors_for)
         )
 
@@ -172,12 +173,13 @@ def load_trained_agent(
     path = Path(path)
     state = load_checkpoint(path, "ppo")
     config = state["config"]
-    # a checkpoint without `ears` or `view` was made before them, with the ears as they are and the centre crop;
-    # the knowledge graph and a pretrained location predictor come from the weights (each GEN's adjacency buffer,
-    # the locator's parameters), not from files that may have moved
+    # a checkpoint without `ears`, `view` or `heard` was made before them, with the ears as they are, the centre
+    # crop and live sound; the knowledge graph and a pretrained location predictor come from the weights (each
+    # GEN's adjacency buffer, the locator's parameters), not from files that may have moved
     model = {
         "ears": "left-right",
         "view": "crop",
+        "heard": "live",
         **config["model"],
         "knowledge_graph": "paper",
         "locator_checkpoint": "",

@@ -112,6 +112,8 @@ class SMTActorCritic(nn.Module):
         (``ksaven.modules.encoders.EarChannels``).
     view: how the vision encoder shrinks the 128 x 128 frames to 64 x 64, ``resize`` or ``crop``
         (``ksaven.modules.encoders.fit_view``).
+    heard: what it hears while the sound is off, ``live`` (silence) or ``held`` (the last sounding second, and
+        ``heard_offset`` in the query; ``ksaven.transforms.held_sound``).
 
     Its parts are what the TorchRL policy composes (``ksaven.train.policy``); :meth:`forward` runs them on tensors
     for stage 1, the reference the policy is tested against.
@@ -135,6 +137,7 @@ class SMTActorCritic(nn.Module):
         location_width: int = 16,
         ears: str = "mid-side",
         view: str = "resize",
+        heard: str = "live",
     ):
         super().__init__()
         if spec.policy != "smt":
@@ -143,11 +146,12 @@ class SMTActorCritic(nn.Module):
         self.entry = MemoryEntryEncoder(
             spec, gen_v, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears, view=view
         )
-        self.query = BeliefQueryEncoder(spec, gen_b)
+        self.query = BeliefQueryEncoder(spec, gen_b, heard)
+        self.heard = heard
         self.locator = LocationPredictor(width=location_width, ears=ears)
         self.belief = BeliefUpdate(spec.delta)
         self.smt = SceneMemoryTransformer(
-            spec.entry_dim, spec.query_dim, d_model, heads, encoder_layers, decoder_layers
+            spec.entry_dim, self.query.out_features, d_model, heads, encoder_layers, decoder_layers
         )
         self.actor = nn.Linear(d_model, NUM_ACTIONS)
         self.critic = nn.Linear(d_model, 1)
@@ -182,6 +186,7 @@ class SMTActorCritic(nn.Module):
         is_init,
         vision_scores=None,
         category=None,
+        heard_offset=None,
     ) -> StepOutput:
         """One stage-1 step for a batch of any shape (see the module docstring); returns a :class:`StepOutput`."""
         location_hat, drr_hat = self.locator.sounding(spectrogram, silent)  # with gradient: the auxiliary losses
@@ -195,5 +200,5 @@ class SMTActorCritic(nn.Module):
             vision_scores=vision_scores,
             category=category,
         )
-        state = self.smt(*single_slot(entry), self.query(audio_belief=audio_belief, location=location))
+        state = self.smt(*single_slot(entry), self.query(audio_belief, location, heard_offset))
         return StepOutput(self.actor(state), self.critic(state), location, entry, location_hat, drr_hat)

@@ -30,6 +30,8 @@ from ksaven.modules.variants import (
     ACTION_FEATURES,
     AUDIO_FEATURES,
     GEN_FEATURES,
+    HEARD,
+    HEARD_FEATURES,
     POSE_FEATURES,
     VISION_FEATURES,
     VariantSpec,
@@ -96,17 +98,30 @@ class MemoryEntryEncoder(nn.Module):
         return concatenate(*parts)
 
 
-class BeliefQueryEncoder(nn.Module):
-    """The SMT decoder's query of ``spec``: [GEN^b(belief) · belief · location], as the variant has them."""
+def check_heard(heard: str) -> None:
+    if heard not in HEARD:
+        raise ValueError(f"model.heard={heard!r}; expected one of {HEARD}")
 
-    def __init__(self, spec: VariantSpec, gen_b: GraphEncoderNetwork | None = None):
+
+class BeliefQueryEncoder(nn.Module):
+    """The SMT decoder's query of ``spec``: [GEN^b(belief) · belief · location], as the variant has them, and
+    with ``heard="held"`` where the held sound was heard (``heard_offset``, :data:`HEARD_FEATURES`)."""
+
+    def __init__(self, spec: VariantSpec, gen_b: GraphEncoderNetwork | None = None, heard: str = "live"):
         super().__init__()
         _check_gen(gen_b, spec.gen_b, "GEN^b", spec)
-        self.spec, self.gen_b = spec, gen_b
-        self.out_features = spec.query_dim
+        check_heard(heard)
+        self.spec, self.gen_b, self.heard = spec, gen_b, heard
+        self.out_features = spec.query_dim + (HEARD_FEATURES if heard == "held" else 0)
 
-    def forward(self, audio_belief: torch.Tensor, location: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, audio_belief: torch.Tensor, location: torch.Tensor, heard_offset: torch.Tensor | None = None
+    ) -> torch.Tensor:
         parts = [self.gen_b.pooled(audio_belief)] if self.gen_b is not None else []
         if self.spec.beliefs:
             parts += [audio_belief.float(), location.float()]
+        if self.heard == "held":
+            if heard_offset is None:
+                raise ValueError("a network with model.heard='held' reads heard_offset; add HoldLastSound to the env")
+            parts.append(heard_offset.float())
         return concatenate(*parts)

@@ -51,6 +51,9 @@ class Seq2SeqActorCritic(nn.Module):
     Its parts are what the TorchRL policy composes (``ksaven.train.policy``); :meth:`forward` runs them on tensors,
     the reference the policy is tested against."""
 
+    #: what it hears while the sound is off: silence (a GRU carries the past itself)
+    heard = "live"
+
     def __init__(
         self,
         spec: VariantSpec,

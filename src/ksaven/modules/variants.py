@@ -30,6 +30,10 @@ GEN_FEATURES = 64  # the pooled output of a GEN
 POSE_FEATURES = 2  # the agent's (x, y) in the episode-start frame
 ACTION_FEATURES = 16
 LOCATION_FEATURES = 2
+HEARD_FEATURES = 5  # where the held sound was heard (ksaven.transforms.held_sound.heard_offset)
+#: what the policy hears while the sound is off: silence (``live``, the paper's) or the last second that sounded
+#: with where it was heard (``held``: ``HoldLastSound`` in the env, ``heard_offset`` in the query)
+HEARD = ("live", "held")
 DELTA_FROM_DRR = "predicted-drr"  # ``delta`` of the "+ δ_t" ablation: the new estimate weighs the predicted DRR
 
 

@@ -8,6 +8,7 @@
       -> ClassifierScores (vision)      rgb -> vision_scores              (``vision_scores="per_step"`` only)
       -> GraphEmbedding (stage 2)       vision_scores -> vision_gen           (the frozen GEN^v of stage 1)
       -> ObservationNorm                spectrogram standardised per channel (the audio classifier's statistics)
+      -> HoldLastSound                  while silent: the last sounding spectrogram, heard_offset (``heard="held"``)
       -> AreaResize (or CentreCrop)     rgb, depth -> 64 x 64, all the policy reads (``view``: resize or crop)
       -> InitTracker + TensorDictPrimer the policy's state keys (``ksaven.train.policy.policy_primers``)
 
@@ -30,6 +31,7 @@ from torchrl.envs import Compose, DeviceCastTransform, ExcludeTransform, Observa
 from ksaven import keys
 from ksaven.envs.nav_env import SemanticAudioVisualNavEnv
 from ksaven.modules.encoders import VIEWS
+from ksaven.modules.entries import check_heard
 from ksaven.sensors import OracleSensor, Sensor, VisionSensor, default_sensors
 from ksaven.sensors.view_features import ViewFeatureSensor
 from ksaven.train.policy import policy_primers
@@ -40,6 +42,7 @@ from ksaven.transforms import (
     ClassifierScores,
     FrozenClassifier,
     GraphEmbedding,
+    HoldLastSound,
     MuteAudio,
     ScoreBelief,
 )
@@ -102,6 +105,7 @@ def agent_transform_list(
     mute: bool = False,
     view: str = "resize",
     vision_scores: str = "per_step",
+    heard: str = "live",
 ) -> list:
     """The transforms above, in order, for an env of batch ``[num_envs]``; ``recurrent_size`` primes the GRU state of the seq2seq baselines,
     ``memory = (S, E)`` the stage-2 memory; ``gen_v`` (stage 2, the stage-1 network's frozen GEN^v) adds
@@ -113,6 +117,7 @@ def agent_transform_list(
     must carry :func:`agent_sensors`' per-view sensor (:func:`make_agent_env` does)."""
     if view not in VIEWS:
         raise ValueError(f"view={view!r}; expected one of {VIEWS}")
+    check_heard(heard)
     _check_vision_scores(vision_scores)
     audio = ClassifierScores(audio_checkpoint, keys.SPECTROGRAM, keys.AUDIO_SCORES)
     transforms = [BinauralSpectrogram(), ExcludeTransform(keys.AUDIO), audio, ScoreBelief()]
@@ -130,6 +135,8 @@ def agent_transform_list(
             loc=audio.mean.clone(), scale=audio.std.clone(), in_keys=[keys.SPECTROGRAM], standard_normal=True
         )
     )
+    if heard == "held":  # after all that hears the live sound; the location predictor skips silent steps
+        transforms.append(HoldLastSound())
     transforms.append(AreaResize() if view == "resize" else CentreCrop())
     transforms.append(policy_primers(num_envs, recurrent_size, memory))
     return transforms
@@ -149,6 +156,7 @@ def make_agent_env(
     gen_v=None,
     families: str = "default",
     view: str = "resize",
+    heard: str = "live",
     oracle: bool = False,
     vision_scores: str = "per_view",
     device: str | torch.device | None = None,
@@ -175,6 +183,7 @@ def make_agent_env(
         gen_v=gen_v,
         view=view,
         vision_scores=vision_scores,
+        heard=heard,
     )
     device = torch.device("cpu" if device is None else device)
     if device.type == "cpu":

@@ -47,7 +47,7 @@ from ksaven.checkpoints import load_checkpoint
 from ksaven.kg.embeddings import load_node_embeddings
 from ksaven.kg.triples import load_graph
 from ksaven.modules.actor_critic import SMTActorCritic, remember, single_slot
-from ksaven.modules.entries import MemoryEntryEncoder, concatenate, planar
+from ksaven.modules.entries import MemoryEntryEncoder, check_heard, concatenate, planar
 from ksaven.modules.gen import GraphEncoderNetwork
 from ksaven.modules.seq2seq import Seq2SeqActorCritic
 from ksaven.modules.variants import VARIANTS, variant
@@ -157,7 +157,8 @@ def smt_parts(net: SMTActorCritic, memory_size: int = 1) -> list[TensorDictModul
         memory,
         TensorDictModule(
             net.query,
-            in_keys=[keys.AUDIO_BELIEF, (keys.NEXT, keys.LOCATION_BELIEF)],
+            in_keys=[keys.AUDIO_BELIEF, (keys.NEXT, keys.LOCATION_BELIEF)]
+            + ([keys.HEARD_OFFSET] if net.heard == "held" else []),
             out_keys=[keys.BELIEF_QUERY],
         ),
         TensorDictModule(
@@ -267,6 +268,7 @@ def build_network(
     hidden: int = 128,
     ears: str = "mid-side",
     view: str = "resize",
+    heard: str = "live",
     knowledge_graph: str = "paper",
     locator_checkpoint: str = "",
 ) -> Network:
@@ -274,9 +276,13 @@ def build_network(
     ``knowledge_graph``, see :func:`ksaven.kg.triples.load_graph`, and the shipped node embeddings), or a
     ``Seq2SeqActorCritic`` of ``hidden`` units for the AudioGoal baselines. The graph's adjacency is a buffer of
     each GEN, so a checkpoint's ``state_dict`` carries the graph it was trained with. ``locator_checkpoint``
-    (a ``location_predictor`` checkpoint): the location predictor's weights, frozen (:func:`load_locator`)."""
+    (a ``location_predictor`` checkpoint): the location predictor's weights, frozen (:func:`load_locator`).
+    ``heard="held"`` (the SMT agents only): the held sound's offset in the query (``ksaven.transforms.held_sound``)."""
     spec = variant(name)
+    check_heard(heard)
     if spec.policy == "gru":
+        if heard != "live":
+            raise ValueError(f"model.heard={heard!r}: the GRU baseline {name!r} hears live sound only; use 'live'")
         return Seq2SeqActorCritic(
             spec, hidden=hidden, vision_kind=vision_kind, audio_kind=audio_kind, ears=ears, view=view
         )
@@ -301,6 +307,7 @@ def build_network(
         location_width=location_width,
         ears=ears,
         view=view,
+        heard=heard,
     )
     if locator_checkpoint:
         load_locator(net, locator_checkpoint)

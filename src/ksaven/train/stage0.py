@@ -64,6 +64,7 @@ def run_stage0(
         max_steps=config.max_steps,
         families=config.families,
         view=config.model.view,
+        heard=config.model.heard,
         device=config.imitation.device,
         oracle=True,
     )

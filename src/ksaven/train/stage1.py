@@ -41,6 +41,9 @@ class AgentModelConfig:
     #: the vision encoder reads the whole view averaged down to 64 x 64 (SAVi's resize of a square frame); crop:
     #: its central 64 x 64, where a goal near the view's edge is lost
     view: str = "resize"
+    #: what the policy hears while the sound is off: "live" (silence, the paper's) or "held" (the last second that
+    #: sounded and where it was heard; a memory of one entry keeps nothing else of the sound once it stops)
+    heard: str = "live"
     #: the graph the GENs read: "paper" (the appendix's tables) or a triples file (.csv / .jsonl) from `ksaven kg
     #: build` or a user's; checkpoints carry it (each GEN's adjacency buffer)
     knowledge_graph: str = "paper"
@@ -169,6 +172,7 @@ def run_stage1(
         recurrent_size=config.model.hidden if spec.policy == "gru" else 0,
         families=config.families,
         view=config.model.view,
+        heard=config.model.heard,
         device=config.ppo.device,
     )
     resume = start_run(config, resume, overwrite)

@@ -136,6 +136,7 @@ def run_stage2(
         gen_v=frozen_copy(net.entry.gen_v),
         families=config.families,
         view=config.model.view,
+        heard=config.model.heard,
         device=(config.imitation if imitation else config.ppo).device,
         oracle=imitation,
     )  # the imitation's teacher

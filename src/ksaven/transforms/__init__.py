@@ -4,6 +4,7 @@ from ksaven.transforms.belief import ScoreBelief
 from ksaven.transforms.classifier import ClassifierScores, FrozenClassifier
 from ksaven.transforms.crop import AreaResize, CentreCrop
 from ksaven.transforms.graph_embedding import GraphEmbedding
+from ksaven.transforms.held_sound import HoldLastSound
 from ksaven.transforms.mute import MuteAudio
 from ksaven.transforms.spectrogram import BinauralSpectrogram
 
@@ -14,6 +15,7 @@ __all__ = [
     "ClassifierScores",
     "FrozenClassifier",
     "GraphEmbedding",
+    "HoldLastSound",
     "MuteAudio",
     "ScoreBelief",
 ]

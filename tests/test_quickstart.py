@@ -30,7 +30,7 @@ def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, ca
     config = QuickstartConfig(out_dir=str(tmp_path / "qs"), **TINY)
     out = run_quickstart(config, progress=False)
     rows = list(out["table"])
-    assert rows == ["random", "oracle", "savi (stage 2)", "ksaven (stage 2)"]
+    assert rows == ["random", "oracle", "savi (stage 2, temperature 0.5)", "ksaven (stage 2, temperature 0.5)"]
     assert all(len(out["table"][r]) == 4 for r in rows)  # the four test splits
     assert out["table"]["oracle"]["SH/HS"]["SR"] == 100.0
     root = tmp_path / "qs"
@@ -50,7 +50,7 @@ def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, ca
             state = load_checkpoint(root / variant / f"stage{stage}" / "last.pt", "ppo")
             assert (state["variant"], state["stage"], state["frames"]) == (variant, stage, frames)
     results = read_evaluation(root / "evaluation")
-    assert sorted(results) == ["ksaven-stage2", "oracle", "random", "savi-stage2"]
+    assert sorted(results) == ["ksaven-stage2-t0.5", "oracle", "random", "savi-stage2-t0.5"]
     assert all(len(results[a]["UH/US"]) == 3 and len(results[a]["SH/HS"]) == 4 for a in results)
     printed = capsys.readouterr().out
     assert "6 houses" in printed and "4 episodes of SH/HS and 3 of each other test split" in printed

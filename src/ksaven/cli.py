@@ -118,6 +118,7 @@ def cmd_evaluate(args) -> int:
         num_envs=args.num_envs,
         agent_seeds=args.agent_seed or [0],
         greedy=args.greedy,
+        temperature=args.temperature,
         audio_checkpoint=args.audio_checkpoint,
         vision_checkpoint=args.vision_checkpoint,
         compare=args.compare or (),
@@ -141,6 +142,7 @@ def cmd_quickstart(args) -> int:
         stage2_frames=args.stage2_frames,
         eval_envs=args.num_envs,
         agent_seed=args.agent_seed,
+        temperature=args.temperature,
         train=not args.no_train,
     )
     run_quickstart(config, progress=not args.quiet)  # --cache is set for all commands in main()
@@ -432,6 +434,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-train", action="store_true", help="only the world and the random and oracle agents (seconds)")
     p.add_argument("--num-envs", type=int, default=q.eval_envs, help=f"evaluation episodes run at once ({q.eval_envs})")
     p.add_argument("--agent-seed", type=int, default=q.agent_seed, help="seed of the agents' sampled actions (0)")
+    p.add_argument(
+        "--temperature",
+        type=float,
+        default=q.temperature,
+        help=f"the trained agents sample from softmax(logits / T) ({q.temperature:g}; 1: their own distribution)",
+    )
     p.add_argument("--out", default=q.out_dir, help=f"where everything goes ({q.out_dir})")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=cmd_quickstart)
@@ -467,6 +475,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--greedy",
         action="store_true",
         help="trained agents take their most probable action (default: sampled, as the reference evaluation)",
+    )
+    p.add_argument(
+        "--temperature",
+        type=float,
+        default=1.0,
+        help="trained agents sample from softmax(logits / T) (default 1: their own distribution; the quickstart "
+        "evaluates at the temperature its config names)",
     )
     p.add_argument(
         "--audio-checkpoint",

@@ -68,6 +68,10 @@ class QuickstartConfig:
     frames_per_batch: int = 1600  # frames a PPO update trains on (100 steps of the 16 envs)
     eval_envs: int = 32  # evaluation episodes run at once
     agent_seed: int = 0
+    #: the trained agents sample from softmax(logits / temperature), not SAVi's 1: at 1 the imitating student
+    #: wanders off the way its argmax would keep, at 0 (greedy) it loops; chosen on the val episodes
+    #: (docs/learning.md)
+    temperature: float = 0.5
     train: bool = True  # False: only random and oracle (the world and the evaluation; seconds)
 
 
@@ -203,6 +207,7 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
         num_episodes=counts,
         num_envs=config.eval_envs,
         agent_seeds=[config.agent_seed],
+        temperature=config.temperature,
         progress=progress,
     )
     print_evaluation(evaluation)

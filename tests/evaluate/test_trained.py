@@ -287,3 +287,43 @@ def test_the_knowledge_graph_trained_with_travels_in_the_checkpoint(tmp_path, fa
     agent = load_trained_agent(tmp_path / "last.pt")
     assert torch.equal(agent.net.entry.gen_v.adjacency, trained)
     assert agent.info["knowledge_graph"] == str(triples)
+
+
+def test_a_temperature_below_one_samples_a_sharper_distribution(tmp_path, fake_checkpoints, small_world, test_episodes):
+    """The actions are the inverse CDF of softmax(logits / T) at the same draws: T = 1 is the policy's own, a
+    small T its argmax, and the sampled share of the most probable action grows as T falls."""
+    audio, _ = fake_checkpoints
+    torch.manual_seed(0)
+    net = build_network("savi", **MODEL)
+    torch.nn.init.normal_(net.actor.weight, std=0.3)
+    episodes = dataclasses.replace(test_episodes["SH/HS"], episodes=test_episodes["SH/HS"].episodes[:4])
+
+    def agreement(temperature):
+        agent = TrainedAgent(net, audio_checkpoint=audio, temperature=temperature)
+        seen = []
+
+        def spy(td):
+            agent(td)
+            seen.append((td["logits"].argmax(-1) == td["action"]).float())
+            return td
+
+        spy.transform = agent.transform
+        evaluate(spy, episodes, world=small_world, num_envs=4, max_steps=12, progress=False)
+        return torch.cat(seen).mean().item()
+
+    shares = [agreement(t) for t in (1.0, 0.5, 1e-4)]
+    assert shares[0] < shares[1] < shares[2] == 1.0
+    with pytest.raises(ValueError, match="temperature=0.0: it must be positive"):
+        TrainedAgent(net, audio_checkpoint=audio, temperature=0.0)
+
+
+def test_the_temperature_names_the_row_and_keeps_its_results_apart(tmp_path, fake_checkpoints, small_world):
+    from ksaven.evaluate.recipe import evaluate_agents
+
+    path = tmp_path / "last.pt"
+    _checkpoint(path, fake_checkpoints)
+    kwargs = dict(world=small_world, out=tmp_path / "eval", splits=["SH/HS"], num_episodes=3, progress=False)
+    plain = evaluate_agents([str(path)], **kwargs)
+    sharp = evaluate_agents([str(path)], temperature=0.5, **kwargs)
+    assert list(plain.table) == ["ksaven (stage 1)"] and list(sharp.table) == ["ksaven (stage 1, temperature 0.5)"]
+    assert (tmp_path / "eval" / "ksaven-stage1").is_dir() and (tmp_path / "eval" / "ksaven-stage1-t0.5").is_dir()

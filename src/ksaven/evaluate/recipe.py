@@ -49,6 +49,7 @@ class EvaluateConfig:
     num_envs: int = 32  # episodes run at once
     agent_seeds: list[int] = dataclasses.field(default_factory=lambda: [0])  # several: rows aggregate over seeds
     greedy: bool = False  # trained agents take their most probable action (default: sampled)
+    temperature: float = 1.0  # trained agents sample from softmax(logits / temperature) (1: their own distribution)
     audio_checkpoint: str | None = None  # trained agents' classifiers (default: the ones their training used)
     vision_checkpoint: str | None = None
     world_seed: int = 0
@@ -84,6 +85,7 @@ def load_agent(
     *,
     seed: int = 0,
     greedy: bool = False,
+    temperature: float = 1.0,
     audio_checkpoint: str | None = None,
     vision_checkpoint: str | None = None,
 ):
@@ -100,7 +102,12 @@ def load_agent(
                 "table row and a folder)"
             )
         agent, _, _, info = load_agent(
-            path, seed=seed, greedy=greedy, audio_checkpoint=audio_checkpoint, vision_checkpoint=vision_checkpoint
+            path,
+            seed=seed,
+            greedy=greedy,
+            temperature=temperature,
+            audio_checkpoint=audio_checkpoint,
+            vision_checkpoint=vision_checkpoint,
         )
         return agent, label.strip(), label.strip().replace(" ", "_"), info
     if name in REFERENCE_AGENTS:
@@ -115,14 +122,22 @@ def load_agent(
     agent = load_trained_agent(
         checkpoint,
         greedy=greedy,
+        temperature=temperature,
         seed=seed,
         audio_checkpoint=audio_checkpoint,
         vision_checkpoint=vision_checkpoint,
         mute=mute,
     )
     info = agent.info
-    row = f"{info['variant']} (stage {info['stage']}{', greedy' if greedy else ''}{', audio zeroed' if mute else ''})"
-    folder = f"{info['variant']}-stage{info['stage']}{'-greedy' if greedy else ''}{'-mute' if mute else ''}"
+    sharpened = not greedy and temperature != 1.0
+    row = (
+        f"{info['variant']} (stage {info['stage']}{', greedy' if greedy else ''}"
+        f"{f', temperature {temperature:g}' if sharpened else ''}{', audio zeroed' if mute else ''})"
+    )
+    folder = (
+        f"{info['variant']}-stage{info['stage']}{'-greedy' if greedy else ''}"
+        f"{f'-t{temperature:g}' if sharpened else ''}{'-mute' if mute else ''}"
+    )
     return agent, row, folder, info
 
 
@@ -208,6 +223,7 @@ def evaluate_agents(
     num_envs: int = 32,
     agent_seeds=(0,),
     greedy: bool = False,
+    temperature: float = 1.0,
     audio_checkpoint: str | None = None,
     vision_checkpoint: str | None = None,
     compare=(),
@@ -216,7 +232,8 @@ def evaluate_agents(
     """Evaluate ``agents`` on ``splits`` (default: the four test splits; a SoundSpaces root's: all its splits) for each of ``agent_seeds``; writes the
     per-episode results, the tables and the comparisons under ``out`` (see the module docstring) and resumes
     from the results already there. ``num_episodes`` is per split: one count for all, or ``{split: count}``
-    with every split named. ``compare`` holds pairs of ``agents``."""
+    with every split named. ``compare`` holds pairs of ``agents``. ``greedy`` and ``temperature`` are how trained
+    agents act (:class:`ksaven.evaluate.trained.TrainedAgent`); random and the oracle are unaffected."""
     agents = list(agents)
     splits = [check_split(world, split) for split in splits or default_splits(world)]
     counts = _episode_counts(num_episodes, splits)
@@ -243,6 +260,7 @@ def evaluate_agents(
                         member,
                         seed=seed,
                         greedy=greedy,
+                        temperature=temperature,
                         audio_checkpoint=audio_checkpoint,
                         vision_checkpoint=vision_checkpoint,
                     ),
@@ -364,6 +382,7 @@ def run_evaluate(config: EvaluateConfig, *, resume: bool = False, progress: bool
         num_envs=config.num_envs,
         agent_seeds=config.agent_seeds,
         greedy=config.greedy,
+        temperature=config.temperature,
         audio_checkpoint=config.audio_checkpoint,
         vision_checkpoint=config.vision_checkpoint,
         compare=[config.compare] if config.compare else [],

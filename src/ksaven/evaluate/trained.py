@@ -4,7 +4,8 @@
 env needs (``transform(num_envs)``: the spectrogram, the frozen classifiers' scores, the belief and the policy
 state's primers, exactly as in training), reads the same keys the policy read in training, and writes
 ``action`` and its next state. Actions are sampled from the policy's distribution, as the reference
-evaluation does, or taken greedily (``greedy=True``). A sample is the inverse CDF of the categorical at a
+evaluation does (with ``temperature`` < 1 from the sharpened distribution, logits divided by it), or taken
+greedily (``greedy=True``). A sample is the inverse CDF of the categorical at a
 uniform draw that depends only on ``(seed, episode id, step)`` (the random walk's counter-based draw), so an
 episode's actions do not depend on which batch slot ran it or on how many ran at once.
 
@@ -61,6 +62,8 @@ class TrainedAgent(TensorDictModuleBase):
         vision_checkpoint: the vision classifier (the GEN^v variants).
         memory_size: the scene memory's size (1 after stage 1; stage 2's ``memory_size`` after it).
         greedy: take the most probable action instead of sampling.
+        temperature: sample from ``softmax(logits / temperature)``: 1 is the policy's own distribution (SAVi's
+            evaluation); below 1 a sharper one, between it and greedy.
         seed: seeds the sampled actions.
         families: the sounds the env plays (the sound library's families, as in training: ``"default"`` or
             ``"shuffled"``); the evaluator builds the default sensors with them.
@@ -75,11 +78,15 @@ class TrainedAgent(TensorDictModuleBase):
         vision_checkpoint: str | os.PathLike | None = None,
         memory_size: int = 1,
         greedy: bool = False,
+        temperature: float = 1.0,
         seed: int = 0,
         families: str = "default",
         mute: bool = False,
     ):
         super().__init__()
+        if not temperature > 0:
+            raise ValueError(f"temperature={temperature}: it must be positive (1: the policy's own distribution)")
+        self.temperature = float(temperature)
         family_assignment(families)  # an unknown one is named here, not when the env is built
         self.families = families
         self.net = net.eval()
@@ -93,6 +100,7 @@ class TrainedAgent(TensorDictModuleBase):
             "memory_size": self.memory_size,
             "greedy": self.greedy,
             "seed": self.seed,
+            **({"temperature": self.temperature} if self.temperature != 1.0 else {}),
             **({"families": families} if families != "default" else {}),
             **({"muted": True} if self.mute else {}),
         }
@@ -148,7 +156,7 @@ class TrainedAgent(TensorDictModuleBase):
             episode = tensordict.get(keys.EPISODE_ID).reshape(-1).cpu().numpy()
             t = tensordict.get(keys.POSE)[..., 3].reshape(-1).cpu().numpy().astype(np.int64)
             u = torch.as_tensor(counter_uniform(self.seed ^ SAMPLE_SALT, episode, t), device=logits.device)
-            action = sample_actions(logits, u.reshape(logits.shape[:-1]))
+            action = sample_actions(logits / self.temperature, u.reshape(logits.shape[:-1]))
         tensordict.set(keys.ACTION, action)
         tensordict.set((keys.NEXT, keys.PREV_ACTION), action.clone())
         return tensordict
@@ -170,6 +178,7 @@ def load_trained_agent(
     path: str | os.PathLike,
     *,
     greedy: bool = False,
+    temperature: float = 1.0,
     seed: int = 0,
     audio_checkpoint: str | None = None,
     vision_checkpoint: str | None = None,
@@ -204,6 +213,7 @@ def load_trained_agent(
         vision_checkpoint=vision,
         memory_size=memory,
         greedy=greedy,
+        temperature=temperature,
         seed=seed,
         families=config.get("families", "default"),
         mute=mute,

@@ -24,6 +24,8 @@ def test_heard_offset_is_the_heard_place_in_the_agents_frame_now():
     out = heard_offset(heard, pose)
     # the heard place is the origin of the heard frame, re-expressed in the frame of the pose now
     torch.testing.assert_close(out[:, :2], reexpress(torch.zeros(2, 2), heard, pose))
+    c, s = math.cos(1.2), math.sin(1.2)  # by hand: (dx, dy) = (-2, 3) rotated into the heading 1.2
+    torch.testing.assert_close(out[0, :2], torch.tensor([-2 * c + 3 * s, 2 * s + 3 * c]))
     torch.testing.assert_close(out[0, 2:], torch.tensor([math.cos(0.9), math.sin(0.9), 0.6]))
     assert out[1].tolist() == [0.0, 0.0, 1.0, 0.0, 0.0]  # heard here and now
 

@@ -31,6 +31,7 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from ksaven import keys
+from ksaven.modules.location import reexpress
 from ksaven.modules.variants import HEARD_FEATURES
 from ksaven.transforms.arguments import key_list
 
@@ -41,19 +42,10 @@ def heard_offset(heard_pose: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
     """Where ``heard_pose`` [..., 4] (x, y, heading, t in the episode-start frame) lies seen from ``pose``
     [..., 4]: [..., HEARD_FEATURES] = (ahead, left) metres in the agent's frame now, cos and sin of the heading turned
     since, and the steps since divided by :data:`STEPS_SCALE`."""
-    dx, dy = heard_pose[..., 0] - pose[..., 0], heard_pose[..., 1] - pose[..., 1]
-    c, s = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
+    place = reexpress(heard_pose.new_zeros(*heard_pose.shape[:-1], 2), heard_pose, pose)  # the heard frame's origin
     turned = pose[..., 2] - heard_pose[..., 2]
-    return torch.stack(
-        [
-            c * dx + s * dy,
-            -s * dx + c * dy,
-            torch.cos(turned),
-            torch.sin(turned),
-            (pose[..., 3] - heard_pose[..., 3]) / STEPS_SCALE,
-        ],
-        dim=-1,
-    ).float()
+    since = (pose[..., 3] - heard_pose[..., 3]) / STEPS_SCALE
+    return torch.cat([place, torch.stack([torch.cos(turned), torch.sin(turned), since], dim=-1)], dim=-1).float()
 
 
 class HoldLastSound(Transform):

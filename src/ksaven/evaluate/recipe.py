@@ -129,15 +129,12 @@ def load_agent(
         mute=mute,
     )
     info = agent.info
-    sharpened = not greedy and temperature != 1.0
-    row = (
-        f"{info['variant']} (stage {info['stage']}{', greedy' if greedy else ''}"
-        f"{f', temperature {temperature:g}' if sharpened else ''}{', audio zeroed' if mute else ''})"
-    )
-    folder = (
-        f"{info['variant']}-stage{info['stage']}{'-greedy' if greedy else ''}"
-        f"{f'-t{temperature:g}' if sharpened else ''}{'-mute' if mute else ''}"
-    )
+    # how it acts and hears, as the row says it and as its folder is named
+    tags = [("greedy", "greedy")] if greedy else []
+    tags += [(f"temperature {temperature:g}", f"t{temperature:g}")] if not greedy and temperature != 1.0 else []
+    tags += [("audio zeroed", "mute")] if mute else []
+    row = f"{info['variant']} (stage {info['stage']}" + "".join(f", {r}" for r, _ in tags) + ")"
+    folder = f"{info['variant']}-stage{info['stage']}" + "".join(f"-{f}" for _, f in tags)
     return agent, row, folder, info
 
 

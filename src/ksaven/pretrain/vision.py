@@ -374,7 +374,7 @@ def root_splits(world: SoundSpacesWorld) -> tuple[str, str]:
         )
     test = "test" if "test" in splits else "val" if "val" in splits else "train"
     for split in sorted({"train", test}):
-        for index in sorted({int(e.house) for e in world.episode_set(split).episodes}):
+        for index in world.split_scenes(split):
             path = world.layout.house_file(world.house_id(index))
             if not path.is_file():
                 raise FileNotFoundError(

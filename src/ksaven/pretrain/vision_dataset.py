@@ -126,7 +126,7 @@ def build_root_vision_dataset(world, split: str, protocol: str = "strict", *, pr
     """Views of the scenes that a SoundSpaces root's episode split ``split`` uses, labelled from their ``.house``
     files (:func:`ksaven.soundspaces.labels.scene_label_maps`; a missing one is named), through the same filters.
     ``house`` is the scene's index in the root; ``meta["house_split"]`` is ``split``."""
-    houses = sorted({int(e.house) for e in world.episode_set(split).episodes})
+    houses = world.split_scenes(split)
     collected = _Collected()
     for index in tqdm(houses, desc="vision data", unit="scene", disable=not progress, leave=False):
         scene = world.house(index)

@@ -110,6 +110,10 @@ class SoundSpacesWorld:
         episodes = self._sets[key]
         return EpisodeSet(split, list(episodes.episodes), episodes.object_split, episodes.seed, self.describe())
 
+    def split_scenes(self, split: str) -> tuple[int, ...]:
+        """The indices of the scenes that ``split``'s episodes use, in order."""
+        return tuple(sorted({int(e.house) for e in self.episode_set(split).episodes}))
+
     # ------------------------------------------------------------------ sensors (sensors.base.SensorWorld)
     def default_sensors(self, families: str = "default") -> list[Sensor]:
         """Pose, category, episode id, vision (the cached observations), SoundSpaces' audio and the privileged goal.

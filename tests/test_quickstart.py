@@ -55,6 +55,7 @@ def test_the_whole_pipeline_runs_and_a_second_run_reuses_every_step(tmp_path, ca
     printed = capsys.readouterr().out
     assert "6 houses" in printed and "4 episodes of SH/HS and 3 of each other test split" in printed
     assert "96 + 48 + 24 frames (stage 0, the oracle imitated + stage 1 of PPO + stage 2 of PPO)" in printed
+    assert "side by side in 2 processes:" in printed  # the default workers: the two agents trained at once
 
     stamps = {p: p.stat().st_mtime_ns for p in root.rglob("*.pt")}
     again = run_quickstart(config, progress=False)

@@ -47,7 +47,7 @@ from ksaven.cache import CACHE_ENV
 from ksaven.config import add_recipe_arguments, check_overrides, load_config, run_recipe, world_overrides
 from ksaven.pretrain import run_pretraining
 from ksaven.quickstart import VARIANTS, QuickstartConfig, run_quickstart
-from ksaven.runtime import tune_allocator
+from ksaven.runtime import WORKERS, tune_allocator
 
 
 def _world(args):
@@ -122,6 +122,7 @@ def cmd_evaluate(args) -> int:
         audio_checkpoint=args.audio_checkpoint,
         vision_checkpoint=args.vision_checkpoint,
         compare=args.compare or (),
+        workers=args.workers,
         progress=not args.quiet,
     )
     print_evaluation(evaluation)
@@ -143,6 +144,7 @@ def cmd_quickstart(args) -> int:
         eval_envs=args.num_envs,
         agent_seed=args.agent_seed,
         temperature=args.temperature,
+        workers=args.workers,
         train=not args.no_train,
     )
     run_quickstart(config, progress=not args.quiet)  # --cache is set for all commands in main()
@@ -367,6 +369,13 @@ def _eval_options(parser: argparse.ArgumentParser, out: str) -> None:
         "<agent>/seed<k>/, and the table's rows aggregate over seeds",
     )
     parser.add_argument("--out", default=out, help=f"where results and tables go ({out})")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=WORKERS,
+        help=f"processes playing the (agent, split, seed) runs at once, sharing the torch threads ({WORKERS}; 1: "
+        "in this process)",
+    )
 
 
 def _version() -> str:
@@ -441,6 +450,13 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"the trained agents sample from softmax(logits / T) ({q.temperature:g}; 1: their own distribution)",
     )
     p.add_argument("--out", default=q.out_dir, help=f"where everything goes ({q.out_dir})")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=q.workers,
+        help=f"processes that train the agents side by side and play the evaluation's runs ({q.workers}; 1: one "
+        "after another in this process)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=cmd_quickstart)
 

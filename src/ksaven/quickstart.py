@@ -32,6 +32,7 @@ from pathlib import Path
 
 from ksaven import ontology
 from ksaven.progress import StepTimer
+from ksaven.runtime import WORKERS
 
 #: The variants the quickstart trains, in table order.
 VARIANTS = ("savi", "ksaven")
@@ -72,6 +73,9 @@ class QuickstartConfig:
     #: wanders off the way its argmax would keep, at 0 (greedy) it loops; chosen on the val episodes
     #: (docs/learning.md)
     temperature: float = 0.5
+    #: processes that train the agents side by side, then play the evaluation's (agent, split) runs, each with
+    #: its share of the torch threads (1: one after another in this process)
+    workers: int = WORKERS
     train: bool = True  # False: only random and oracle (the world and the evaluation; seconds)
 
 
@@ -129,8 +133,10 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
     to continue. The steps' code is imported here, not with the module, because it imports torch, kept off
     ``ksaven --help``."""
     from ksaven.pipelines.runner import pretrain_classifiers, train_cells
+    from ksaven.workers import check_workers
     from ksaven.world import World, load_or_build_episode_set
 
+    check_workers(config.workers)
     for v in config.variants:
         if v not in VARIANTS:
             raise ValueError(f"variants: {v!r} is not one the quickstart trains; choose from {VARIANTS}")
@@ -139,7 +145,8 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
         raise ValueError("stage0_frames and stage1_frames are both 0: stage 2 starts from a stage 0 or a stage 1")
     frames = (config.stage0_frames, config.stage1_frames, config.stage2_frames)
     stages = tuple(s for s, n in enumerate(frames) if n)
-    steps = StepTimer(3 + (4 + len(config.variants) if config.train else 0))
+    side_by_side = config.workers > 1 and len(config.variants) > 1  # the agents train in one step
+    steps = StepTimer(3 + (4 + (1 if side_by_side else len(config.variants)) if config.train else 0))
     world = World(seed=config.world_seed, num_houses=config.num_houses)
     seen, unseen = world.house_indices("seen"), world.house_indices("unseen")
     print(
@@ -188,7 +195,7 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
         pretrain_classifiers(classifiers, steps, progress=progress)
         planned = ", then ".join(f"stage {s} (recipes/stage{s}.py) for {frames[s]:,} frames" for s in stages)
         cells = {variant: f"{variant}: {planned} -> {root / variant}" for variant in config.variants}
-        trained = train_cells(configs, cells, steps, progress=progress)
+        trained = train_cells(configs, cells, steps, progress=progress, workers=config.workers)
         if trained.interrupted:
             return {
                 "interrupted": trained.interrupted,
@@ -208,6 +215,7 @@ def run_quickstart(config: QuickstartConfig, *, progress: bool = True) -> dict:
         num_envs=config.eval_envs,
         agent_seeds=[config.agent_seed],
         temperature=config.temperature,
+        workers=config.workers,
         progress=progress,
     )
     print_evaluation(evaluation)

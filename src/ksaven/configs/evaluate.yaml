@@ -10,6 +10,7 @@ num_episodes: 1000
 num_envs: 32
 agent_seeds: [0]
 greedy: false
+temperature: 1.0  # trained agents sample from softmax(logits / temperature) (1: their own distribution)
 audio_checkpoint: null
 vision_checkpoint: null
 world_seed: 0
@@ -18,3 +19,4 @@ data: ""  # "": ksaven's houses; soundspaces:ROOT: a SoundSpaces 1 root (then sp
 episode_seed: 0
 object_split: default
 compare: []
+workers: 2  # processes playing the (agent, split, seed) runs at once (1: in this process)

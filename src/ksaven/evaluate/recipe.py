@@ -27,6 +27,8 @@ import json
 from collections.abc import Mapping
 from pathlib import Path
 
+from tqdm.auto import tqdm
+
 from ksaven import ontology
 from ksaven.config import dump_config
 from ksaven.evaluate.agents import REFERENCE_AGENTS, make_agent
@@ -35,7 +37,9 @@ from ksaven.evaluate.failures import FAILURES_NOTE, format_failures, summarize_f
 from ksaven.evaluate.tables import compare as paired
 from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
 from ksaven.evaluate.trained import load_trained_agent
+from ksaven.runtime import WORKERS
 from ksaven.soundspaces.world import make_world
+from ksaven.workers import check_workers, run_jobs
 from ksaven.world import load_or_build_episode_set
 from ksaven.world.episodes import check_split, default_splits
 
@@ -58,6 +62,7 @@ class EvaluateConfig:
     episode_seed: int = 0
     object_split: str = "default"
     compare: list[str] = dataclasses.field(default_factory=list)  # two of `agents`: their paired difference
+    workers: int = WORKERS  # processes playing the (agent, split, seed) runs at once (1: in this process)
 
 
 @dataclasses.dataclass
@@ -77,7 +82,19 @@ class Evaluation:
     failures: dict[str, dict[str, dict]] = dataclasses.field(default_factory=dict)
 
 
-MUTE = "mute:"  # an agent name's prefix: the checkpoint's agent with its audio zeroed
+MUTE = "mute:"
+
+
+@dataclasses.dataclass
+class _Run:
+    """One agent (a checkpoint of ``member``, acting with ``seed``) on one split: where its results go."""
+
+    member: str
+    seed: int
+    row: str
+    tag: dict
+    jsonl: Path
+    description: str  # an agent name's prefix: the checkpoint's agent with its audio zeroed
 
 
 def load_agent(
@@ -224,13 +241,16 @@ def evaluate_agents(
     audio_checkpoint: str | None = None,
     vision_checkpoint: str | None = None,
     compare=(),
+    workers: int = 1,
     progress: bool = True,
 ) -> Evaluation:
     """Evaluate ``agents`` on ``splits`` (default: the four test splits; a SoundSpaces root's: all its splits) for each of ``agent_seeds``; writes the
     per-episode results, the tables and the comparisons under ``out`` (see the module docstring) and resumes
     from the results already there. ``num_episodes`` is per split: one count for all, or ``{split: count}``
     with every split named. ``compare`` holds pairs of ``agents``. ``greedy`` and ``temperature`` are how trained
-    agents act (:class:`ksaven.evaluate.trained.TrainedAgent`); random and the oracle are unaffected."""
+    agents act (:class:`ksaven.evaluate.trained.TrainedAgent`); random and the oracle are unaffected.
+    ``workers`` > 1 plays the (agent, split, seed) runs in that many processes at once (:mod:`ksaven.workers`):
+    the same episodes and actions, so the same results (to float rounding in the networks)."""
     agents = list(agents)
     splits = [check_split(world, split) for split in splits or default_splits(world)]
     counts = _episode_counts(num_episodes, splits)
@@ -239,63 +259,76 @@ def evaluate_agents(
     members = {name: training_runs(name) for name in agents}
     world.build(progress=progress)
     out = Path(out)
-    table: dict[str, dict] = {}
-    failures: dict[str, dict] = {}
-    rows: dict[str, str] = {}
-    results: dict[tuple[str, str], list[list]] = {}
+    options = dict(
+        greedy=greedy, temperature=temperature, audio_checkpoint=audio_checkpoint, vision_checkpoint=vision_checkpoint
+    )
+    described: dict[tuple[str, int], tuple[str, str, dict]] = {}  # (member, seed): its row, folder and tag
+    plan = []  # (split, name, runs): every agent loaded and checked before anything runs
     for split in splits:
-        episodes = load_or_build_episode_set(
-            world, split, num_episodes=counts[split], object_split=object_split, seed=episode_seed
-        )
         for name in agents:
             grouped = len(members[name]) > 1
-            loaded = [
-                (
-                    k,
-                    seed,
-                    *load_agent(
-                        member,
-                        seed=seed,
-                        greedy=greedy,
-                        temperature=temperature,
-                        audio_checkpoint=audio_checkpoint,
-                        vision_checkpoint=vision_checkpoint,
-                    ),
-                )
-                for k, member in enumerate(members[name])
-                for seed in seeds
-            ]
-            kinds = {(tag.get("variant", tag.get("agent")), tag.get("stage")) for *_, tag in loaded}
+            runs = []
+            for k, member in enumerate(members[name]):
+                for seed in seeds:
+                    if (member, seed) not in described:
+                        described[member, seed] = load_agent(member, seed=seed, **options)[1:]
+                    row, folder, tag = described[member, seed]
+                    directory = out / folder / f"train{k}" if grouped else out / folder
+                    directory = directory / f"seed{seed}" if len(seeds) > 1 else directory
+                    runs.append(
+                        _Run(
+                            member=member,
+                            seed=seed,
+                            row=row,
+                            tag=tag,
+                            jsonl=directory / f"{split.lower().replace('/', '_')}.jsonl",
+                            description=(
+                                f"{row} {split}{f' run {k}' if grouped else ''}{f' seed {seed}' * (len(seeds) > 1)}"
+                            ),
+                        )
+                    )
+            kinds = {(run.tag.get("variant", run.tag.get("agent")), run.tag.get("stage")) for run in runs}
             if len(kinds) > 1:
                 found = ", ".join(f"{v} stage {s}" for v, s in sorted(kinds, key=str))
                 raise ValueError(
                     f"agent {name!r}: its checkpoints are of {found}; a row over training seeds "
                     "takes checkpoints of one variant and stage (give the others rows of their own)"
                 )
-            runs = []
-            for k, seed, agent, row, folder, tag in loaded:
-                directory = out / folder / f"train{k}" if grouped else out / folder
-                directory = directory / f"seed{seed}" if len(seeds) > 1 else directory
-                description = f"{row} {split}{f' run {k}' if grouped else ''}{f' seed {seed}' * (len(seeds) > 1)}"
-                runs.append(
-                    evaluate(
-                        agent,
-                        episodes,
-                        world=world,
-                        num_envs=num_envs,
-                        progress=progress,
-                        tag=tag,
-                        jsonl=directory / f"{split.lower().replace('/', '_')}.jsonl",
-                        description=description,
-                    )
+            plan.append((split, name, runs))
+    episode_sets = {
+        split: load_or_build_episode_set(
+            world, split, num_episodes=counts[split], object_split=object_split, seed=episode_seed
+        )
+        for split in splits
+    }
+    if check_workers(workers) > 1:
+        _evaluate_in_workers(plan, episode_sets, world, workers, num_envs, options, progress)
+    table: dict[str, dict] = {}
+    failures: dict[str, dict] = {}
+    rows: dict[str, str] = {}
+    results: dict[tuple[str, str], list[list]] = {}
+    for split, name, runs in plan:
+        done = []
+        for run in runs:  # after the workers, each resumes from their results: nothing is left to run
+            agent = load_agent(run.member, seed=run.seed, **options)[0]
+            done.append(
+                evaluate(
+                    agent,
+                    episode_sets[split],
+                    world=world,
+                    num_envs=num_envs,
+                    progress=progress,
+                    tag=run.tag,
+                    jsonl=run.jsonl,
+                    description=run.description,
                 )
-            rows[name] = loaded[0][3]
-            results[name, split] = runs
-            several = len(runs) > 1
-            table.setdefault(rows[name], {})[split] = (
-                summarize_seeds(runs) if several else summarize(runs[0], intervals=True)
             )
-            failures.setdefault(rows[name], {})[split] = summarize_failures(runs)
+        rows[name] = runs[0].row
+        results[name, split] = done
+        table.setdefault(rows[name], {})[split] = (
+            summarize_seeds(done) if len(done) > 1 else summarize(done[0], intervals=True)
+        )
+        failures.setdefault(rows[name], {})[split] = summarize_failures(done)
     comparison: dict[str, dict] = {}
     for a, b in pairs:
         label = f"{rows[a]} - {rows[b]}"
@@ -314,6 +347,40 @@ def evaluate_agents(
     if comparison:
         (out / "comparison.md").write_text(_comparison_text(comparison, seeds, groups) + "\n")
     return Evaluation(table, comparison, results, seeds, out, groups, failures)
+
+
+def _evaluate_job(*, world, episodes, member: str, seed: int, options: dict, num_envs: int, run: _Run) -> int:
+    """A worker's run: the agent loaded in its own process, its results appended to ``run.jsonl``."""
+    agent = load_agent(member, seed=seed, **options)[0]
+    evaluate(agent, episodes, world=world, num_envs=num_envs, progress=False, tag=run.tag, jsonl=run.jsonl)
+    return len(episodes)
+
+
+def _lines(path: Path) -> int:
+    """Complete result lines in a JSONL file so far (0 before it exists)."""
+    try:
+        return path.read_bytes().count(b"\n")
+    except FileNotFoundError:
+        return 0
+
+
+def _evaluate_in_workers(plan, episode_sets, world, workers: int, num_envs: int, options: dict, progress: bool):
+    """Every run of ``plan`` in ``workers`` processes, the longest (most episodes, trained agents) first; one
+    bar over all their episodes, read from the JSONL files they write."""
+    jobs, cost, files = [], [], []
+    for split, _, runs in plan:
+        episodes = episode_sets[split]
+        for run in runs:
+            kwargs = dict(member=run.member, seed=run.seed, options=options, num_envs=num_envs, run=run)
+            jobs.append((_evaluate_job, dict(world=world, episodes=episodes, **kwargs)))
+            cost.append(len(episodes) * (1 if run.member in REFERENCE_AGENTS else 10))
+            files.append(run.jsonl)
+    total = sum(len(episode_sets[split]) * len(runs) for split, _, runs in plan)
+    bar = tqdm(total=total, desc=f"evaluation ({workers} processes)", unit="ep", disable=not progress, leave=False)
+    try:
+        run_jobs(jobs, workers, cost=cost, bar=bar, poll=lambda: sum(_lines(f) for f in files))
+    finally:
+        bar.close()
 
 
 def _seeds_note(seeds: list[int], groups: dict | None = None) -> str:
@@ -383,6 +450,7 @@ def run_evaluate(config: EvaluateConfig, *, resume: bool = False, progress: bool
         audio_checkpoint=config.audio_checkpoint,
         vision_checkpoint=config.vision_checkpoint,
         compare=[config.compare] if config.compare else [],
+        workers=config.workers,
         progress=progress,
     )
     dump_config(config, Path(config.out_dir) / "config.yaml")

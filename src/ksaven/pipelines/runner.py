@@ -23,6 +23,7 @@ from ksaven.config import config_dict
 from ksaven.pipelines.configs import STAGES
 from ksaven.pretrain import pretrain_unless_done
 from ksaven.progress import StepTimer
+from ksaven.train.imitation import round_frames
 from ksaven.train.ppo import print_summary
 from ksaven.train.stage0 import run_stage0
 from ksaven.train.stage1 import run_stage1
@@ -34,8 +35,11 @@ STAGE_RUNS = {0: run_stage0, 1: run_stage1, 2: run_stage2}
 
 
 def stage_frames(config, stage: int) -> int:
-    """The frames stage ``stage``'s ``config`` asks for (stage 0's imitation, stage 1's or 2's PPO)."""
-    return (config.imitation if stage == 0 else config.ppo).total_frames
+    """The frames stage ``stage``'s ``config`` trains: stage 0's imitation (whole batches in each round,
+    :func:`ksaven.train.imitation.round_frames`), stage 1's or 2's PPO."""
+    if stage == 0:
+        return round_frames(config.imitation) * len(config.imitation.teacher)
+    return config.ppo.total_frames
 
 
 def trained_frames(path: str | Path) -> int:

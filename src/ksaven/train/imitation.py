@@ -134,6 +134,16 @@ def imitation_losses(net, modules, batch) -> dict[str, torch.Tensor]:
     return out
 
 
+def round_frames(config: ImitationConfig) -> int:
+    """The frames each round collects: ``total_frames / rounds`` rounded up to whole collector batches.
+
+    >>> round_frames(ImitationConfig(total_frames=32_000)), round_frames(ImitationConfig(total_frames=40_000))
+    (8000, 11200)
+    """
+    rounds = len(config.teacher)
+    return -(-config.total_frames // rounds // config.frames_per_batch) * config.frames_per_batch
+
+
 def check_imitation(config: ImitationConfig, num_envs: int | None = None) -> None:
     """Refuse settings that cannot run, naming the field (with ``num_envs``, also a batch that is not a whole
     number of the envs' steps)."""
@@ -194,7 +204,7 @@ def train_imitation(
         "loss_drr": config.drr_coef,
     }
     rounds = len(config.teacher)
-    per_round = -(-config.total_frames // rounds // config.frames_per_batch) * config.frames_per_batch
+    per_round = round_frames(config)
     frames, done_rounds = 0, 0
     if claim_run_directory(directory, resume):
         state = load_checkpoint(directory / "last.pt", "ppo")

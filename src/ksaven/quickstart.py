@@ -56,8 +56,9 @@ class QuickstartConfig:
     vision_epochs: int = 6
     #: stage 0, the oracle imitated (DAgger; not in the paper): at this budget it teaches far more than PPO's
     #: reward, and PPO after it lost what it had learned (docs/learning.md), so the quickstart's agents are
-    #: stage 0's and the PPO stages are options (0: skipped)
-    stage0_frames: int = 32_000
+    #: stage 0's and the PPO stages are options (0: skipped). 4 rounds of 11,200 (recipes/stage0.py: of 8,000):
+    #: chosen on the val episodes, within the 30-minute budget (docs/learning.md)
+    stage0_frames: int = 44_800
     #: stage 0's passes over its frames after each round; 0: ``ImitationConfig.epochs``, recipes/stage0.py's
     stage0_epochs: int = 0
     stage1_frames: int = 0

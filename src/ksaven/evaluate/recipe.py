@@ -82,7 +82,7 @@ class Evaluation:
     failures: dict[str, dict[str, dict]] = dataclasses.field(default_factory=dict)
 
 
-MUTE = "mute:"
+MUTE = "mute:"  # an agent name's prefix: the checkpoint's agent with its audio zeroed
 
 
 @dataclasses.dataclass
@@ -94,7 +94,7 @@ class _Run:
     row: str
     tag: dict
     jsonl: Path
-    description: str  # an agent name's prefix: the checkpoint's agent with its audio zeroed
+    description: str  # the progress bar's label
 
 
 def load_agent(

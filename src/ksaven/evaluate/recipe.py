@@ -349,9 +349,9 @@ def evaluate_agents(
     return Evaluation(table, comparison, results, seeds, out, groups, failures)
 
 
-def _evaluate_job(*, world, episodes, member: str, seed: int, options: dict, num_envs: int, run: _Run) -> int:
+def _evaluate_job(*, world, episodes, options: dict, num_envs: int, run: _Run) -> int:
     """A worker's run: the agent loaded in its own process, its results appended to ``run.jsonl``."""
-    agent = load_agent(member, seed=seed, **options)[0]
+    agent = load_agent(run.member, seed=run.seed, **options)[0]
     evaluate(agent, episodes, world=world, num_envs=num_envs, progress=False, tag=run.tag, jsonl=run.jsonl)
     return len(episodes)
 
@@ -371,8 +371,9 @@ def _evaluate_in_workers(plan, episode_sets, world, workers: int, num_envs: int,
     for split, _, runs in plan:
         episodes = episode_sets[split]
         for run in runs:
-            kwargs = dict(member=run.member, seed=run.seed, options=options, num_envs=num_envs, run=run)
-            jobs.append((_evaluate_job, dict(world=world, episodes=episodes, **kwargs)))
+            jobs.append(
+                (_evaluate_job, dict(world=world, episodes=episodes, options=options, num_envs=num_envs, run=run))
+            )
             cost.append(len(episodes) * (1 if run.member in REFERENCE_AGENTS else 10))
             files.append(run.jsonl)
     total = sum(len(episode_sets[split]) * len(runs) for split, _, runs in plan)

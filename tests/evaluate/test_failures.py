@@ -270,6 +270,12 @@ def test_evaluate_agents_writes_and_prints_the_failures(tmp_path, small_world, c
     assert "| Method | Split | Episodes | n | success | never_near |" in text
     assert "| oracle | UH/US | all | 12 | 100.0 | 0.0 | 0.0 | 0.0 | 0.0 |" in text
     assert text.count("| random | SH/HS |") == 3 and "pools their episodes" in text
+    houses = (tmp_path / "houses.md").read_text()
+    for split in ("SH/HS", "UH/US"):
+        block = houses.split(f"### {split}")[1].split("###")[0]
+        rows = [line.split(" | ") for line in block.splitlines() if line.startswith("| house_")]
+        assert rows and sum(int(row[1]) for row in rows) == 12  # every episode of both seeds, in its house
+        assert all(row[-1] == "100.0 |" for row in rows)  # the oracle succeeds in every house
     print_evaluation(evaluation)
     out = capsys.readouterr().out
     assert "Where episodes fail" in out and "| oracle | SH/HS | 100.0 (" in out

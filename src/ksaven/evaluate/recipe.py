@@ -13,6 +13,7 @@ test splits, for one or several agent seeds, and writes under ``out``:
   failure shares of each row and split (:func:`ksaven.evaluate.failures.summarize_failures`);
 * ``failures.md``: where episodes fail, a row per agent, split and sound group (all episodes, those that ended
   while the goal still sounded, those that ended after): the share (%) in each failure category;
+* ``houses.md``: each row's SR house by house, a table per split (:mod:`ksaven.evaluate.houses`);
 * ``comparison.md``, for each ``compare`` pair ``(a, b)``: the paired difference ``a - b`` on the same episodes
   per split, with its interval.
 
@@ -34,6 +35,7 @@ from ksaven.config import dump_config
 from ksaven.evaluate.agents import REFERENCE_AGENTS, make_agent
 from ksaven.evaluate.evaluator import evaluate
 from ksaven.evaluate.failures import FAILURES_NOTE, format_failures, summarize_failures
+from ksaven.evaluate.houses import HOUSES_NOTE, format_houses, summarize_houses
 from ksaven.evaluate.tables import compare as paired
 from ksaven.evaluate.tables import format_table, summarize, summarize_seeds
 from ksaven.evaluate.trained import load_trained_agent
@@ -305,6 +307,7 @@ def evaluate_agents(
         _evaluate_in_workers(plan, episode_sets, world, workers, num_envs, options, progress)
     table: dict[str, dict] = {}
     failures: dict[str, dict] = {}
+    houses: dict[str, dict] = {}
     rows: dict[str, str] = {}
     results: dict[tuple[str, str], list[list]] = {}
     for split, name, runs in plan:
@@ -329,6 +332,7 @@ def evaluate_agents(
             summarize_seeds(done) if len(done) > 1 else summarize(done[0], intervals=True)
         )
         failures.setdefault(rows[name], {})[split] = summarize_failures(done)
+        houses.setdefault(rows[name], {})[split] = summarize_houses(done)
     comparison: dict[str, dict] = {}
     for a, b in pairs:
         label = f"{rows[a]} - {rows[b]}"
@@ -344,6 +348,7 @@ def evaluate_agents(
         + "\n"
     )
     (out / "failures.md").write_text(_failures_text(failures, seeds, groups) + "\n")
+    (out / "houses.md").write_text(f"{HOUSES_NOTE}\n\n{format_houses(houses)}\n")
     if comparison:
         (out / "comparison.md").write_text(_comparison_text(comparison, seeds, groups) + "\n")
     return Evaluation(table, comparison, results, seeds, out, groups, failures)

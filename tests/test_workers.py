@@ -1,5 +1,13 @@
 """ksaven.workers: jobs in spawned processes come back in the order given, a failing job is raised after the others
-end, bad counts are named; the evaluation in two processes writes what one process writes."""
+end, bad counts are named, a SIGTERM to the parent stops the workers too; the evaluation in two processes writes
+what one process writes."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
 
 import pytest
 
@@ -26,6 +34,42 @@ def test_a_bad_count_names_the_option(bad):
 
 def test_threads_are_shared_out_and_never_zero():
     assert [threads_per_worker(w, threads=4) for w in (1, 2, 3, 4, 8)] == [4, 2, 1, 1, 1]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_a_sigterm_to_the_parent_alone_stops_its_workers(tmp_path):
+    (tmp_path / "sleepers.py").write_text(
+        textwrap.dedent(
+            """
+            import os, pathlib, time
+
+            def sleep(folder):
+                pathlib.Path(folder, f"{os.getpid()}.pid").touch()
+                time.sleep(120)
+            """
+        )
+    )
+    script = f"from ksaven.workers import run_jobs; run_jobs([(__import__('sleepers').sleep, dict(folder={str(tmp_path)!r}))] * 2, 2)"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    parent = subprocess.Popen([sys.executable, "-c", script], env=env)
+    deadline = time.monotonic() + 120
+    while len(list(tmp_path.glob("*.pid"))) < 2 and time.monotonic() < deadline and parent.poll() is None:
+        time.sleep(0.2)
+    workers = [int(p.stem) for p in tmp_path.glob("*.pid")]
+    assert len(workers) == 2, "the workers did not start"
+    parent.send_signal(signal.SIGTERM)  # the parent alone, as `kill PID` or a scheduler sends it
+    assert parent.wait(timeout=60) == -signal.SIGTERM  # it still ends as SIGTERM ends a process
+    deadline = time.monotonic() + 30
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(_alive(pid) for pid in workers), "a worker was left running"
 
 
 def test_the_evaluation_in_two_processes_writes_what_one_writes(tmp_path, small_world):

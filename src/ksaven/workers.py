@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+import os
+import signal
+import threading
 from collections.abc import Callable, Sequence
 
 import torch
@@ -66,6 +69,9 @@ def run_jobs(
 
     A job's exception is raised here once every job has ended, so the others' work is kept. A Ctrl-C reaches
     the workers too (one process group): each stops as its job does on Ctrl-C, and it is raised here after.
+    A SIGTERM sent to this process alone (``kill PID``, a scheduler) is passed on to the workers, which stop as
+    their jobs do on SIGTERM; once they have, this process ends as SIGTERM would have ended it, so no worker
+    is left running on its own.
     """
     check_workers(workers)
     order = sorted(range(len(jobs)), key=lambda i: -cost[i]) if cost is not None else list(range(len(jobs)))
@@ -74,9 +80,13 @@ def run_jobs(
     interrupted = False
     count = min(workers, len(jobs)) or 1
     context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(
-        count, mp_context=context, initializer=_init_worker, initargs=(threads_per_worker(count),)
-    ) as pool:
+    terminated = threading.Event()
+    with (
+        concurrent.futures.ProcessPoolExecutor(
+            count, mp_context=context, initializer=_init_worker, initargs=(threads_per_worker(count),)
+        ) as pool,
+        _passing_on_sigterm(pool, terminated),
+    ):
         futures = {pool.submit(jobs[i][0], **jobs[i][1]): i for i in order}
         pending = set(futures)
         while pending:
@@ -93,8 +103,36 @@ def run_jobs(
             if bar is not None and poll is not None:
                 bar.n = poll()
                 bar.refresh()
+    if terminated.is_set():
+        os.kill(os.getpid(), signal.SIGTERM)  # the handler is back to what it was: end as SIGTERM ends us
     if interrupted:
         raise KeyboardInterrupt
     if errors:
         raise errors[0]
     return [results[i] for i in range(len(jobs))]
+
+
+class _passing_on_sigterm:
+    """While the pool runs, a SIGTERM to this process is sent on to its workers (and recorded in ``terminated``)
+    instead of ending this process at once and leaving them running; in a thread other than the main one,
+    where Python cannot set a signal handler, it does nothing."""
+
+    def __init__(self, pool: concurrent.futures.ProcessPoolExecutor, terminated: threading.Event):
+        self.pool, self.terminated, self.previous = pool, terminated, None
+
+    def _handle(self, signum, frame):
+        self.terminated.set()
+        # the pool keeps its worker processes in a private dict, the only place they are listed
+        for process in list(getattr(self.pool, "_processes", {}).values()):
+            if process.is_alive():
+                os.kill(process.pid, signal.SIGTERM)
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGTERM, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        if self.previous is not None:
+            signal.signal(signal.SIGTERM, self.previous)
+        return False

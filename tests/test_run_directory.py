@@ -141,3 +141,15 @@ def test_resume_of_a_run_killed_before_its_first_checkpoint_says_to_start_again(
     monkeypatch.setattr("sys.argv", ["ksaven", "train", "stage1", "--resume"])
     with pytest.raises(RunDirectoryError, match=r"logs but no last.pt.*`ksaven train stage1 --overwrite`"):
         claim_run_directory(run, resume=True)
+
+
+def test_a_setting_added_since_the_run_resumes_only_at_the_value_it_trained_with():
+    from ksaven.run_directory import check_resumed_config
+
+    before = {"model": {"d_model": 64}, "ppo": {"lr": 1e-3}}  # a config written before gen_init and value_detached
+    same = {"model": {"d_model": 64, "gen_init": "torch"}, "ppo": {"lr": 1e-3, "value_detached": False}}
+    check_resumed_config(before, same, "last.pt")
+    with pytest.raises(RunDirectoryError, match=r"model.gen_init=torch \(now glorot\)"):
+        check_resumed_config(before, {**same, "model": {"d_model": 64, "gen_init": "glorot"}}, "last.pt")
+    with pytest.raises(RunDirectoryError, match=r"ppo.value_detached=False \(now True\)"):
+        check_resumed_config(before, {**same, "ppo": {"lr": 1e-3, "value_detached": True}}, "last.pt")

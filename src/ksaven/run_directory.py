@@ -165,6 +165,10 @@ RESUMABLE_CHANGES = (
     "threads",
 )
 
+#: Settings added after runs were made, each with the value that trains as those runs did: a checkpoint whose
+#: config lacks one resumes under that value, and is refused under another.
+ADDED_SETTINGS = {"gen_init": "torch", "value_detached": False}
+
 
 def _flatten(config, prefix: str = "") -> dict:
     out = {}
@@ -186,10 +190,14 @@ def check_resumed_config(saved: dict, current: dict, checkpoint: str | os.PathLi
         Traceback (most recent call last):
         ...
         ksaven.run_directory.RunDirectoryError: last.pt was trained with other settings: ppo.lr=0.001 (now 0.0005); resume with the run's config (its config.yaml), or start a new run in another out_dir
+        >>> check_resumed_config({"model": {"d_model": 64}}, {"model": {"d_model": 64, "gen_init": "torch"}}, "last.pt")
     """
     if not saved or not current:
         return
     old, new = _flatten(saved), _flatten(current)
+    for key in set(new) - set(old):
+        if key.rsplit(".", 1)[-1] in ADDED_SETTINGS:
+            old[key] = ADDED_SETTINGS[key.rsplit(".", 1)[-1]]
     differing = [
         key
         for key in sorted(set(old) | set(new))

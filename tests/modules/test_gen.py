@@ -10,9 +10,9 @@ GRAPH = KnowledgeGraph.from_tables()
 EMBEDDINGS = load_node_embeddings()
 
 
-def make(scored="all", graph=GRAPH, seed=0):
+def make(scored="all", graph=GRAPH, seed=0, init="torch"):
     torch.manual_seed(seed)
-    return GraphEncoderNetwork.from_graph(graph, EMBEDDINGS, scored=scored)
+    return GraphEncoderNetwork.from_graph(graph, EMBEDDINGS, scored=scored, init=init)
 
 
 @pytest.mark.parametrize("batch", [(), (2,), (2, 4)])
@@ -65,3 +65,24 @@ def test_scores_reach_the_output_and_bad_widths_are_named():
         gen(torch.rand(2, 45))
     with pytest.raises(ValueError, match="node_features must be \\[45, E\\]"):
         GraphEncoderNetwork(GRAPH.normalized_adjacency(), torch.rand(44, 8))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_graph_vector_varies_with_the_scores_several_times_more_under_glorot(seed):
+    """A softmax belief over the 21 objects puts a few hundredths on each vertex: under torch's default the score
+    moves the pooled vector by about 1% of its size; Kipf's init with the score's row widened moves it several
+    times more, and for the vision's multi-label scores more still."""
+    generator = torch.Generator().manual_seed(seed)
+    beliefs = torch.softmax(3 * torch.randn(512, 21, generator=generator), -1)
+    views = torch.rand(512, 45, generator=generator) ** 3
+
+    def variation(gen, scores):
+        with torch.no_grad():
+            pooled = gen.pooled(scores)
+        return float(pooled.std(0).norm() / pooled.mean(0).norm())
+
+    old, new = make("objects", seed=seed), make("objects", seed=seed, init="glorot")
+    assert variation(old, beliefs) < 0.02 < 0.04 < variation(new, beliefs)
+    assert variation(make("all", seed=seed, init="glorot"), views) > 0.08
+    with pytest.raises(ValueError, match="init must be one of \\('torch', 'glorot'\\)"):
+        GraphEncoderNetwork.from_graph(GRAPH, EMBEDDINGS, init="xavier")

@@ -79,27 +79,22 @@ def test_a_tiny_stage0_run_imitates_and_stage1_starts_from_it(tmp_path, fake_che
     accuracy = float(run.stdout.split("'train/accuracy': ")[1].split(",")[0])
     assert accuracy > 0.6, run.stdout
     # stage 1 starts from its weights; a checkpoint of another stage or model is refused
-    config = load_config(
-        Stage1Config,
-        "stage1",
-        [
-            f"out_dir={tmp_path}/s1",
-            *checkpoints,
-            "num_envs=2",
-            "num_houses=6",
-            "max_steps=12",
-            "model.d_model=16",
-            "model.location_width=4",
-            "ppo.total_frames=16",
-            "ppo.frames_per_batch=16",
-            "ppo.logger=''",
-            "ppo.eval_every=0",
-            f"init_checkpoint={tmp_path}/s0/last.pt",
-            "ppo.lr=0.0",
-            "ppo.location_lr=0.0",
-        ],
-    )
-    run_stage1(config, progress=False)
+    stage1 = [
+        *checkpoints,
+        "num_envs=2",
+        "num_houses=6",
+        "max_steps=12",
+        "model.d_model=16",
+        "model.location_width=4",
+        "ppo.total_frames=16",
+        "ppo.frames_per_batch=16",
+        "ppo.logger=''",
+        "ppo.eval_every=0",
+        f"init_checkpoint={tmp_path}/s0/last.pt",
+        "ppo.lr=0.0",
+        "ppo.location_lr=0.0",
+    ]
+    run_stage1(load_config(Stage1Config, "stage1", [f"out_dir={tmp_path}/s1", *stage1]), progress=False)
     after = load_checkpoint(tmp_path / "s1" / "last.pt", "ppo")["model"]
     for name in ("actor.weight", "entry.vision.net.cnn.0.weight", "locator.net.fc.weight"):
         if name in state["model"]:
@@ -107,6 +102,11 @@ def test_a_tiny_stage0_run_imitates_and_stage1_starts_from_it(tmp_path, fake_che
     wrong = load_config(Stage1Config, overrides=[f"init_checkpoint={tmp_path}/s1/last.pt", "variant=ksaven"])
     with pytest.raises(ValueError, match="starts from a stage-0 run"):
         run_stage1(wrong, progress=False)
+    # the weights are loaded over the GENs' initialisation, so a stage 1 of the other init starts from it too
+    other_init = load_config(Stage1Config, "stage1", [f"out_dir={tmp_path}/s1b", *stage1, "model.gen_init=glorot"])
+    run_stage1(other_init, progress=False)
+    loaded = load_checkpoint(tmp_path / "s1b" / "last.pt", "ppo")["model"]
+    torch.testing.assert_close(loaded["entry.gen_v.score"], state["model"]["entry.gen_v.score"])
     other = load_config(Stage1Config, overrides=[f"init_checkpoint={tmp_path}/s0/last.pt", "model.d_model=32"])
     with pytest.raises(ValueError, match="use the stage-0 run's model settings"):
         run_stage1(other, progress=False)

@@ -335,3 +335,15 @@ def test_on_workers_calls_every_workers_env_and_names_a_failure(checkpoints):
             on_workers(collector, "env.base_env.no_such_method")
     finally:
         collector.shutdown()
+
+
+@pytest.mark.parametrize("detached", [False, True])
+def test_value_detached_keeps_the_value_loss_on_the_critic_head(tmp_path, detached):
+    from ksaven.train.ppo import PPORun
+
+    net = tiny_net("savi")
+    PPORun(net, PPOConfig(value_detached=detached, logger=""), tmp_path)
+    state = torch.randn(3, net.critic.in_features, requires_grad=True)  # the shared network's output
+    net.critic(state).sum().backward()
+    assert net.critic.weight.grad is not None  # the head learns either way
+    assert (state.grad is None) == detached  # and the network under it only when not detached

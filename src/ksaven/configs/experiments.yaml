@@ -43,6 +43,7 @@ model:
   view: resize          # the vision encoder reads the whole view at 64 x 64 (SAVi's resize); crop: its centre
   knowledge_graph: paper  # or a triples file (.csv / .jsonl) from `ksaven kg build`, or your own
   locator_checkpoint: ''  # '' = trained with the agent; a `ksaven pretrain locator` best.pt: loaded, frozen
+  gen_init: torch  # the GENs' initialisation: torch (PyTorch's default) or glorot (Kipf's, ksaven.modules.gen)
 splits: [SH/HS, SH/US, UH/HS, UH/US]
 num_episodes: 100
 eval_envs: 32

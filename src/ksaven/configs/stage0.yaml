@@ -25,6 +25,7 @@ model:                  # must be the model of the stages after it
   view: resize
   knowledge_graph: paper  # or a triples file (.csv / .jsonl) from `ksaven kg build`, or your own
   locator_checkpoint: ''  # '' = trained with the agent; a `ksaven pretrain locator` best.pt: loaded, frozen
+  gen_init: torch  # the GENs' initialisation: torch (PyTorch's default) or glorot (Kipf's, ksaven.modules.gen)
 imitation:
   total_frames: 32000
   frames_per_batch: 1600

@@ -26,6 +26,7 @@ model:
   view: resize          # the vision encoder reads the whole view at 64 x 64 (SAVi's resize); crop: its centre
   knowledge_graph: paper  # or a triples file (.csv / .jsonl) from `ksaven kg build`, or your own
   locator_checkpoint: ''  # '' = trained with the agent; a `ksaven pretrain locator` best.pt: loaded, frozen
+  gen_init: torch  # the GENs' initialisation: torch (PyTorch's default) or glorot (Kipf's, ksaven.modules.gen)
 ppo:
   total_frames: 128000
   frames_per_batch: 1600
@@ -33,6 +34,7 @@ ppo:
   minibatches: 4
   clip_epsilon: 0.2
   value_coef: 0.5
+  value_detached: false  # true: the value loss trains the critic head alone (as stage 0's); SAVi's trains the whole network
   entropy_coef: 0.05
   lr: 0.0005
   eps: 1.0e-05

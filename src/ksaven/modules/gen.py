@@ -6,6 +6,14 @@
 regions (``scored="objects"``). The output is F features per vertex and their mean, the graph vector
 the policy uses (64 and 64 by default; 3 layers, ReLU, as in the paper).
 
+Initialisation (``init``): ``torch``, the default, is PyTorch's ``nn.Linear`` one (uniform in ±1/sqrt(fan_in), the
+score's row of ``W^(0)`` likewise). An embedding row is E numbers of norm 1 and the score a single number in
+[0, 1] (a softmax over 21 objects puts about 0.05 on each), so under it the score's share of a vertex's
+first-layer features is its value over the embedding's norm, a few hundredths, and the pooled graph vector
+barely varies with what the agent sees. ``glorot`` is Kipf and Welling's initialisation (Glorot uniform for every
+``W^(l)``) with the score's row drawn ``sqrt(E)`` times wider, so a score moves a vertex's features about as
+much as its name does; at the quickstart's budget it did not help (docs/learning.md), so it is an option.
+
 The first layer is computed as ``Ã E W_e + (Ã s) w_s`` — the same product as ``Ã [E; s] W`` — so the
 constant embeddings ``E`` are not copied over the batch; every layer is one batched matrix product, with
 no loop over the batch.
@@ -24,12 +32,15 @@ Examples:
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import nn
 
 from ksaven import ontology
 
 SCORED = ("all", "objects")
+INITS = ("torch", "glorot")
 
 
 class GraphEncoderNetwork(nn.Module):
@@ -43,6 +54,7 @@ class GraphEncoderNetwork(nn.Module):
         hidden: width of the hidden layers.
         out_features: F, the width of the output per vertex and of the pooled vector.
         num_layers: L >= 1.
+        init: ``torch`` (PyTorch's default) or ``glorot`` (Kipf's, the score's row widened; the module docstring).
 
     Shapes: scores [..., S] -> vertex features [..., V, F] and pooled [..., F].
     """
@@ -56,6 +68,7 @@ class GraphEncoderNetwork(nn.Module):
         hidden: int = 64,
         out_features: int = 64,
         num_layers: int = 3,
+        init: str = "torch",
     ):
         super().__init__()
         adjacency = torch.as_tensor(adjacency, dtype=torch.float32)
@@ -69,6 +82,8 @@ class GraphEncoderNetwork(nn.Module):
             raise ValueError(f"scored must be one of {SCORED}, got {scored!r}")
         if num_layers < 1:
             raise ValueError(f"num_layers must be at least 1, got {num_layers}")
+        if init not in INITS:
+            raise ValueError(f"init must be one of {INITS}, got {init!r}")
         self.scored = scored
         self.num_scores = v if scored == "all" else ontology.NUM_OBJECTS
         self.register_buffer("adjacency", adjacency)
@@ -80,6 +95,14 @@ class GraphEncoderNetwork(nn.Module):
             self.score, -1.0 / (node_features.shape[1] + 1) ** 0.5, 1.0 / (node_features.shape[1] + 1) ** 0.5
         )
         self.layers = nn.ModuleList(nn.Linear(a, b, bias=False) for a, b in zip(widths[:-1], widths[1:]))
+        if init == "glorot":
+            embedding_size = node_features.shape[1]
+            bound = math.sqrt(6.0 / (embedding_size + 1 + widths[0]))  # Glorot over W^(0), [E + 1, width]
+            nn.init.uniform_(self.embed.weight, -bound, bound)
+            wide = bound * math.sqrt(embedding_size)  # one score against an embedding of norm 1 (module docstring)
+            nn.init.uniform_(self.score, -wide, wide)
+            for layer in self.layers:
+                nn.init.xavier_uniform_(layer.weight)
         self.activation = nn.ReLU()
         self.out_features = out_features
 

@@ -53,7 +53,7 @@ from ksaven.train.parameters import network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
 from ksaven.train.ppo import training_device
 from ksaven.train.rollout import collected_values, compact_rollout
-from ksaven.train.update import GradientLog, auxiliary_losses, update_step
+from ksaven.train.update import GradientLog, auxiliary_losses, detach_inputs, update_step
 
 
 @dataclasses.dataclass
@@ -115,10 +115,6 @@ def imitation_groups(net) -> dict[str, list[torch.nn.Parameter]]:
         "critic": [p for p in net.critic.parameters() if p.requires_grad],
         "locator": groups["locator"],
     }
-
-
-def _detach_input(module, args):
-    return tuple(a.detach() for a in args)
 
 
 def imitation_losses(net, modules, batch) -> dict[str, torch.Tensor]:
@@ -247,7 +243,7 @@ def train_imitation(
     summary: dict = {}
     parts = network_parts(net)
     started = time.perf_counter()
-    detached = net.critic.register_forward_pre_hook(_detach_input)  # the value loss reaches the critic head only
+    detached = net.critic.register_forward_pre_hook(detach_inputs)  # the value loss reaches the critic head only
     try:
         for k in range(done_rounds, rounds):
             mix.probability = config.teacher[k]

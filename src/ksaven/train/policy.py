@@ -271,13 +271,15 @@ def build_network(
     heard: str = "live",
     knowledge_graph: str = "paper",
     locator_checkpoint: str = "",
+    gen_init: str = "torch",
 ) -> Network:
     """The network of variant ``name``: an ``SMTActorCritic`` with the GENs it has (built over
     ``knowledge_graph``, see :func:`ksaven.kg.triples.load_graph`, and the shipped node embeddings), or a
     ``Seq2SeqActorCritic`` of ``hidden`` units for the AudioGoal baselines. The graph's adjacency is a buffer of
     each GEN, so a checkpoint's ``state_dict`` carries the graph it was trained with. ``locator_checkpoint``
     (a ``location_predictor`` checkpoint): the location predictor's weights, frozen (:func:`load_locator`).
-    ``heard="held"`` (the SMT agents only): the held sound's offset in the query (``ksaven.transforms.held_sound``)."""
+    ``heard="held"`` (the SMT agents only): the held sound's offset in the query (``ksaven.transforms.held_sound``).
+    ``gen_init``: the GENs' initialisation (``ksaven.modules.gen``)."""
     spec = variant(name)
     check_heard(heard)
     if spec.policy == "gru":
@@ -292,8 +294,8 @@ def build_network(
             f"{[n for n, v in VARIANTS.items() if v.policy in ('smt', 'gru')]}"
         )
     graph, embeddings = load_graph(knowledge_graph), load_node_embeddings()
-    gen_v = GraphEncoderNetwork.from_graph(graph, embeddings, scored="all") if spec.gen_v else None
-    gen_b = GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects") if spec.gen_b else None
+    gen_v = GraphEncoderNetwork.from_graph(graph, embeddings, scored="all", init=gen_init) if spec.gen_v else None
+    gen_b = GraphEncoderNetwork.from_graph(graph, embeddings, scored="objects", init=gen_init) if spec.gen_b else None
     net = SMTActorCritic(
         spec,
         gen_v,

@@ -74,7 +74,7 @@ from ksaven.train.curriculum import check_curriculum, start_distance_limit
 from ksaven.train.parameters import Movement, network_parts, parameter_groups
 from ksaven.train.policy import make_actor_critic
 from ksaven.train.rollout import collected_values, compact_rollout, minibatch
-from ksaven.train.update import GradientLog, LossNotFinite, SharedNetworkPPOLoss, update_step
+from ksaven.train.update import GradientLog, LossNotFinite, SharedNetworkPPOLoss, detach_inputs, update_step
 
 
 @dataclasses.dataclass
@@ -87,6 +87,9 @@ class PPOConfig:
     minibatches: int = 2
     clip_epsilon: float = 0.2
     value_coef: float = 0.5
+    #: True: the value loss trains the critic head alone, on the shared network's state detached (as stage 0's
+    #: does); SAVi's (False) trains the whole network with it
+    value_detached: bool = False
     entropy_coef: float = 0.05
     lr: float = 2.5e-4
     eps: float = 1e-5
@@ -191,6 +194,8 @@ class PPORun:
         torch.manual_seed(config.seed + self.ctx.rank)
         # the algorithm: the actor-critic, PPO's loss with the locator's, GAE, one Adam over two clipped groups
         self.modules = make_actor_critic(net, memory_size)
+        if config.value_detached:
+            net.critic.register_forward_pre_hook(detach_inputs)
         self.loss = SharedNetworkPPOLoss(
             net,
             self.modules.actor,

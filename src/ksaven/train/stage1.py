@@ -50,6 +50,10 @@ class AgentModelConfig:
     #: "" trains the location predictor with the agent (the paper's); a checkpoint of `ksaven pretrain locator`
     #: loads one trained offline on far more spectrograms than episodes hear, and freezes it (docs/learning.md)
     locator_checkpoint: str = ""
+    #: the GENs' initialisation: "torch" (PyTorch's default, under which the graph vector barely varies with the
+    #: scores) or "glorot" (Kipf's, the score's weight as wide as the embedding's norm; no better at the
+    #: quickstart's budget, docs/learning.md)
+    gen_init: str = "torch"
 
 
 #: The small config's PPO, for laptop budgets: four epochs of four minibatches at 5e-4, the settings with which
@@ -139,7 +143,9 @@ def load_stage0(net, config: Stage1Config) -> None:
             f"checkpoint; stage 1 of {config.variant!r} starts from a stage-0 run of the same variant"
         )
     trained_with = state.get("config", {}).get("model")
-    if trained_with is not None and trained_with != config_dict(config.model):
+    # the weights are loaded over the initialisation, so the GENs' init need not match
+    ours = {k: v for k, v in config_dict(config.model).items() if k != "gen_init"}
+    if trained_with is not None and {k: v for k, v in trained_with.items() if k != "gen_init"} != ours:
         raise ValueError(
             f"init_checkpoint={path} was trained with model={trained_with}; stage 1 has "
             f"model={config_dict(config.model)}: use the stage-0 run's model settings"

@@ -17,6 +17,12 @@ class LossNotFinite(RuntimeError):
     """A loss became NaN or infinite; the last good checkpoint is kept."""
 
 
+def detach_inputs(module, args):
+    """A forward pre-hook: ``module`` reads its inputs detached, so a loss on its output trains it alone (the
+    critic head on the shared network's state, ``register_forward_pre_hook(detach_inputs)``)."""
+    return tuple(a.detach() for a in args)
+
+
 def auxiliary_losses(net, batch) -> dict[str, torch.Tensor]:
     """The location predictor's losses on ``batch`` (holding the actor pass's ``location_estimate`` and
     ``drr_estimate``): location and DRR MSE on the frames the predictor heard (sounding and not silent: it

@@ -13,6 +13,7 @@ written so far (their JSONL results, their loggers' rows), since a worker's own 
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import multiprocessing
 import os
 import signal
@@ -80,12 +81,11 @@ def run_jobs(
     interrupted = False
     count = min(workers, len(jobs)) or 1
     context = multiprocessing.get_context("spawn")
-    terminated = threading.Event()
     with (
         concurrent.futures.ProcessPoolExecutor(
             count, mp_context=context, initializer=_init_worker, initargs=(threads_per_worker(count),)
         ) as pool,
-        _passing_on_sigterm(pool, terminated),
+        _passing_on_sigterm(pool) as terminated,
     ):
         futures = {pool.submit(jobs[i][0], **jobs[i][1]): i for i in order}
         pending = set(futures)
@@ -103,7 +103,7 @@ def run_jobs(
             if bar is not None and poll is not None:
                 bar.n = poll()
                 bar.refresh()
-    if terminated.is_set():
+    if terminated:
         os.kill(os.getpid(), signal.SIGTERM)  # the handler is back to what it was: end as SIGTERM ends us
     if interrupted:
         raise KeyboardInterrupt
@@ -112,27 +112,25 @@ def run_jobs(
     return [results[i] for i in range(len(jobs))]
 
 
-class _passing_on_sigterm:
-    """While the pool runs, a SIGTERM to this process is sent on to its workers (and recorded in ``terminated``)
-    instead of ending this process at once and leaving them running; in a thread other than the main one,
+@contextlib.contextmanager
+def _passing_on_sigterm(pool: concurrent.futures.ProcessPoolExecutor):
+    """While the pool runs, a SIGTERM to this process is sent on to its workers, instead of ending this process at
+    once and leaving them running; yields the list of signals received. In a thread other than the main one,
     where Python cannot set a signal handler, it does nothing."""
+    received: list[int] = []
 
-    def __init__(self, pool: concurrent.futures.ProcessPoolExecutor, terminated: threading.Event):
-        self.pool, self.terminated, self.previous = pool, terminated, None
-
-    def _handle(self, signum, frame):
-        self.terminated.set()
+    def handle(signum, frame):
+        received.append(signum)
         # the pool keeps its worker processes in a private dict, the only place they are listed
-        for process in list(getattr(self.pool, "_processes", {}).values()):
+        for process in list(getattr(pool, "_processes", {}).values()):
             if process.is_alive():
                 os.kill(process.pid, signal.SIGTERM)
 
-    def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGTERM, self._handle)
-        return self
-
-    def __exit__(self, *exc):
-        if self.previous is not None:
-            signal.signal(signal.SIGTERM, self.previous)
-        return False
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+    previous = signal.signal(signal.SIGTERM, handle)
+    try:
+        yield received
+    finally:
+        signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ksaven import keys, metrics
-from ksaven.evaluate.tables import _seeds, _splits
+from ksaven.evaluate.tables import _pooled, _seeds, _splits
 
 NEAR = 3.0  # metres; under the 4 m every episode starts beyond (MIN_GEODESIC): near is progress, not a close start
 
@@ -105,7 +105,7 @@ def summarize_failures(results) -> dict:
     over runs of each run's share (and, unlike that mean, defined for a sound group some run has no episode of).
     """
     runs = _seeds(results)
-    pooled = [r for run in runs for r in run]
+    pooled = _pooled(runs)
     if not pooled:
         raise ValueError("summarize_failures: no episode results to summarise")
     ended = [sound_ended(r) for r in pooled]

@@ -15,7 +15,7 @@ Examples:
 from __future__ import annotations
 
 from ksaven import keys
-from ksaven.evaluate.tables import _seeds, _splits
+from ksaven.evaluate.tables import _pooled, _splits
 
 HOUSES_NOTE = (
     "Success house by house: SR (%) of each agent in each house of a split, and the episodes the house holds "
@@ -28,7 +28,7 @@ def summarize_houses(results) -> dict[str, dict]:
     """``{scene_id: {"n": episodes, "success": SR in percent}}`` of one agent on one split, houses in name
     order; ``results`` is a list of results or of per-run lists, pooled (as
     :func:`ksaven.evaluate.failures.summarize_failures` pools them)."""
-    pooled = [r for run in _seeds(results) for r in run]
+    pooled = _pooled(results)
     if not pooled:
         raise ValueError("summarize_houses: no episode results to summarise")
     counts: dict[str, list[float]] = {}

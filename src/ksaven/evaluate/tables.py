@@ -110,6 +110,11 @@ def _seeds(results) -> list[list]:
     return [list(r) for r in results]
 
 
+def _pooled(results) -> list:
+    """A list of results, or a list of per-seed lists, as one list of every run's results."""
+    return [r for run in _seeds(results) for r in run]
+
+
 def summarize_seeds(seeds, *, seed: int = 0) -> dict:
     """Several seeds of one agent (``[results_seed0, results_seed1, ...]``) in one summary.
 

@@ -143,9 +143,11 @@ def load_stage0(net, config: Stage1Config) -> None:
             f"checkpoint; stage 1 of {config.variant!r} starts from a stage-0 run of the same variant"
         )
     trained_with = state.get("config", {}).get("model")
-    # the weights are loaded over the initialisation, so the GENs' init need not match
-    ours = {k: v for k, v in config_dict(config.model).items() if k != "gen_init"}
-    if trained_with is not None and {k: v for k, v in trained_with.items() if k != "gen_init"} != ours:
+
+    def weights_decide(model: dict) -> dict:  # the weights are loaded over the GENs' init, so it need not match
+        return {k: v for k, v in model.items() if k != "gen_init"}
+
+    if trained_with is not None and weights_decide(trained_with) != weights_decide(config_dict(config.model)):
         raise ValueError(
             f"init_checkpoint={path} was trained with model={trained_with}; stage 1 has "
             f"model={config_dict(config.model)}: use the stage-0 run's model settings"

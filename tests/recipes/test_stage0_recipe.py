@@ -14,6 +14,7 @@ from ksaven.config import config_dict, load_config
 from ksaven.train.imitation import ImitationConfig, TeacherMix, check_imitation
 from ksaven.train.stage0 import Stage0Config
 from ksaven.train.stage1 import Stage1Config, run_stage1
+from ksaven.world.navigation import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 RECIPES = Path(__file__).resolve().parents[2] / "recipes"
 TINY = [
@@ -55,6 +56,27 @@ def test_the_teacher_mix_takes_the_oracles_action_at_its_rate():
     for p in (0.0, 0.25, 1.0):
         action, acted = TeacherMix(p)(student, teacher)
         assert torch.equal(action, acted.long()) and abs(acted.float().mean().item() - p) < 0.02
+
+
+def test_overrule_stop_replaces_only_a_stop_the_teacher_would_not_call():
+    student = torch.tensor([STOP, STOP, MOVE_FORWARD, TURN_LEFT])
+    teacher = torch.tensor([STOP, TURN_RIGHT, TURN_LEFT, STOP])
+    action, acted = TeacherMix(0.0, overrule_stop=True)(student, teacher)
+    assert action.tolist() == [STOP, TURN_RIGHT, MOVE_FORWARD, TURN_LEFT]
+    assert acted.tolist() == [False, True, False, False]
+    assert torch.equal(TeacherMix(0.0)(student, teacher)[0], student)
+
+
+def test_a_collection_temperature_sharpens_the_students_own_draws():
+    torch.manual_seed(0)
+    logits = torch.log(torch.tensor([0.2, 0.2, 0.4, 0.2])).expand(10_000, 4)
+    student, teacher = torch.zeros(10_000, dtype=torch.long), torch.full((10_000,), STOP)
+    cold, _ = TeacherMix(0.0, temperature=0.1)(student, teacher, logits)
+    assert (cold == TURN_LEFT).float().mean() > 0.99
+    warm, _ = TeacherMix(0.0, temperature=1.0)(student, teacher, logits)
+    assert torch.equal(warm, student)  # at 1 the actor's own draw is kept
+    with pytest.raises(ValueError, match="imitation.temperature=0"):
+        check_imitation(ImitationConfig(temperature=0))
 
 
 def test_a_tiny_stage0_run_imitates_and_stage1_starts_from_it(tmp_path, fake_checkpoints):

@@ -45,3 +45,5 @@ imitation:
   seed: 0
   logger: csv
   device: cpu
+  overrule_stop: false  # true: while collecting, a Stop the oracle would not call is overruled by its action
+  temperature: 1.0      # the student samples from softmax(logits / T) while collecting

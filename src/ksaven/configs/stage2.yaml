@@ -74,3 +74,5 @@ imitation:              # read only with trainer=imitation (ksaven.train.imitati
   seed: 0
   logger: csv
   device: cpu
+  overrule_stop: false
+  temperature: 1.0

@@ -7,7 +7,9 @@ Ramrakhya et al. 2023, pretrains by imitation and fine-tunes with RL). Each of `
 
 1. collects ``total_frames / rounds`` frames with TorchRL's ``Collector``: the student samples its action and,
    with the round's probability β (``teacher``, e.g. 1, 0.5, 0.25, 0), the teacher's action is taken instead
-   (:class:`TeacherMix`), so later rounds visit the states the student's own mistakes lead to;
+   (:class:`TeacherMix`), so later rounds visit the states the student's own mistakes lead to; with
+   ``overrule_stop`` a Stop the teacher would not call is overruled too, so the episode goes on from the
+   mistake instead of ending at it;
 2. adds them, each labelled with the teacher's action, to a TorchRL ``ReplayBuffer`` holding every round's
    frames (DAgger's aggregate);
 3. trains ``epochs`` passes over the buffer in minibatches of ``batch_size``:
@@ -54,6 +56,7 @@ from ksaven.train.policy import make_actor_critic
 from ksaven.train.ppo import training_device
 from ksaven.train.rollout import collected_values, compact_rollout
 from ksaven.train.update import GradientLog, auxiliary_losses, detach_inputs, update_step
+from ksaven.world.navigation import STOP
 
 
 @dataclasses.dataclass
@@ -81,18 +84,34 @@ class ImitationConfig:
     seed: int = 0
     logger: str = "csv"
     device: str = "cpu"
+    #: while collecting, the teacher's action replaces a Stop the teacher would not call (the frame keeps its
+    #: label), so a wrong Stop near the goal is followed by more frames near it instead of ending the episode
+    overrule_stop: bool = False
+    #: the student samples from softmax(logits / temperature) while collecting: below 1 it visits the states
+    #: it will visit when evaluated at that temperature (DAgger's aim: the deployed policy's states)
+    temperature: float = 1.0
 
 
 class TeacherMix(torch.nn.Module):
     """``action`` <- ``oracle_action`` with probability ``probability`` per step (draws from torch's generator,
-    seeded by the run); writes ``teacher_acted``."""
+    seeded by the run), and, with ``overrule_stop``, wherever the student calls Stop and the teacher does not;
+    writes ``teacher_acted``. With ``temperature`` != 1 the student's action is first drawn again from
+    ``softmax(logits / temperature)``."""
 
-    def __init__(self, probability: float = 1.0):
+    def __init__(self, probability: float = 1.0, overrule_stop: bool = False, temperature: float = 1.0):
         super().__init__()
         self.probability = float(probability)
+        self.overrule_stop = bool(overrule_stop)
+        self.temperature = float(temperature)
 
-    def forward(self, action: torch.Tensor, teacher: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(
+        self, action: torch.Tensor, teacher: torch.Tensor, logits: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.temperature != 1.0:
+            action = torch.distributions.Categorical(logits=logits / self.temperature).sample().to(action.dtype)
         acted = torch.rand(action.shape, device=action.device) < self.probability
+        if self.overrule_stop:
+            acted = acted | ((action == STOP) & (teacher != STOP))
         return torch.where(acted, teacher.to(action.dtype), action), acted
 
 
@@ -101,7 +120,7 @@ def mixed_policy(modules, mix: TeacherMix) -> TensorDictSequential:
     step's state (``ActorCritic.policy`` with the mix before its last module)."""
     actor, carry_action = modules.policy[0], modules.policy[-1]
     teacher = TensorDictModule(
-        mix, in_keys=[keys.ACTION, keys.ORACLE_ACTION], out_keys=[keys.ACTION, keys.TEACHER_ACTED]
+        mix, in_keys=[keys.ACTION, keys.ORACLE_ACTION, keys.LOGITS], out_keys=[keys.ACTION, keys.TEACHER_ACTED]
     )
     return TensorDictSequential(actor, teacher, carry_action)
 
@@ -155,6 +174,10 @@ def check_imitation(config: ImitationConfig, num_envs: int | None = None) -> Non
         raise ValueError(
             f"imitation.total_frames={config.total_frames} over {len(config.teacher)} rounds is less than "
             f"one batch of imitation.frames_per_batch={config.frames_per_batch}"
+        )
+    if not config.temperature > 0:
+        raise ValueError(
+            f"imitation.temperature={config.temperature}: it must be positive (1: the student's own distribution)"
         )
     if config.batch_size < 1 or config.epochs < 1:
         raise ValueError(f"imitation.batch_size={config.batch_size} and imitation.epochs={config.epochs} must be >= 1")
@@ -233,7 +256,7 @@ def train_imitation(
     gae = GAE(gamma=config.gamma, lmbda=config.lmbda, value_network=None)
     env = make_env()
     env.set_seed(config.seed + done_rounds)
-    mix = TeacherMix()
+    mix = TeacherMix(overrule_stop=config.overrule_stop, temperature=config.temperature)
     devices = (
         {} if device.type == "cpu" else dict(policy_device=device, storing_device=device)
     )  # the env says where it is

@@ -11,7 +11,7 @@ reads a privileged key to stop.
 If the listener beats the random walk by far and a trained agent does not, what the sound carries is not
 what holds the agent back; learning to use it, and to stop, within the frame budget is.
 
-    python benchmarks/hearing_baseline.py [--split SH/HS] [--episodes 100] [--houses 12] [--threshold 0.05]
+    python benchmarks/hearing_baseline.py [--split SH/HS] [--episodes 100] [--houses 24] [--threshold 0.05]
                                           [--noise 0.2]
 """
 
@@ -29,6 +29,7 @@ from ksaven import keys
 from ksaven.evaluate.agents import RandomWalkAgent, counter_uniform
 from ksaven.evaluate.evaluator import evaluate
 from ksaven.evaluate.tables import compare, summarize
+from ksaven.quickstart import QuickstartConfig
 from ksaven.sensors import AudioSensor, EpisodeIdSensor, OracleSensor, PoseSensor
 from ksaven.transforms import BinauralSpectrogram
 from ksaven.world import World, load_or_build_episode_set
@@ -69,7 +70,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--split", default="SH/HS")
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--houses", type=int, default=12, help="the quickstart's world")
+    parser.add_argument("--houses", type=int, default=QuickstartConfig.num_houses, help="the quickstart's world")
     parser.add_argument("--world-seed", type=int, default=0)
     parser.add_argument("--threshold", type=float, default=0.05, help="|ILD| (log-mel units) that makes it turn")
     parser.add_argument("--noise", type=float, default=0.2, help="share of random moves")

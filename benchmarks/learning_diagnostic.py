@@ -128,7 +128,7 @@ def main() -> None:
     parser.add_argument("--variant", default="ksaven")
     parser.add_argument("--arms", nargs="+", default=["heard", "privileged"], choices=["heard", "privileged"])
     parser.add_argument("--trainer", default="ppo", choices=["ppo", "imitation"])
-    parser.add_argument("--num-houses", type=int, default=85, help="the world's houses (the quickstart's: 12)")
+    parser.add_argument("--num-houses", type=int, default=85, help="the world's houses (the quickstart's: 24)")
     parser.add_argument("--audio-checkpoint", default="ksaven_runs/pretrain_audio/best.pt")
     parser.add_argument("--vision-checkpoint", default="ksaven_runs/pretrain_vision/best.pt")
     args = parser.parse_args()

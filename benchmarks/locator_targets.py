@@ -11,7 +11,7 @@ Printed per target, at the epoch of best seen-house validation R²: R² against 
 cosine between prediction and target, and the share within 45°, on seen (val) and unseen (test) houses. A
 target much easier to hear than ``goal`` would be worth training the predictor on.
 
-    python benchmarks/locator_targets.py [--run-dir ksaven_runs/quickstart] [--num-houses 12] [--epochs 10]
+    python benchmarks/locator_targets.py [--run-dir ksaven_runs/quickstart] [--num-houses 24] [--epochs 10]
 
 ``--run-dir`` holds ``pretrain_audio/`` (its ``data/`` and ``best.pt``, for the input normalisation), as
 ``ksaven quickstart`` or ``recipes/pretrain_audio.py`` leave it; ``--num-houses`` and ``--world-seed`` must be
@@ -29,6 +29,7 @@ import torch
 
 from ksaven import keys
 from ksaven.modules.location import LocationPredictor
+from ksaven.quickstart import QuickstartConfig
 from ksaven.sensors.state import to_frame
 from ksaven.transforms import ClassifierScores
 from ksaven.world import World
@@ -85,7 +86,7 @@ def score(net: LocationPredictor, x: torch.Tensor, y: torch.Tensor) -> dict[str,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--run-dir", type=Path, default=Path("ksaven_runs/quickstart"))
-    parser.add_argument("--num-houses", type=int, default=12)
+    parser.add_argument("--num-houses", type=int, default=QuickstartConfig.num_houses, help="the run's world")
     parser.add_argument("--world-seed", type=int, default=0)
     parser.add_argument("--epochs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)

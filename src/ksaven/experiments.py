@@ -84,7 +84,7 @@ ORACLE_ROW = "Oracle (reference)"
 @dataclasses.dataclass
 class ExperimentsConfig:
     """The grid and its scale (``ksaven/configs/experiments.yaml`` mirrors these defaults, a laptop-sized
-    grid whose cells have the quickstart's scale, taken from ``QuickstartConfig``; ``experiments_paper.yaml`` is
+    grid whose cells take the quickstart's settings from ``QuickstartConfig`` but its world; ``experiments_paper.yaml`` is
     the paper's scale, for GPUs)."""
 
     out_dir: str = "ksaven_runs/experiments"
@@ -93,7 +93,9 @@ class ExperimentsConfig:
     protocols: list[str] = dataclasses.field(default_factory=lambda: ["strict"])  # the first is the main one
     families: list[str] = dataclasses.field(default_factory=lambda: ["default"])  # default, shuffled (the control)
     world_seed: int = 0
-    num_houses: int = _Quickstart.num_houses  # the paper: 85 (every fifth house of a smaller world is unseen)
+    #: the paper: 85 (every fifth house of a smaller world is unseen); 12, the quickstart's earlier world: a grid
+    #: has many cells, and its PPO stages were measured there (docs/training.md)
+    num_houses: int = 12
     # the classifiers (recipes/pretrain_audio.py, recipes/pretrain_vision.py)
     # training spectrograms; the val, test and unheard sets a quarter of it each
     audio_spectrograms: int = _Quickstart.audio_spectrograms

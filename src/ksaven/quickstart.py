@@ -45,7 +45,9 @@ class QuickstartConfig:
 
     out_dir: str = "ksaven_runs/quickstart"
     world_seed: int = 0  # the world's
-    num_houses: int = 12  # 10 seen, 2 unseen
+    #: 20 seen, 4 unseen: 10 training houses taught those houses more than the task (docs/learning.md,
+    #: "Unseen houses"), and the 4 unseen houses make the UH splits more than two houses' luck
+    num_houses: int = 24
     num_episodes: int = 100  # per test split, but SH/HS
     #: SH/HS, the split of the learning check: at 100 episodes the 95% interval of an SR near 10% is about 12
     #: points wide (binomial arithmetic), too wide to tell trained agents apart; at 1000, about 4
@@ -56,9 +58,9 @@ class QuickstartConfig:
     vision_epochs: int = 6
     #: stage 0, the oracle imitated (DAgger; not in the paper): at this budget it teaches far more than PPO's
     #: reward, and PPO after it lost what it had learned (docs/learning.md), so the quickstart's agents are
-    #: stage 0's and the PPO stages are options (0: skipped). 4 rounds of 11,200 (recipes/stage0.py: of 8,000):
+    #: stage 0's and the PPO stages are options (0: skipped). 4 rounds of 12,800 (recipes/stage0.py: of 8,000):
     #: chosen on the val episodes, within the 30-minute budget (docs/learning.md)
-    stage0_frames: int = 44_800
+    stage0_frames: int = 51_200
     #: stage 0's passes over its frames after each round; 0: ``ImitationConfig.epochs``, recipes/stage0.py's
     stage0_epochs: int = 0
     stage1_frames: int = 0

@@ -1,6 +1,6 @@
 # The experiment grid, laptop-sized (the defaults of ksaven.experiments.ExperimentsConfig): every trainable
-# variant of the paper's Tables 1 and 2, one training seed, the strict protocol, the default sounds, at the
-# quickstart's scale per cell (12 houses, 32k + 38.4k frames, 100 episodes per test split). Several seeds make
+# variant of the paper's Tables 1 and 2, one training seed, the strict protocol, the default sounds, at a
+# laptop's scale per cell (12 houses, 32k + 38.4k frames of PPO, 100 episodes per test split). Several seeds make
 # each row the mean over seeds; a second protocol or families=[default, shuffled] adds the side-by-side tables.
 out_dir: ksaven_runs/experiments
 variants: [audiogoal, audioobjectgoal, savi, ksaven-gen-b, ksaven-gen-v, ksaven-both-gens, ksaven-both-gens-drr-delta, ksaven]

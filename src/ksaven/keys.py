@@ -90,6 +90,7 @@ SOUND_ON = "sound_on"  # bool [1]: the goal is sounding during this observation
 DRR = "drr"  # float32 [1]: direct-to-reverberant ratio of the impulse response, 0 while silent
 AT_VIEWPOINT = "at_viewpoint"  # bool [1]: the agent stands on a viewpoint of the goal
 ORACLE_ACTION = "oracle_action"  # int64 []: next action of the shortest plan behind n*
+ORACLE_OPTIMAL = "oracle_optimal"  # bool [4]: every action that begins an optimal plan (oracle_action is one)
 OBJECT_LABELS = "object_labels"  # int64 [128, 128]: object category per pixel, -1 where none
 REGION_LABELS = "region_labels"  # int64 [128, 128]: region category per pixel, -1 where none
 
@@ -105,4 +106,4 @@ NUM_ACTIONS = "num_actions"
 METRIC_NAMES = (SUCCESS, SPL, SNA, DISTANCE_TO_GOAL, SWS, PATH_LENGTH, NUM_ACTIONS)
 METRIC_KEYS = tuple((METRICS, name) for name in METRIC_NAMES)
 
-PRIVILEGED = (GOAL_REL, SOUND_ON, DRR, AT_VIEWPOINT, ORACLE_ACTION, OBJECT_LABELS, REGION_LABELS)
+PRIVILEGED = (GOAL_REL, SOUND_ON, DRR, AT_VIEWPOINT, ORACLE_ACTION, ORACLE_OPTIMAL, OBJECT_LABELS, REGION_LABELS)

@@ -167,7 +167,14 @@ RESUMABLE_CHANGES = (
 
 #: Settings added after runs were made, each with the value that trains as those runs did: a checkpoint whose
 #: config lacks one resumes under that value, and is refused under another.
-ADDED_SETTINGS = {"gen_init": "torch", "value_detached": False, "overrule_stop": False, "temperature": 1.0}
+ADDED_SETTINGS = {
+    "gen_init": "torch",
+    "value_detached": False,
+    "overrule_stop": False,
+    "temperature": 1.0,
+    "teacher_faces_goal": False,
+    "labels": "plan",
+}
 
 
 def _flatten(config, prefix: str = "") -> dict:

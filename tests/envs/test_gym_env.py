@@ -101,6 +101,7 @@ def test_privileged_opt_in_puts_ground_truth_back(env_kwargs):
         keys.DRR,
         keys.AT_VIEWPOINT,
         keys.ORACLE_ACTION,
+        keys.ORACLE_OPTIMAL,
         keys.EPISODE_ID,
         keys.CATEGORY,
     }

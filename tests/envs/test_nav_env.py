@@ -41,7 +41,14 @@ def test_specs_shapes_and_privileged_keys():
     assert env.observation_spec.shape == env.batch_size == torch.Size([3])
     assert env.observation_spec[keys.POSE].shape == (3, 4)
     assert env.observation_spec[keys.METRICS, keys.SPL].shape == (3, 1)
-    assert set(env.privileged_keys) == {keys.GOAL_REL, keys.SOUND_ON, keys.DRR, keys.AT_VIEWPOINT, keys.ORACLE_ACTION}
+    assert set(env.privileged_keys) == {
+        keys.GOAL_REL,
+        keys.SOUND_ON,
+        keys.DRR,
+        keys.AT_VIEWPOINT,
+        keys.ORACLE_ACTION,
+        keys.ORACLE_OPTIMAL,
+    }
     assert set(env.privileged_keys) <= set(keys.PRIVILEGED)
 
 
@@ -92,6 +99,26 @@ def test_oracle_rewards_add_up_to_the_distance_and_the_success_bonus():
     m = td["next", keys.METRICS]
     assert (m[keys.SUCCESS].item(), m[keys.SPL].item(), m[keys.SNA].item()) == (1.0, 1.0, 1.0)
     assert td["next", keys.TERMINATED].item() and not td["next", keys.TRUNCATED].item()
+
+
+def test_the_facing_oracle_stops_on_a_viewpoint_with_the_goal_in_view():
+    sensors = [PoseSensor(), EpisodeIdSensor(), OracleSensor(face_goal=True)]  # no need to see or hear
+    env = SemanticAudioVisualNavEnv(4, world=World(num_houses=6), sensors=sensors)
+    td = env.reset()
+    task, ended, plain_stops = env.task, 0, 0
+    while ended < 24:
+        at = td[keys.AT_VIEWPOINT].squeeze(-1)
+        action = td[keys.ORACLE_ACTION]
+        plain_stops += int((at & (action != STOP)).sum())  # on a viewpoint, turning to see the goal
+        for row in torch.nonzero(action == STOP).flatten().tolist():
+            house, ep = task.house(row), task.episodes[row]
+            i = list(house.viewpoints(ep.goal_object)).index(int(task.node[row]))
+            assert house.viewpoint_headings(ep.goal_object)[i, task.heading[row]]
+        out, td = env.step_and_maybe_reset(td.set(keys.ACTION, action))
+        done = out["next", keys.DONE].squeeze(-1)
+        assert (out["next", keys.METRICS, keys.SUCCESS].squeeze(-1)[done] == 1).all()
+        ended += int(done.sum())
+    assert plain_stops > 0  # some episodes reach a viewpoint facing away: the plain plan would Stop there
 
 
 def test_stop_off_a_viewpoint_fails_and_metrics_are_zero_until_done():

@@ -11,7 +11,7 @@ import torch
 from ksaven import keys
 from ksaven.checkpoints import load_checkpoint
 from ksaven.config import config_dict, load_config
-from ksaven.train.imitation import ImitationConfig, TeacherMix, check_imitation
+from ksaven.train.imitation import ImitationConfig, TeacherMix, check_imitation, optimal_set_loss
 from ksaven.train.stage0 import Stage0Config
 from ksaven.train.stage1 import Stage1Config, run_stage1
 from ksaven.world.navigation import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
@@ -77,6 +77,43 @@ def test_a_collection_temperature_sharpens_the_students_own_draws():
     assert torch.equal(warm, student)  # at 1 the actor's own draw is kept
     with pytest.raises(ValueError, match="imitation.temperature=0"):
         check_imitation(ImitationConfig(temperature=0))
+
+
+def test_the_optimal_set_loss_credits_every_optimal_action():
+    logits = torch.tensor([[0.0, 1.0, 1.0, -1.0], [2.0, 0.0, 0.0, 0.0]])
+    one = torch.tensor([[False, True, False, False], [True, False, False, False]])
+    both = torch.tensor([[False, True, True, False], [True, False, False, False]])
+    ce = torch.nn.functional.cross_entropy(logits, torch.tensor([MOVE_FORWARD, STOP]))
+    torch.testing.assert_close(optimal_set_loss(logits, one), ce)  # one optimal action: the cross-entropy
+    assert optimal_set_loss(logits, both) < ce
+    # the gradient no longer pushes one tied action down for the other
+    x = logits.clone().requires_grad_(True)
+    optimal_set_loss(x, both).backward()
+    assert x.grad[0, 1] == x.grad[0, 2] < 0
+    with pytest.raises(ValueError, match="imitation.labels='best'"):
+        check_imitation(ImitationConfig(labels="best"))
+
+
+def test_a_tiny_stage0_run_with_the_facing_teacher_and_optimal_labels(tmp_path, fake_checkpoints):
+    audio, vision = fake_checkpoints
+    run = recipe(
+        f"out_dir={tmp_path}/s0",
+        f"audio_checkpoint={audio}",
+        f"vision_checkpoint={vision}",
+        *TINY,
+        "variant=savi",
+        "imitation.total_frames=48",
+        "imitation.teacher=[1.0,0.0]",
+        "imitation.epochs=1",
+        "imitation.teacher_faces_goal=true",
+        "imitation.labels=optimal",
+        "--quiet",
+        cwd=tmp_path,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "'train/accuracy_optimal': " in run.stdout
+    saved = load_config(Stage0Config, tmp_path / "s0" / "config.yaml").imitation
+    assert (saved.teacher_faces_goal, saved.labels) == (True, "optimal")
 
 
 def test_a_tiny_stage0_run_imitates_and_stage1_starts_from_it(tmp_path, fake_checkpoints):

@@ -5,14 +5,17 @@ import pytest
 
 from ksaven.world.house import generate_house
 from ksaven.world.navigation import (
+    MOVE_COST,
     MOVE_FORWARD,
     NUM_HEADINGS,
     STOP,
     TURN_LEFT,
     TURN_RIGHT,
     NavGraph,
+    optimal_actions,
     plan_actions,
     plan_counts,
+    take_actions,
 )
 
 
@@ -106,3 +109,53 @@ def test_the_motion_rule_moves_ahead_stays_at_walls_and_turns_by_quarters():
     node, heading, moved = take_actions(neighbors, node, heading, np.array([TURN_RIGHT, TURN_LEFT]))
     assert heading.tolist() == [3, 2] and not moved.any()
     assert take_actions(neighbors, node, heading, np.array([STOP, STOP]))[0].tolist() == node.tolist()
+
+
+def test_cost_to_go_with_goal_headings_ends_facing_an_allowed_heading(house):
+    nav = house.nav
+    goals = np.array([0, nav.num_nodes // 2])
+    allowed = np.zeros((2, 4), dtype=bool)
+    allowed[0, 2] = allowed[1, 1] = True
+    plain, facing = nav.cost_to_go(goals), nav.cost_to_go(goals, allowed)
+    assert (facing[goals[0]] == [2, 1, 0, 1]).all()  # at a goal node: the turns to its allowed heading
+    assert (facing >= plain).all()
+    moves = np.array([plan_counts(c)[0] for c in facing[:, 0]])
+    np.testing.assert_array_equal(moves, nav.distance_to(goals))  # still a shortest path in metres
+    for start in range(0, nav.num_nodes, 11):
+        node, h = np.array([start]), np.array([3])
+        for _ in range(int(facing[start, 3]) + 1):
+            a = plan_actions(facing[None], nav.neighbors[None], node, h)
+            if a[0] == STOP:
+                break
+            node, h, _ = take_actions(nav.neighbors[None], node, h, a)
+        assert a[0] == STOP
+        i = int(np.nonzero(goals == node[0])[0][0])
+        assert allowed[i, h[0]]
+
+
+def test_cost_to_go_refuses_goal_headings_of_the_wrong_shape(house):
+    with pytest.raises(ValueError, match="goal nodes x headings"):
+        house.nav.cost_to_go(np.array([0, 1]), np.ones((3, 4), dtype=bool))
+    with pytest.raises(ValueError, match="at least one heading"):
+        house.nav.cost_to_go(np.array([0, 1]), np.array([[True] * 4, [False] * 4]))
+
+
+def test_optimal_actions_are_the_actions_whose_successor_is_one_step_cheaper(house):
+    nav = house.nav
+    goals = np.array([1, nav.num_nodes - 2])
+    cost = nav.cost_to_go(goals)
+    node, heading = np.repeat(np.arange(nav.num_nodes), 4), np.tile(np.arange(4), nav.num_nodes)
+    optimal = optimal_actions(cost[None].repeat(len(node), 0), nav.neighbors[None].repeat(len(node), 0), node, heading)
+    np.testing.assert_array_equal(optimal[:, STOP], np.isin(node, goals))
+    assert optimal.any(axis=1).all()
+    for i in range(0, len(node), 5):
+        n, h, here = node[i], heading[i], cost[node[i], heading[i]]
+        if here == 0:
+            continue
+        ahead = nav.neighbors[n, h]
+        expected = [False, bool(ahead >= 0 and cost[ahead, h] + MOVE_COST + 1 == here)]
+        expected += [bool(cost[n, (h + 1) % 4] + 1 == here), bool(cost[n, (h - 1) % 4] + 1 == here)]
+        assert optimal[i].tolist() == expected
+    assert (optimal.sum(axis=1) > 1).any()  # the plan breaks ties
+    plan = plan_actions(cost[None].repeat(len(node), 0), nav.neighbors[None].repeat(len(node), 0), node, heading)
+    assert optimal[np.arange(len(node)), plan].all()

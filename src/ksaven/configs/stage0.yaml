@@ -47,3 +47,5 @@ imitation:
   device: cpu
   overrule_stop: false  # true: while collecting, a Stop the oracle would not call is overruled by its action
   temperature: 1.0      # the student samples from softmax(logits / T) while collecting
+  teacher_faces_goal: false  # true: the oracle's plan ends at a heading that sees the goal (its Stops in view)
+  labels: plan          # plan: the plan's next action; optimal: any action that begins an optimal plan

@@ -76,3 +76,5 @@ imitation:              # read only with trainer=imitation (ksaven.train.imitati
   device: cpu
   overrule_stop: false
   temperature: 1.0
+  teacher_faces_goal: false
+  labels: plan

@@ -4,8 +4,13 @@
   metres to the left), and ``sound_on`` bool [1], whether the goal sounds during this observation.
 * ``OracleSensor``: ``at_viewpoint`` bool [1], whether the agent stands on a viewpoint of the goal, and
   ``oracle_action`` int64 [], the next action of the plan behind n* (a shortest path to a nearest
-  viewpoint with the fewest turns, then Stop). The random-walk baseline reads ``at_viewpoint`` (its Stop
+  viewpoint with the fewest turns, then Stop), and ``oracle_optimal`` bool [4], every action that begins such a
+  plan (where the plan breaks a tie, what a student may equally learn). The random-walk baseline reads ``at_viewpoint`` (its Stop
   is executed for it there, as the paper describes); the oracle agent reads ``oracle_action``.
+  ``OracleSensor(face_goal=True)`` plans to a viewpoint *and a heading that sees the goal* instead: stage 0's
+  teacher, so that the Stops a student imitates are taken where the goal is in view (the plain plan ends on
+  a heading that does not see it in about a quarter of the quickstart's episodes); it takes a turn or two
+  more than n*, so the oracle agent keeps the plain plan.
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ import numpy as np
 from ksaven import keys
 from ksaven.sensors.base import Field, Sensor
 from ksaven.sensors.state import POSE_LIMIT, to_frame
-from ksaven.world.navigation import NUM_ACTIONS, NUM_HEADINGS, plan_actions
+from ksaven.world.navigation import NUM_ACTIONS, NUM_HEADINGS, first_optimal, optimal_actions
 
 
 class GoalSensor(Sensor):
@@ -49,9 +54,11 @@ class OracleSensor(Sensor):
     fields = (
         Field(keys.AT_VIEWPOINT, (1,), np.bool_, privileged=True),
         Field(keys.ORACLE_ACTION, (), np.int64, categories=NUM_ACTIONS, privileged=True),
+        Field(keys.ORACLE_OPTIMAL, (NUM_ACTIONS,), np.bool_, privileged=True),
     )
 
-    def __init__(self):
+    def __init__(self, face_goal: bool = False):
+        self.face_goal = bool(face_goal)
         self._cost = np.zeros((0, 0, NUM_HEADINGS), dtype=np.int64)
 
     def on_reset(self, task, rows):
@@ -63,13 +70,35 @@ class OracleSensor(Sensor):
         for row in rows:
             nav = task.house(row).nav
             self._cost[row] = -1
-            self._cost[row, : nav.num_nodes] = nav.cost_to_go(np.asarray(task.episodes[row].view_points))
+            view_points = np.asarray(task.episodes[row].view_points, dtype=np.int64)
+            headings = self._goal_headings(task.house(row), task.episodes[row], view_points) if self.face_goal else None
+            self._cost[row, : nav.num_nodes] = nav.cost_to_go(view_points, headings)
+
+    @staticmethod
+    def _goal_headings(house, episode, view_points: np.ndarray) -> np.ndarray:
+        """bool [V, 4]: the headings that see the goal from each of the episode's view points."""
+        if not hasattr(house, "viewpoint_headings"):
+            raise ValueError(
+                f"OracleSensor(face_goal=True) needs houses that know which headings see an object; "
+                f"{type(house).__name__} does not: use face_goal=False (imitation.teacher_faces_goal=false)"
+            )
+        nodes, headings = house.viewpoints(episode.goal_object), house.viewpoint_headings(episode.goal_object)
+        index = {int(n): i for i, n in enumerate(nodes)}
+        missing = [int(v) for v in view_points if int(v) not in index]
+        if missing:
+            raise ValueError(
+                f"episode {episode.episode_id}: view points {missing[:5]} are not viewpoints of its goal object in "
+                f"{house.house_id}; the episode file was built for another world: rebuild it with "
+                "`ksaven episodes build --force`"
+            )
+        return headings[[index[int(v)] for v in view_points]]
 
     def observe(self, task, rows):
         r = np.asarray(rows)
-        action = plan_actions(self._cost[r], task.neighbors[r], task.node[r], task.heading[r])
+        optimal = optimal_actions(self._cost[r], task.neighbors[r], task.node[r], task.heading[r])
+        action = first_optimal(optimal)
         at = task.is_viewpoint[r, task.node[r]]
-        return {keys.AT_VIEWPOINT: at[:, None], keys.ORACLE_ACTION: action}
+        return {keys.AT_VIEWPOINT: at[:, None], keys.ORACLE_ACTION: action, keys.ORACLE_OPTIMAL: optimal}
 
     def state_dict(self):
         return {"cost": self._cost.copy()}

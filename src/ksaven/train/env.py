@@ -69,13 +69,14 @@ def agent_sensors(
     vision_checkpoint: str | os.PathLike | None = None,
     vision_scores: str = "per_view",
     oracle: bool = False,
+    oracle_faces_goal: bool = False,
     gen_v=None,
 ) -> list[Sensor]:
     """The sensors of an agent's env: the default ones of ``world`` (ksaven's houses when None) playing
     ``families``, the frozen vision classifier's per-view scores (``vision_scores="per_view"`` with a
     ``vision_checkpoint``, over the views the vision sensor serves), with ``gen_v`` (stage 2's frozen GEN^v)
     its per-view ``vision_gen`` (:func:`gen_view_sensor`) and, with ``oracle``, the privileged
-    ``OracleSensor`` (stage 0's teacher)."""
+    ``OracleSensor`` (stage 0's teacher; ``oracle_faces_goal``: its plan ends facing the goal)."""
     _check_vision_scores(vision_scores)
     sensors = default_sensors(families, world=world)
     if vision_checkpoint is not None and vision_scores == "per_view":
@@ -93,7 +94,7 @@ def agent_sensors(
         sensors.append(scores)
         if gen_v is not None:
             sensors.append(gen_view_sensor(gen_v, scores))
-    return sensors + ([OracleSensor()] if oracle else [])
+    return sensors + ([OracleSensor(face_goal=oracle_faces_goal)] if oracle else [])
 
 
 def gen_view_sensor(gen_v, scores: ViewFeatureSensor) -> ViewFeatureSensor:
@@ -175,13 +176,14 @@ def make_agent_env(
     view: str = "resize",
     heard: str = "live",
     oracle: bool = False,
+    oracle_faces_goal: bool = False,
     vision_scores: str = "per_view",
     device: str | torch.device | None = None,
 ) -> TransformedEnv:
     """The pipeline above for ``num_envs`` episode slots (training episodes unless ``episodes`` names a split);
     ``families`` is the sound library's (``"shuffled"``: the sound-family control, heard through an audio
     classifier trained on the same sounds); ``oracle`` adds the privileged ``OracleSensor`` (stage 0's
-    teacher); ``vision_scores`` is where the vision scores are computed (:data:`VISION_SCORES`); ``device``
+    teacher; ``oracle_faces_goal``: its plan ends facing the goal); ``vision_scores`` is where the vision scores are computed (:data:`VISION_SCORES`); ``device``
     (the training device, e.g. ``cuda``) moves the env's outputs there once, as they leave the numpy task
     (``DeviceCastTransform``), and runs every transform there: the spectrogram, the audio classifier and, per
     step, the vision classifier and GEN^v on the GPU (per view, their tables are computed on the CPU once per
@@ -192,6 +194,7 @@ def make_agent_env(
         vision_checkpoint=vision_checkpoint,
         vision_scores=vision_scores,
         oracle=oracle,
+        oracle_faces_goal=oracle_faces_goal,
         gen_v=gen_v,
     )
     base = SemanticAudioVisualNavEnv(

@@ -90,6 +90,16 @@ class ImitationConfig:
     #: the student samples from softmax(logits / temperature) while collecting: below 1 it visits the states
     #: it will visit when evaluated at that temperature (DAgger's aim: the deployed policy's states)
     temperature: float = 1.0
+    #: the teacher's plan ends on a viewpoint at a heading that sees the goal (``OracleSensor(face_goal=True)``),
+    #: so the Stops the student learns are taken with the goal in view
+    teacher_faces_goal: bool = False
+    #: what the student is taught: ``plan``, the plan's next action (cross-entropy); ``optimal``, any action that
+    #: begins an optimal plan (minus the log of their summed probability), so a tie the plan breaks is no label
+    labels: str = "plan"
+
+
+#: the values of ``ImitationConfig.labels``
+LABELS = ("plan", "optimal")
 
 
 class TeacherMix(torch.nn.Module):
@@ -136,16 +146,38 @@ def imitation_groups(net) -> dict[str, list[torch.nn.Parameter]]:
     }
 
 
-def imitation_losses(net, modules, batch) -> dict[str, torch.Tensor]:
-    """The losses of a minibatch of labelled frames (see the module docstring), unweighted."""
+def optimal_set_loss(logits: torch.Tensor, optimal: torch.Tensor) -> torch.Tensor:
+    """Mean over rows of ``-log sum_{a in optimal} softmax(logits)_a``: the student may put its probability on
+    any action that begins an optimal plan. ``logits`` [B, A], ``optimal`` bool [B, A] with one True a row at
+    least. Where one action is optimal it is the cross-entropy on it.
+
+    >>> logits = torch.tensor([[0.0, 2.0, 2.0, -1.0]])
+    >>> round(optimal_set_loss(logits, torch.tensor([[False, True, True, False]])).item(), 4)
+    0.0885
+    """
+    chosen = logits.masked_fill(~optimal, float("-inf"))
+    return (torch.logsumexp(logits, -1) - torch.logsumexp(chosen, -1)).mean()
+
+
+def imitation_losses(net, modules, batch, labels: str = "plan") -> dict[str, torch.Tensor]:
+    """The losses of a minibatch of labelled frames (see the module docstring), unweighted; ``labels`` as
+    ``ImitationConfig.labels``."""
     td = modules.actor(batch)  # logits, value and the locator's estimates of one pass
+    logits = td[keys.LOGITS]
+    if labels == "optimal":
+        optimal = td[keys.ORACLE_OPTIMAL].bool()
+        imitation = optimal_set_loss(logits, optimal)
+    else:
+        imitation = torch.nn.functional.cross_entropy(logits, td[keys.ORACLE_ACTION].long())
     out = {
-        "loss_imitation": torch.nn.functional.cross_entropy(td[keys.LOGITS], td[keys.ORACLE_ACTION].long()),
+        "loss_imitation": imitation,
         "loss_critic": torch.nn.functional.smooth_l1_loss(td[keys.VALUE_ESTIMATE], td[keys.VALUE_TARGET]),
     }
     out.update(auxiliary_losses(net, td))
     with torch.no_grad():
-        out["accuracy"] = (td[keys.LOGITS].argmax(-1) == td[keys.ORACLE_ACTION]).float().mean()
+        out["accuracy"] = (logits.argmax(-1) == td[keys.ORACLE_ACTION]).float().mean()
+        if labels == "optimal":
+            out["accuracy_optimal"] = optimal.gather(-1, logits.argmax(-1, keepdim=True)).float().mean()
     return out
 
 
@@ -179,6 +211,8 @@ def check_imitation(config: ImitationConfig, num_envs: int | None = None) -> Non
         raise ValueError(
             f"imitation.temperature={config.temperature}: it must be positive (1: the student's own distribution)"
         )
+    if config.labels not in LABELS:
+        raise ValueError(f"imitation.labels={config.labels!r}; expected one of {LABELS}")
     if config.batch_size < 1 or config.epochs < 1:
         raise ValueError(f"imitation.batch_size={config.batch_size} and imitation.epochs={config.epochs} must be >= 1")
 
@@ -301,7 +335,7 @@ def train_imitation(
             for _ in range(config.epochs):
                 sums, count = {}, 0  # the losses reported are the last epoch's
                 for sample in buffer:
-                    losses = imitation_losses(net, modules, sample.to(device))
+                    losses = imitation_losses(net, modules, sample.to(device), config.labels)
                     total = sum(weights[name] * v for name, v in losses.items() if name in weights)
                     if not torch.isfinite(total):
                         raise FloatingPointError(

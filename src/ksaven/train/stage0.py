@@ -67,6 +67,7 @@ def run_stage0(
         heard=config.model.heard,
         device=config.imitation.device,
         oracle=True,
+        oracle_faces_goal=config.imitation.teacher_faces_goal,
     )
     resume = start_run(config, resume, overwrite)
     return train_imitation(

@@ -141,6 +141,7 @@ def run_stage2(
         heard=config.model.heard,
         device=(config.imitation if imitation else config.ppo).device,
         oracle=imitation,
+        oracle_faces_goal=imitation and config.imitation.teacher_faces_goal,
     )  # the imitation's teacher
     if imitation:
         resume = start_run(config, resume, overwrite)

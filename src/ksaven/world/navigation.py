@@ -125,38 +125,70 @@ class NavGraph:
         cost = np.concatenate([np.ones(2 * n * NUM_HEADINGS), np.full(len(forward), MOVE_COST + 1.0)])
         return csr_matrix((cost, (dst, src)), shape=(n * NUM_HEADINGS, n * NUM_HEADINGS))
 
-    def cost_to_go(self, goal_nodes: np.ndarray) -> np.ndarray:
+    def cost_to_go(self, goal_nodes: np.ndarray, goal_headings: np.ndarray | None = None) -> np.ndarray:
         """int64 [N, 4]: cost ``(MOVE_COST + 1) * moves + turns`` of the best plan to any goal node.
 
         A move costs ``MOVE_COST + 1`` and a turn 1, so fewer moves always wins and, among shortest paths,
         fewer turns; :func:`plan_counts` decodes a cost into ``(moves, turns)``. Unreachable states get -1.
+        ``goal_headings`` (bool [V, 4], optional) makes only those headings of each goal node goal states, so
+        the plan ends facing one of them (a goal node's other headings cost the turns to one).
         """
         goals = np.asarray(goal_nodes, dtype=np.int64)
-        sources = (goals[:, None] * NUM_HEADINGS + np.arange(NUM_HEADINGS)).ravel()
+        states = goals[:, None] * NUM_HEADINGS + np.arange(NUM_HEADINGS)
+        if goal_headings is not None:
+            allowed = np.asarray(goal_headings, dtype=bool)
+            if allowed.shape != states.shape:
+                raise ValueError(
+                    f"goal_headings has shape {allowed.shape}; expected {states.shape} (goal nodes x headings)"
+                )
+            if not allowed.any(axis=1).all():
+                raise ValueError("goal_headings: every goal node needs at least one heading")
+            states = states[allowed]
+        sources = states.ravel()
         dist = dijkstra(self._reverse_state_graph, directed=True, indices=sources, min_only=True)
         out = np.where(np.isfinite(dist), dist, -1).astype(np.int64)
         return out.reshape(self.num_nodes, NUM_HEADINGS)
 
 
-def plan_actions(cost_to_go: np.ndarray, neighbors: np.ndarray, node: np.ndarray, heading: np.ndarray) -> np.ndarray:
-    """The next action of an optimal plan, for a batch of agents each in its own graph.
+def optimal_actions(cost_to_go: np.ndarray, neighbors: np.ndarray, node: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Which actions begin an optimal plan, for a batch of agents each in its own graph.
 
     Args:
         cost_to_go: int64 [B, N, 4], from :meth:`NavGraph.cost_to_go` (padded graphs are fine).
         neighbors: int64 [B, N, 4], each agent's :attr:`NavGraph.neighbors`.
         node, heading: int64 [B].
 
-    Returns int64 [B]: Stop where the cost is 0 (on a goal node); otherwise the first of MoveForward,
-    TurnLeft, TurnRight whose own cost plus its successor's equals the current cost.
+    Returns bool [B, NUM_ACTIONS], indexed by action: Stop alone where the cost is 0 (a goal state); otherwise
+    each of MoveForward, TurnLeft, TurnRight whose own cost plus its successor's equals the current cost (on a
+    grid, several often do: a third of the quickstart's states have two). Nothing where no plan exists.
     """
     b = np.arange(len(node))
     here = cost_to_go[b, node, heading]
     ahead = neighbors[b, node, heading]
-    action = np.full(len(node), TURN_RIGHT, dtype=np.int64)
-    action = np.where(cost_to_go[b, node, (heading + 1) % NUM_HEADINGS] + 1 == here, TURN_LEFT, action)
+    out = np.zeros((len(node), NUM_ACTIONS), dtype=bool)
+    moving = here > 0
+    out[:, STOP] = here == 0
     forward_cost = cost_to_go[b, np.maximum(ahead, 0), heading] + MOVE_COST + 1
-    action = np.where((ahead >= 0) & (forward_cost == here), MOVE_FORWARD, action)
-    return np.where(here == 0, STOP, action)
+    out[:, MOVE_FORWARD] = moving & (ahead >= 0) & (forward_cost == here)
+    out[:, TURN_LEFT] = moving & (cost_to_go[b, node, (heading + 1) % NUM_HEADINGS] + 1 == here)
+    out[:, TURN_RIGHT] = moving & (cost_to_go[b, node, (heading - 1) % NUM_HEADINGS] + 1 == here)
+    return out
+
+
+def plan_actions(cost_to_go: np.ndarray, neighbors: np.ndarray, node: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """The next action of an optimal plan, for a batch of agents each in its own graph (arguments as
+    :func:`optimal_actions`).
+
+    Returns int64 [B]: Stop where the cost is 0 (on a goal node); otherwise the first of MoveForward,
+    TurnLeft, TurnRight that begins an optimal plan (TurnRight where none does).
+    """
+    return first_optimal(optimal_actions(cost_to_go, neighbors, node, heading))
+
+
+def first_optimal(optimal: np.ndarray) -> np.ndarray:
+    """int64 [B]: the plan's choice among :func:`optimal_actions`' ``[B, NUM_ACTIONS]``: the first by action
+    index (Stop, then MoveForward, TurnLeft, TurnRight), TurnRight where there is none."""
+    return np.where(optimal.any(axis=1), optimal.argmax(axis=1), TURN_RIGHT).astype(np.int64)
 
 
 def take_actions(

@@ -41,15 +41,8 @@ def test_specs_shapes_and_privileged_keys():
     assert env.observation_spec.shape == env.batch_size == torch.Size([3])
     assert env.observation_spec[keys.POSE].shape == (3, 4)
     assert env.observation_spec[keys.METRICS, keys.SPL].shape == (3, 1)
-    assert set(env.privileged_keys) == {
-        keys.GOAL_REL,
-        keys.SOUND_ON,
-        keys.DRR,
-        keys.AT_VIEWPOINT,
-        keys.ORACLE_ACTION,
-        keys.ORACLE_OPTIMAL,
-    }
-    assert set(env.privileged_keys) <= set(keys.PRIVILEGED)
+    # every privileged field but the label maps, whose sensor is not among these
+    assert set(env.privileged_keys) == set(keys.PRIVILEGED) - {keys.OBJECT_LABELS, keys.REGION_LABELS}
 
 
 def test_partial_reset_only_touches_flagged_rows():

@@ -4,13 +4,14 @@
   metres to the left), and ``sound_on`` bool [1], whether the goal sounds during this observation.
 * ``OracleSensor``: ``at_viewpoint`` bool [1], whether the agent stands on a viewpoint of the goal, and
   ``oracle_action`` int64 [], the next action of the plan behind n* (a shortest path to a nearest
-  viewpoint with the fewest turns, then Stop), and ``oracle_optimal`` bool [4], every action that begins such a
-  plan (where the plan breaks a tie, what a student may equally learn). The random-walk baseline reads ``at_viewpoint`` (its Stop
-  is executed for it there, as the paper describes); the oracle agent reads ``oracle_action``.
+  viewpoint with the fewest turns, then Stop), and ``oracle_optimal`` bool [4], every action that begins
+  such a plan (where the plan breaks a tie, what a student may equally learn). The random-walk baseline
+  reads ``at_viewpoint`` (its Stop is executed for it there, as the paper describes); the oracle agent reads
+  ``oracle_action``.
   ``OracleSensor(face_goal=True)`` plans to a viewpoint *and a heading that sees the goal* instead: stage 0's
-  teacher, so that the Stops a student imitates are taken where the goal is in view (the plain plan ends on
-  a heading that does not see it in about a quarter of the quickstart's episodes); it takes a turn or two
-  more than n*, so the oracle agent keeps the plain plan.
+  teacher, so that the Stops a student imitates are taken where the goal is in view (the plain plan may end
+  on a heading that does not see it); it can take a turn or two more than n*, so the oracle agent keeps the
+  plain plan.
 """
 
 from __future__ import annotations

@@ -160,7 +160,7 @@ def optimal_actions(cost_to_go: np.ndarray, neighbors: np.ndarray, node: np.ndar
 
     Returns bool [B, NUM_ACTIONS], indexed by action: Stop alone where the cost is 0 (a goal state); otherwise
     each of MoveForward, TurnLeft, TurnRight whose own cost plus its successor's equals the current cost (on a
-    grid, several often do: a third of the quickstart's states have two). Nothing where no plan exists.
+    grid, several often do). Nothing where no plan exists.
     """
     b = np.arange(len(node))
     here = cost_to_go[b, node, heading]

@@ -84,8 +84,8 @@ ORACLE_ROW = "Oracle (reference)"
 @dataclasses.dataclass
 class ExperimentsConfig:
     """The grid and its scale (``ksaven/configs/experiments.yaml`` mirrors these defaults, a laptop-sized
-    grid whose cells take the quickstart's settings from ``QuickstartConfig`` but its world; ``experiments_paper.yaml`` is
-    the paper's scale, for GPUs)."""
+    grid whose cells take the quickstart's settings from ``QuickstartConfig`` but its world;
+    ``experiments_paper.yaml`` is the paper's scale, for GPUs)."""
 
     out_dir: str = "ksaven_runs/experiments"
     variants: list[str] = dataclasses.field(default_factory=lambda: list(TRAINABLE))  # Tables 1 and 2

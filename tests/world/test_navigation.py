@@ -145,7 +145,8 @@ def test_optimal_actions_are_the_actions_whose_successor_is_one_step_cheaper(hou
     goals = np.array([1, nav.num_nodes - 2])
     cost = nav.cost_to_go(goals)
     node, heading = np.repeat(np.arange(nav.num_nodes), 4), np.tile(np.arange(4), nav.num_nodes)
-    optimal = optimal_actions(cost[None].repeat(len(node), 0), nav.neighbors[None].repeat(len(node), 0), node, heading)
+    costs, neighbors = cost[None].repeat(len(node), 0), nav.neighbors[None].repeat(len(node), 0)  # one agent a state
+    optimal = optimal_actions(costs, neighbors, node, heading)
     np.testing.assert_array_equal(optimal[:, STOP], np.isin(node, goals))
     assert optimal.any(axis=1).all()
     for i in range(0, len(node), 5):
@@ -157,5 +158,5 @@ def test_optimal_actions_are_the_actions_whose_successor_is_one_step_cheaper(hou
         expected += [bool(cost[n, (h + 1) % 4] + 1 == here), bool(cost[n, (h - 1) % 4] + 1 == here)]
         assert optimal[i].tolist() == expected
     assert (optimal.sum(axis=1) > 1).any()  # the plan breaks ties
-    plan = plan_actions(cost[None].repeat(len(node), 0), nav.neighbors[None].repeat(len(node), 0), node, heading)
+    plan = plan_actions(costs, neighbors, node, heading)
     assert optimal[np.arange(len(node)), plan].all()

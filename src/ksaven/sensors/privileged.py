@@ -69,11 +69,11 @@ class OracleSensor(Sensor):
             grown[: self._cost.shape[0], : self._cost.shape[1]] = self._cost
             self._cost = grown
         for row in rows:
-            nav = task.house(row).nav
+            house, episode = task.house(row), task.episodes[row]
             self._cost[row] = -1
-            view_points = np.asarray(task.episodes[row].view_points, dtype=np.int64)
-            headings = self._goal_headings(task.house(row), task.episodes[row], view_points) if self.face_goal else None
-            self._cost[row, : nav.num_nodes] = nav.cost_to_go(view_points, headings)
+            view_points = np.asarray(episode.view_points, dtype=np.int64)
+            headings = self._goal_headings(house, episode, view_points) if self.face_goal else None
+            self._cost[row, : house.nav.num_nodes] = house.nav.cost_to_go(view_points, headings)
 
     @staticmethod
     def _goal_headings(house, episode, view_points: np.ndarray) -> np.ndarray:

@@ -117,3 +117,13 @@ def test_world_flags_on_the_world_commands(run, tmp_path):
     code, out, _ = run("houses", "build", "--num-houses", "2", "--world-seed", "5", "--quiet")
     assert code == 0
     assert cli.build_parser().parse_args(["houses", "build", "--seed", "4"]).world_seed == 4  # the old spelling
+
+
+def test_quickstart_flags_reach_its_config(monkeypatch):
+    configs = []
+    monkeypatch.setattr(cli, "run_quickstart", lambda config, progress: configs.append(config))
+    for argv in (["quickstart", "--stage0-teacher-faces-goal", "--stage0-epochs", "6"], ["quickstart"]):
+        args = cli.build_parser().parse_args(argv)
+        assert args.func(args) == 0
+    assert configs[0].stage0_teacher_faces_goal and configs[0].stage0_epochs == 6
+    assert not configs[1].stage0_teacher_faces_goal and configs[1].stage0_epochs == 0

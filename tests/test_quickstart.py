@@ -84,6 +84,9 @@ def test_step_configs_carry_the_scale_into_each_recipe(tmp_path):
 
     assert defaults["savi", 0].imitation.epochs == ImitationConfig().epochs  # stage 0's own, not a copy
     assert step_configs(QuickstartConfig(out_dir=str(tmp_path), stage0_epochs=8))["savi", 0].imitation.epochs == 8
+    assert not defaults["ksaven", 0].imitation.teacher_faces_goal
+    facing = step_configs(QuickstartConfig(out_dir=str(tmp_path), stage0_teacher_faces_goal=True))
+    assert facing["ksaven", 0].imitation.teacher_faces_goal and facing["savi", 0].imitation.teacher_faces_goal
     no_stage1 = step_configs(QuickstartConfig(out_dir=str(tmp_path), **{**TINY, "stage1_frames": 0}))
     assert no_stage1["savi", 2].stage1_checkpoint == str(tmp_path / "savi" / "stage0" / "last.pt")
     with pytest.raises(ValueError, match="stage 2 starts from a stage 0 or a stage 1"):

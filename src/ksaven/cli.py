@@ -139,6 +139,7 @@ def cmd_quickstart(args) -> int:
         variants=tuple(args.variant or VARIANTS),
         stage0_frames=args.stage0_frames,
         stage0_epochs=args.stage0_epochs,
+        stage0_teacher_faces_goal=args.stage0_teacher_faces_goal,
         stage1_frames=args.stage1_frames,
         stage2_frames=args.stage2_frames,
         eval_envs=args.num_envs,
@@ -430,6 +431,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=q.stage0_epochs,
         help="passes over the collected frames after each stage-0 round (0: the stage-0 recipe's, 4 of 256 frames)",
+    )
+    p.add_argument(
+        "--stage0-teacher-faces-goal",
+        action=argparse.BooleanOptionalAction,
+        default=q.stage0_teacher_faces_goal,
+        help="stage 0's teacher plans to a heading that sees the goal, so its Stops are in view "
+        f"({'on' if q.stage0_teacher_faces_goal else 'off'})",
     )
     p.add_argument(
         "--stage1-frames", type=int, default=q.stage1_frames, help=f"stage-1 frames per agent ({q.stage1_frames})"

@@ -63,6 +63,9 @@ class QuickstartConfig:
     stage0_frames: int = 51_200
     #: stage 0's passes over its frames after each round; 0: ``ImitationConfig.epochs``, recipes/stage0.py's
     stage0_epochs: int = 0
+    #: stage 0's teacher plans to a heading that sees the goal, so its Stops are in view
+    #: (``ImitationConfig.teacher_faces_goal``)
+    stage0_teacher_faces_goal: bool = False
     stage1_frames: int = 0
     stage2_frames: int = 0
     #: stage 2's scene memory (the paper: 150; the small config: 16): at this scale 16 entries cost SAVi much of
@@ -122,11 +125,19 @@ def step_configs(config: QuickstartConfig) -> dict:
             memory_size=config.memory_size,
             ppo=dict(eval_every=0, checkpoint_every=5),  # the quickstart evaluates at the end, on the test splits
             stage1_ppo={**SMALL_PPO, "curriculum": SMALL_CURRICULUM},
-            imitation={"epochs": config.stage0_epochs} if config.stage0_epochs else {},
+            imitation=_imitation_overrides(config),
             **checkpoints,
             **world,
         )
         out.update({(variant, stage): step for stage, step in stages.items()})
+    return out
+
+
+def _imitation_overrides(config: QuickstartConfig) -> dict:
+    """Stage 0's settings the quickstart changes from recipes/stage0.py's (none by default)."""
+    out = {"epochs": config.stage0_epochs} if config.stage0_epochs else {}
+    if config.stage0_teacher_faces_goal:
+        out["teacher_faces_goal"] = True
     return out
 
 

@@ -134,10 +134,10 @@ def step_configs(config: QuickstartConfig) -> dict:
 
 
 def _imitation_overrides(config: QuickstartConfig) -> dict:
-    """Stage 0's settings the quickstart changes from recipes/stage0.py's (none by default)."""
-    out = {"epochs": config.stage0_epochs} if config.stage0_epochs else {}
-    if config.stage0_teacher_faces_goal:
-        out["teacher_faces_goal"] = True
+    """Stage 0's settings the quickstart sets; the rest are recipes/stage0.py's."""
+    out = {"teacher_faces_goal": config.stage0_teacher_faces_goal}  # this field decides, both ways
+    if config.stage0_epochs:
+        out["epochs"] = config.stage0_epochs
     return out
 
 

@@ -16,9 +16,9 @@ category; ``category=True`` adds it (the AudioObjectGoal baseline's input).
 
 **Ground truth is in ``info``**, not in the observation: the privileged fields (``keys.PRIVILEGED``:
 ``goal_rel``, ``sound_on``, ``drr``, and ``at_viewpoint``, ``oracle_action``, ``oracle_optimal`` or the label
-maps where their sensors are added) and ``episode_id``. Every ``info`` carries them, as numpy arrays of the sensors' dtypes
-(``episode_id`` as an int), with the category when it is not observed. ``privileged=True`` puts the
-privileged fields and ``episode_id`` back into the observation, as earlier versions had them (bool fields
+maps where their sensors are added) and ``episode_id``. Every ``info`` carries them, as numpy arrays of the
+sensors' dtypes (``episode_id`` as an int), with the category when it is not observed. ``privileged=True``
+puts the privileged fields and ``episode_id`` back into the observation, as earlier versions had them (bool fields
 as ``MultiBinary(n)``, int8). The ``info`` of the step that ends an episode also carries its metrics:
 ``success``, ``spl``, ``sna``, ``distance_to_goal`` and ``sws`` (plus ``path_length`` and ``num_actions``).
 
